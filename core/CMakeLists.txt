@@ -1,0 +1,10 @@
+add_library(xiray_core STATIC
+  bernstein.cpp
+  coordinate_system.cpp
+  element.cpp
+  basis_conversion.cpp
+  field.cpp
+  model.cpp
+  newton.cpp
+)
+target_link_libraries(xiray_core PUBLIC Eigen3::Eigen Threads::Threads)

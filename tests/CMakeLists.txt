@@ -1,0 +1,23 @@
+# One Catch2 executable per source folder; ctest runs each without the [slow] cases.
+# `make test-slow` (or ctest -L slow) runs the [slow] cases too.
+add_library(xiray_catch_main STATIC catch_main.cpp)
+target_link_libraries(xiray_catch_main PUBLIC Catch2::Catch2)
+
+function(xiray_test_executable name)
+  cmake_parse_arguments(T "" "" "SOURCES;LIBS" ${ARGN})
+  add_executable(${name} ${T_SOURCES})
+  target_link_libraries(${name} PRIVATE xiray_catch_main ${T_LIBS})
+  target_compile_definitions(${name} PRIVATE
+    XIRAY_SOURCE_DIR="${CMAKE_SOURCE_DIR}"
+    XIRAY_SHARED_DIR="${CMAKE_SOURCE_DIR}/../shared"
+    XIRAY_BINARY_DIR="${CMAKE_BINARY_DIR}")
+  add_test(NAME ${name} COMMAND ${name} "~[slow]")
+  add_test(NAME ${name}_slow COMMAND ${name} "[slow]")
+  set_tests_properties(${name}_slow PROPERTIES LABELS slow)
+endfunction()
+
+xiray_test_executable(xiray_tests_core
+  SOURCES
+    core/test_bernstein.cpp
+    core/test_newton.cpp
+  LIBS xiray_core)
