@@ -18,11 +18,27 @@ endif()
 find_package(Eigen3 3.4 REQUIRED NO_MODULE)
 find_package(Threads REQUIRED)
 find_package(Catch2 2 REQUIRED)
+find_package(ZLIB REQUIRED)
+find_package(PNG REQUIRED)
+find_package(HDF5 REQUIRED COMPONENTS C)
+find_package(flann REQUIRED)
+find_package(Vulkan REQUIRED)
+find_package(nlohmann_json 3 REQUIRED)
+find_package(CLI11 REQUIRED)
+find_package(tinyxml2 REQUIRED)
+find_program(GLSLANG_VALIDATOR glslangValidator REQUIRED)
 
 # Every target includes from the repository root: #include "core/element.h".
 include_directories(${CMAKE_SOURCE_DIR})
 
 add_subdirectory(core)
+add_subdirectory(formats)
+# precompute/ and runtime/ join the build once they hold code.
+foreach(dir precompute runtime)
+  if(EXISTS ${CMAKE_SOURCE_DIR}/${dir}/CMakeLists.txt)
+    add_subdirectory(${dir})
+  endif()
+endforeach()
 add_subdirectory(tools)
 
 enable_testing()

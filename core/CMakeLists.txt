@@ -6,5 +6,6 @@ add_library(xiray_core STATIC
   field.cpp
   model.cpp
   newton.cpp
+  progress.cpp
 )
 target_link_libraries(xiray_core PUBLIC Eigen3::Eigen Threads::Threads)
