@@ -7,5 +7,6 @@ add_library(xiray_core STATIC
   model.cpp
   newton.cpp
   progress.cpp
+  builtin.cpp
 )
 target_link_libraries(xiray_core PUBLIC Eigen3::Eigen Threads::Threads)

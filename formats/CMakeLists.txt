@@ -2,3 +2,6 @@ add_library(xiray_formats STATIC
   atomic_file.cpp
 )
 target_link_libraries(xiray_formats PUBLIC xiray_core)
+target_link_libraries(xiray_formats PRIVATE PNG::PNG nlohmann_json::nlohmann_json)
+target_link_libraries(xiray_formats PRIVATE tinyxml2::tinyxml2 ZLIB::ZLIB)
+target_link_libraries(xiray_formats PRIVATE hdf5::hdf5)

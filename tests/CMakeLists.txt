@@ -21,3 +21,11 @@ xiray_test_executable(xiray_tests_core
     core/test_bernstein.cpp
     core/test_newton.cpp
   LIBS xiray_core)
+
+xiray_test_executable(xiray_tests_builtin
+  SOURCES
+    core/test_builtin.cpp
+    core/test_volume.cpp
+    core/test_newton_models.cpp
+  LIBS xiray_core)
+
