@@ -8,5 +8,9 @@ add_library(xiray_core STATIC
   newton.cpp
   progress.cpp
   builtin.cpp
+  bvh.cpp
+  faces.cpp
+  locate.cpp
+  segments.cpp
 )
 target_link_libraries(xiray_core PUBLIC Eigen3::Eigen Threads::Threads)

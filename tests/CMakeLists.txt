@@ -29,3 +29,9 @@ xiray_test_executable(xiray_tests_builtin
     core/test_newton_models.cpp
   LIBS xiray_core)
 
+xiray_test_executable(xiray_tests_geometry
+  SOURCES
+    core/test_geometry.cpp
+    core/test_segments.cpp
+  LIBS xiray_core)
+
