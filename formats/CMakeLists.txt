@@ -1,5 +1,8 @@
 add_library(xiray_formats STATIC
   atomic_file.cpp
+  ex_basis.cpp
+  ex_reader.cpp
+  ex_writer.cpp
 )
 target_link_libraries(xiray_formats PUBLIC xiray_core)
 target_link_libraries(xiray_formats PRIVATE PNG::PNG nlohmann_json::nlohmann_json)

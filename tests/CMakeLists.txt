@@ -29,6 +29,13 @@ xiray_test_executable(xiray_tests_builtin
     core/test_newton_models.cpp
   LIBS xiray_core)
 
+xiray_test_executable(xiray_tests_ex
+  SOURCES
+    formats/test_ex_reader.cpp
+    formats/test_ex_writer.cpp
+    formats/test_ex_bad_input.cpp
+  LIBS xiray_formats xiray_core)
+
 xiray_test_executable(xiray_tests_geometry
   SOURCES
     core/test_geometry.cpp
