@@ -1,5 +1,7 @@
 add_library(xiray_formats STATIC
   atomic_file.cpp
+  base64.cpp
+  vtu.cpp
   ex_basis.cpp
   ex_reader.cpp
   ex_writer.cpp

@@ -29,6 +29,16 @@ xiray_test_executable(xiray_tests_builtin
     core/test_newton_models.cpp
   LIBS xiray_core)
 
+xiray_test_executable(xiray_tests_vtu
+  SOURCES
+    formats/test_vtu.cpp
+  LIBS xiray_formats xiray_core ZLIB::ZLIB)
+
+xiray_test_executable(xiray_tests_corpus_replay
+  SOURCES
+    formats/test_corpus_replay.cpp
+  LIBS xiray_formats xiray_core)
+
 xiray_test_executable(xiray_tests_ex
   SOURCES
     formats/test_ex_reader.cpp
