@@ -12,5 +12,6 @@ add_library(xiray_core STATIC
   faces.cpp
   locate.cpp
   segments.cpp
+  model_summary.cpp
 )
 target_link_libraries(xiray_core PUBLIC Eigen3::Eigen Threads::Threads)

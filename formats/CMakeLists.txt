@@ -5,6 +5,7 @@ add_library(xiray_formats STATIC
   ex_basis.cpp
   ex_reader.cpp
   ex_writer.cpp
+  model_io.cpp
 )
 target_link_libraries(xiray_formats PUBLIC xiray_core)
 target_link_libraries(xiray_formats PRIVATE PNG::PNG nlohmann_json::nlohmann_json)
