@@ -8,6 +8,10 @@ add_library(xiray_core STATIC
   newton.cpp
   progress.cpp
   builtin.cpp
+  camera.cpp
+  image.cpp
+  transfer_function.cpp
+  integral.cpp
   bvh.cpp
   faces.cpp
   locate.cpp

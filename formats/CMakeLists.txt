@@ -2,6 +2,8 @@ add_library(xiray_formats STATIC
   atomic_file.cpp
   base64.cpp
   vtu.cpp
+  image_io.cpp
+  json_io.cpp
   ex_basis.cpp
   ex_reader.cpp
   ex_writer.cpp

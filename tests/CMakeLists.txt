@@ -29,6 +29,12 @@ xiray_test_executable(xiray_tests_builtin
     core/test_newton_models.cpp
   LIBS xiray_core)
 
+xiray_test_executable(xiray_tests_render
+  SOURCES
+    core/test_render_core.cpp
+    runtime/test_reference.cpp
+  LIBS xiray_runtime xiray_formats xiray_core)
+
 xiray_test_executable(xiray_tests_vtu
   SOURCES
     formats/test_vtu.cpp

@@ -1,0 +1,105 @@
+#pragma once
+/// The reference renderer (DESIGN.md §9 `reference`): the gold standard every other mode is
+/// measured against. CPU, double precision, multi-threaded over image tiles.
+///
+/// Per pixel: the camera ray (core/camera.h), its exact element segments (core/segments.h),
+/// then at every sample s_k = k·Δ inside a segment (core/integral.h) the inverse map by Newton
+/// in double (core/newton.h) started from the previous sample's ξ plus the predictor
+/// J⁺·Δx (InitialGuess::Given; the first sample of a segment starts from the segment's entry
+/// ξ), the scalar field (core/field.h evaluateScalar), the transfer function, and
+/// front-to-back compositing with early termination; rays that hit nothing get the
+/// background. Where Newton from the predictor does not report Inside (rare: a sample next to
+/// a strongly curved face), it is retried from the best of a 3³ seed grid; a sample that still
+/// fails is skipped and counted (RenderStatistics::newtonFailures). Samples where the field is
+/// undefined on the element are skipped (transparent).
+
+#include <cstdint>
+
+#include <Eigen/Core>
+
+#include "core/camera.h"
+#include "core/field.h"
+#include "core/image.h"
+#include "core/integral.h"
+#include "core/model.h"
+#include "core/newton.h"
+#include "core/result.h"
+#include "core/segments.h"
+#include "core/transfer_function.h"
+
+namespace xiray {
+
+struct ReferenceOptions {
+  IntegralOptions integral;
+  /// Composited behind the volume (linear RGB in [0, 1]).
+  Eigen::Vector3d background{0.0, 0.0, 0.0};
+  /// Worker threads; 0 = hardware concurrency.
+  int threads = 0;
+  /// Tiles of tileSize × tileSize pixels are the unit of work.
+  int tileSize = 16;
+  /// Draw a progress bar on stderr (when it is a terminal).
+  bool progress = false;
+  /// Newton per sample; initialGuess is ignored (Given with the predictor, see above). No
+  /// polishing steps by default: the tolerance (1e-10 × element diameter) already puts field
+  /// values far below image precision, and polishing would double the iterations per sample.
+  NewtonOptions newton = noPolish();
+
+  static NewtonOptions noPolish() {
+    NewtonOptions o;
+    o.polishIterations = 0;
+    return o;
+  }
+};
+
+/// Counters of one render.
+struct RenderStatistics {
+  int64_t rays = 0;
+  int64_t raysHit = 0;           ///< rays with at least one segment
+  int64_t segments = 0;
+  int64_t samples = 0;           ///< samples composited (Newton Inside, field defined)
+  int64_t newtonIterations = 0;  ///< over all samples, retries included
+  int64_t newtonRetries = 0;     ///< samples that needed the seed-grid retry
+  int64_t newtonFailures = 0;    ///< samples skipped because no retry reported Inside
+  int64_t terminatedEarly = 0;   ///< rays stopped at A ≥ 0.995
+  double seconds = 0.0;          ///< wall time of the render
+  double step = 0.0, referenceStep = 0.0;
+
+  double newtonIterationsPerSample() const {
+    return samples > 0 ? static_cast<double>(newtonIterations) / samples : 0.0;
+  }
+  void add(const RenderStatistics& o);
+};
+
+/// Range of a scalar over the model, for rescaling transfer functions: the field's own range
+/// (exact for grid fields, the control-value bound for Bernstein components), [0, 1] for ξ,
+/// and for magnitudes and det J the extremes over a 5³ lattice per element.
+Result<std::pair<double, double>> scalarFieldRange(const Model& model, const ScalarFieldRef& ref);
+
+class ReferenceRenderer {
+ public:
+  /// Builds the ray segmenter (BVH, adjacency, seeds) once; `model` must outlive the renderer.
+  explicit ReferenceRenderer(const Model& model, const SegmentOptions& segmentOptions = {});
+
+  /// Renders a width × height image. A transfer function with rescale = true is stretched onto
+  /// scalarFieldRange first. Fails on a bad camera, size, transfer function or step.
+  Result<Image> render(const Camera& camera, int width, int height, const ScalarFieldRef& field,
+                       const TransferFunction& transferFunction, const ReferenceOptions& options,
+                       RenderStatistics* statistics = nullptr) const;
+
+  /// One ray through the volume (the per-pixel work of render()): the final RGBA (colour over
+  /// the background, alpha A). `tf` must be ready to use (rescale = false, validated) and
+  /// `steps` resolved; `segments` and `workspace` are caller scratch.
+  Eigen::Vector4d renderRay(const Ray& ray, const ScalarFieldRef& field,
+                            const TransferFunction& tf, const ResolvedSteps& steps,
+                            const ReferenceOptions& options, SegmentWorkspace& workspace,
+                            std::vector<RaySegment>& segments, RenderStatistics& stats) const;
+
+  const Model& model() const { return model_; }
+  const RaySegmenter& segmenter() const { return segmenter_; }
+
+ private:
+  const Model& model_;
+  RaySegmenter segmenter_;
+};
+
+}  // namespace xiray
