@@ -54,7 +54,9 @@ RaySegmenter::RaySegmenter(const Model& model, const SegmentOptions& options)
   seedPoints_.resize(records * (n + 1) * (n + 1));
   cellSpheres_.resize(records * n * n);
   parallelFor(records, 0, [&](size_t c) {
-    const auto [e, f] = canonicalFace_[c];
+    // Plain variables, not a structured binding: the lambdas below capture f, and clang
+    // before 16 cannot capture structured bindings (the fuzz build uses clang).
+    const int e = canonicalFace_[c].element, f = canonicalFace_[c].face;
     const Element& el = model.elements[e];
     Box3 box = faceBounds(el, f);
     const double pad = 1e-9 * el.diameter();
