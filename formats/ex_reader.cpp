@@ -1325,7 +1325,6 @@ Result<Model> readExModel(const std::vector<std::filesystem::path>& files,
       fieldBern(otherFields.size(), false);
 
   Assembler assembler{data};
-  std::optional<CoordinateSystem> modelCs;
   for (const ElementRecord& rec : data.elements) {
     // Later definitions of a field on the same element replace earlier ones.
     std::map<std::string, std::pair<const ElementDefinition*, const ElementFieldTemplate*>> defs;
