@@ -12,6 +12,8 @@ add_library(xiray_core STATIC
   image.cpp
   transfer_function.cpp
   integral.cpp
+  model_hash.cpp
+  proxy.cpp
   bvh.cpp
   faces.cpp
   locate.cpp

@@ -7,6 +7,7 @@ add_library(xiray_formats STATIC
   ex_basis.cpp
   ex_reader.cpp
   ex_writer.cpp
+  proxy_cache.cpp
   model_io.cpp
 )
 target_link_libraries(xiray_formats PUBLIC xiray_core)

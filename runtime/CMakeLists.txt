@@ -1,4 +1,21 @@
 add_library(xiray_runtime STATIC
   reference_renderer.cpp
 )
-target_link_libraries(xiray_runtime PUBLIC xiray_core xiray_formats)
+target_link_libraries(xiray_runtime PUBLIC xiray_core xiray_formats Vulkan::Vulkan)
+
+# SPIR-V compiled at build time and embedded (cmake/EmbedSpirv.cmake): file|name[|DEFINE].
+include(${CMAKE_SOURCE_DIR}/cmake/EmbedSpirv.cmake)
+xiray_embed_spirv(TARGET xiray_runtime
+  SHADERS
+    differential.comp|differential_f
+    differential.comp|differential_d|XIRAY_DOUBLE
+    peel.vert|peel_vert
+    peel.frag|peel_nearest_frag
+    peel.frag|peel_select_frag|PEEL_SELECT
+    peel_advance.comp|peel_advance
+    peel_record.comp|peel_record
+    direct.comp|direct
+    resample.comp|resample
+    proxy.comp|proxy
+    proxy.comp|proxy_lookup|XIRAY_PROXY_LOOKUP_TEST
+)

@@ -58,3 +58,10 @@ xiray_test_executable(xiray_tests_geometry
     core/test_segments.cpp
   LIBS xiray_core)
 
+xiray_test_executable(xiray_tests_proxy
+  SOURCES
+    core/test_proxy.cpp
+    precompute/test_precompute.cpp
+    formats/test_proxy_cache.cpp
+  LIBS xiray_precompute xiray_formats xiray_core hdf5::hdf5)
+

@@ -1,0 +1,136 @@
+#include "core/proxy.h"
+
+#include "core/check.h"
+#include "core/element.h"
+#include "core/proxy_math.h"
+
+namespace xiray {
+
+bool ProxyTable::consistent() const {
+  if (facePoints < 2 || controlPoints < 3 || controlPoints > kMaxControlPoints) return false;
+  const size_t e = elementCount, p = pointsPerElement();
+  return degenerate.size() == e * 6 && affine.size() == e && cluster.size() == e * p * p &&
+         centroids.size() % (3 * static_cast<size_t>(interiorControlPoints())) == 0 &&
+         stats.size() == e;
+}
+
+void proxyPointFaceUv(int point, int facePoints, int& face, double& u, double& v) {
+  const int k = facePoints, kk = k * k;
+  face = point / kk;
+  const int rest = point - face * kk;
+  const int b = rest / k, a = rest - b * k;
+  u = static_cast<double>(a) / (k - 1);
+  v = static_cast<double>(b) / (k - 1);
+}
+
+Eigen::Vector3d proxyPointXi(int point, int facePoints) {
+  int face;
+  double u, v;
+  proxyPointFaceUv(point, facePoints, face, u, v);
+  return faceXi(face, u, v);
+}
+
+const char* toString(ProxyLookupMode mode) {
+  switch (mode) {
+    case ProxyLookupMode::Blend: return "blend";
+    case ProxyLookupMode::Nearest: return "nearest";
+  }
+  return "?";
+}
+
+namespace {
+
+/// The four grid points around (u, v) on `face` and their bilinear weights.
+void cornerStencil(int face, const Eigen::Vector2d& uv, int k, int points[4], double weights[4]) {
+  double fu, fv;
+  const int a0 = pm::proxyGridCell(uv[0], k, fu);
+  const int b0 = pm::proxyGridCell(uv[1], k, fv);
+  pm::proxyBilinearWeights(fu, fv, weights[0], weights[1], weights[2], weights[3]);
+  points[0] = pm::proxyPointIndex(face, a0, b0, k);
+  points[1] = pm::proxyPointIndex(face, a0 + 1, b0, k);
+  points[2] = pm::proxyPointIndex(face, a0, b0 + 1, k);
+  points[3] = pm::proxyPointIndex(face, a0 + 1, b0 + 1, k);
+}
+
+}  // namespace
+
+ProxyCurve lookupProxyCurve(const ProxyTable& table, int element, int faceIn,
+                            const Eigen::Vector2d& uvIn, int faceOut,
+                            const Eigen::Vector2d& uvOut, ProxyLookupMode mode) {
+  XIRAY_CHECK(element >= 0 && element < table.elementCount);
+  XIRAY_CHECK(faceIn >= 0 && faceIn < 6 && faceOut >= 0 && faceOut < 6);
+  ProxyCurve curve;
+  const int c = table.controlPoints;
+  curve.controlPoints = c;
+  for (int i = 0; i < c; ++i) curve.control[i].setZero();
+  const int k = table.facePoints;
+  const int interior = table.interiorControlPoints();
+  const size_t clusters = table.clusterCount();
+
+  if (mode == ProxyLookupMode::Nearest) {
+    const int pIn = pm::proxyPointIndex(faceIn, pm::proxyNearestGridIndex(uvIn[0], k),
+                                        pm::proxyNearestGridIndex(uvIn[1], k), k);
+    const int pOut = pm::proxyPointIndex(faceOut, pm::proxyNearestGridIndex(uvOut[0], k),
+                                         pm::proxyNearestGridIndex(uvOut[1], k), k);
+    const uint32_t id = table.clusterOf(element, pIn, pOut);
+    if (id == kInvalidProxy) return curve;
+    XIRAY_CHECK(id < clusters);
+    curve.validWeight = 1.0;
+    if (table.affine[element]) {
+      curve.kind = ProxyCurveKind::Affine;
+      return curve;
+    }
+    for (int i = 0; i < interior; ++i) curve.control[i + 1] = table.centroidPoint(id, i);
+    curve.kind = ProxyCurveKind::Curve;
+    return curve;
+  }
+
+  int pointsIn[4], pointsOut[4];
+  double weightsIn[4], weightsOut[4];
+  cornerStencil(faceIn, uvIn, k, pointsIn, weightsIn);
+  cornerStencil(faceOut, uvOut, k, pointsOut, weightsOut);
+  uint32_t ids[16];
+  double weights[16];
+  double valid = 0.0;
+  for (int i = 0; i < 4; ++i)
+    for (int o = 0; o < 4; ++o) {
+      const int n = i * 4 + o;
+      ids[n] = table.clusterOf(element, pointsIn[i], pointsOut[o]);
+      weights[n] = ids[n] == kInvalidProxy ? 0.0 : weightsIn[i] * weightsOut[o];
+      valid += weights[n];
+    }
+  curve.validWeight = valid;
+  if (valid < 0.5) return curve;
+  if (table.affine[element]) {
+    curve.kind = ProxyCurveKind::Affine;
+    return curve;
+  }
+  for (int n = 0; n < 16; ++n) {
+    if (weights[n] == 0.0) continue;
+    XIRAY_CHECK(ids[n] < clusters);
+    const double w = weights[n] / valid;
+    for (int i = 0; i < interior; ++i) curve.control[i + 1] += w * table.centroidPoint(ids[n], i);
+  }
+  curve.kind = ProxyCurveKind::Curve;
+  return curve;
+}
+
+Eigen::Vector3d catmullRom(const Eigen::Vector3d* values, int count, double t) {
+  int i0, i1, i2, i3;
+  double w0, w1, w2, w3;
+  pm::catmullRomStencil(t, count, i0, i1, i2, i3, w0, w1, w2, w3);
+  return w0 * values[i0] + w1 * values[i1] + w2 * values[i2] + w3 * values[i3];
+}
+
+Eigen::Vector3d proxyDeviation(const ProxyCurve& curve, double t) {
+  XIRAY_CHECK(curve.kind != ProxyCurveKind::Fallback);
+  if (curve.kind == ProxyCurveKind::Affine) return Eigen::Vector3d::Zero();
+  return catmullRom(curve.control.data(), curve.controlPoints, t);
+}
+
+Eigen::Vector3d proxyXi(const ProxyCurve& curve, const Eigen::Vector3d& xiIn,
+                        const Eigen::Vector3d& xiOut, double t) {
+  return (1.0 - t) * xiIn + t * xiOut + proxyDeviation(curve, t);
+}
+
+}  // namespace xiray

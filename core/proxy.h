@@ -1,0 +1,129 @@
+#pragma once
+/// The proxy-ray table in memory and its CPU lookup (DESIGN.md §7; Bock et al., TVCG 2012;
+/// seed paper §3.4). Plain data, mirrored by the GPU buffers; the lookup arithmetic is single
+/// source with the shaders in core/proxy_math.h.
+///
+/// Per element, each non-degenerate face carries a k×k grid of points (u_a, v_b) =
+/// (a/(k−1), b/(k−1)), point index p = f·k² + b·k + a, P = 6k² points. A proxy is an ordered
+/// pair (p_in, p_out); its chord, straight in world space, is a curve in ξ whose deviation from
+/// the ξ-chord, δ(t) = ξ(t) − [ξ_in + t(ξ_out − ξ_in)], is a uniform Catmull-Rom spline through
+/// C control points at t_i = i/(C−1) with δ_0 = δ_{C−1} = 0 (not stored). The C−2 interior
+/// control points of each valid proxy are one of K shared centroids (clustering); invalid
+/// proxies carry kInvalidProxy.
+
+#include <array>
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include <Eigen/Core>
+
+namespace xiray {
+
+/// Cluster index of an invalid proxy (all ones, DESIGN.md §8).
+inline constexpr uint32_t kInvalidProxy = 0xffffffffu;
+/// Largest control-point count C the lookup supports (the hot path uses fixed arrays).
+inline constexpr int kMaxControlPoints = 32;
+
+/// Per-element precompute statistics (DESIGN.md §8 /stats).
+struct ProxyElementStats {
+  /// Max over valid proxies and trace stations of |spline(t) − traced δ(t)| (ξ units, double).
+  double fitError = 0.0;
+  /// Max over valid proxies and control points of |centroid − own control point| (ξ units).
+  double clusterError = 0.0;
+  /// Invalid proxies / P².
+  double invalidFraction = 0.0;
+  /// Wall-clock seconds spent tracing and fitting the element.
+  double seconds = 0.0;
+};
+
+struct ProxyTable {
+  // Header (DESIGN.md §8 root attributes).
+  std::string modelHash;  ///< core/model_hash.h text form
+  std::string generator;  ///< e.g. "xiray-precompute 0.1.0"
+  std::string created;    ///< ISO 8601 UTC
+
+  // Parameters (/params).
+  int facePoints = 5;     ///< k
+  int controlPoints = 8;  ///< C (including the two zero end points)
+  int steps = 64;         ///< M, Newton continuation steps per chord
+  double tolerance = 1e-3;  ///< ξ tolerance used for clustering and the affine flag
+
+  int elementCount = 0;
+  std::vector<uint8_t> degenerate;  ///< [E·6] 1 = face degenerate
+  std::vector<uint8_t> affine;      ///< [E] 1 = runtime uses the ξ-chord alone
+  /// [E·P·P] centroid index of proxy (e, p_in, p_out) at (e·P + p_in)·P + p_out, or
+  /// kInvalidProxy. Valid proxies of affine elements index an all-zero centroid.
+  std::vector<uint32_t> cluster;
+  /// [K·(C−2)·3] interior control points of the centroids, float32 as stored.
+  std::vector<float> centroids;
+  std::vector<ProxyElementStats> stats;  ///< [E]
+
+  int pointsPerElement() const { return 6 * facePoints * facePoints; }
+  int interiorControlPoints() const { return controlPoints - 2; }
+  size_t clusterCount() const {
+    return centroids.size() / (3 * static_cast<size_t>(interiorControlPoints()));
+  }
+  size_t proxyIndex(int element, int pointIn, int pointOut) const {
+    const size_t p = pointsPerElement();
+    return (static_cast<size_t>(element) * p + pointIn) * p + pointOut;
+  }
+  uint32_t clusterOf(int element, int pointIn, int pointOut) const {
+    return cluster[proxyIndex(element, pointIn, pointOut)];
+  }
+  /// Interior control point i (0 ≤ i < C−2) of centroid c.
+  Eigen::Vector3d centroidPoint(uint32_t c, int i) const {
+    const float* v = &centroids[(static_cast<size_t>(c) * interiorControlPoints() + i) * 3];
+    return {v[0], v[1], v[2]};
+  }
+  /// Shapes agree with the counts (a bug check for writers and tests, not input validation).
+  bool consistent() const;
+};
+
+/// The face grid point p = f·k² + b·k + a as (face, u, v).
+void proxyPointFaceUv(int point, int facePoints, int& face, double& u, double& v);
+/// ξ of face grid point p.
+Eigen::Vector3d proxyPointXi(int point, int facePoints);
+
+enum class ProxyLookupMode {
+  Blend,    ///< 16-proxy 4-D multilinear blend (DESIGN.md §7)
+  Nearest,  ///< the seed's nearest proxy (shows seams; for comparison)
+};
+const char* toString(ProxyLookupMode mode);
+
+enum class ProxyCurveKind {
+  Curve,     ///< blended deviation spline
+  Affine,    ///< affine element: δ ≡ 0
+  Fallback,  ///< less than half the weight is valid: the caller uses direct Newton
+};
+
+/// The deviation spline of one ray segment: the full control polygon (C points, zero ends),
+/// blended once per segment. Fixed size, no allocation.
+struct ProxyCurve {
+  ProxyCurveKind kind = ProxyCurveKind::Fallback;
+  int controlPoints = 0;
+  /// Sum of the weights of valid proxies before renormalisation (1 for Nearest when valid).
+  double validWeight = 0.0;
+  std::array<Eigen::Vector3d, kMaxControlPoints> control;
+};
+
+/// Looks up the segment (faceIn, uvIn) → (faceOut, uvOut) of element `element`. Blend: the
+/// 4 grid points around uvIn × the 4 around uvOut, weights bilinear_in × bilinear_out; invalid
+/// proxies get weight 0 and the rest are renormalised; validWeight < ½ gives Fallback.
+/// Nearest: the proxy of the nearest grid points; Fallback if it is invalid.
+ProxyCurve lookupProxyCurve(const ProxyTable& table, int element, int faceIn,
+                            const Eigen::Vector2d& uvIn, int faceOut,
+                            const Eigen::Vector2d& uvOut,
+                            ProxyLookupMode mode = ProxyLookupMode::Blend);
+
+/// δ(t) of a curve (zero for Affine). Requires kind != Fallback.
+Eigen::Vector3d proxyDeviation(const ProxyCurve& curve, double t);
+/// ξ(t) = (1 − t)ξ_in + t ξ_out + δ(t). Exact at both ends (δ(0) = δ(1) = 0 exactly).
+Eigen::Vector3d proxyXi(const ProxyCurve& curve, const Eigen::Vector3d& xiIn,
+                        const Eigen::Vector3d& xiOut, double t);
+
+/// Uniform Catmull-Rom spline through values[0..count−1] (three components each) at
+/// t_i = i/(count−1), phantom end points by reflection (core/proxy_math.h).
+Eigen::Vector3d catmullRom(const Eigen::Vector3d* values, int count, double t);
+
+}  // namespace xiray

@@ -1,0 +1,100 @@
+#ifndef XIRAY_CORE_PROXY_MATH_H
+#define XIRAY_CORE_PROXY_MATH_H
+// Proxy-ray lookup arithmetic (DESIGN.md §7), single source for C++ (core/proxy.cpp) and GLSL
+// (the proxy-mode shaders include this file after `#extension GL_GOOGLE_include_directive`).
+// Written in the GLSL ∩ C++ subset: scalar int / XR_REAL arithmetic, floor and clamp, output
+// parameters through XR_OUT(T); XR_FN marks functions (inline in C++). XR_REAL is double in
+// C++ and float in GLSL unless the shader defines it (e.g. as double where shaderFloat64 is
+// used) before including this file.
+
+#ifdef __cplusplus
+#include <algorithm>
+#include <cmath>
+namespace xiray::pm {
+using std::clamp;
+using std::floor;
+#define XR_REAL double
+#define XR_OUT(T) T&
+#define XR_FN inline
+#else
+#ifndef XR_REAL
+#define XR_REAL float
+#endif
+#define XR_OUT(T) out T
+#define XR_FN
+#endif
+
+// Index of face grid point (a, b) on face f with k×k points: p = f·k² + b·k + a.
+XR_FN int proxyPointIndex(int face, int a, int b, int k) { return face * k * k + b * k + a; }
+
+// Lower grid index of the cell holding face parameter u ∈ [0, 1] on a k-point grid
+// (u_a = a/(k−1)), and the fraction of u within it (0 at grid point a0, 1 at a0 + 1).
+XR_FN int proxyGridCell(XR_REAL u, int k, XR_OUT(XR_REAL) fraction) {
+  XR_REAL g = clamp(u, XR_REAL(0), XR_REAL(1)) * XR_REAL(k - 1);
+  int a0 = clamp(int(floor(g)), 0, k - 2);
+  fraction = g - XR_REAL(a0);
+  return a0;
+}
+
+// Nearest grid index to u ∈ [0, 1] on a k-point grid (the seed's nearest-proxy lookup).
+XR_FN int proxyNearestGridIndex(XR_REAL u, int k) {
+  XR_REAL g = clamp(u, XR_REAL(0), XR_REAL(1)) * XR_REAL(k - 1);
+  return clamp(int(floor(g + XR_REAL(0.5))), 0, k - 1);
+}
+
+// Bilinear weights of the four grid points (a0, b0), (a0+1, b0), (a0, b0+1), (a0+1, b0+1)
+// for in-cell fractions (fu, fv). They sum to one.
+XR_FN void proxyBilinearWeights(XR_REAL fu, XR_REAL fv, XR_OUT(XR_REAL) w00, XR_OUT(XR_REAL) w10,
+                          XR_OUT(XR_REAL) w01, XR_OUT(XR_REAL) w11) {
+  w00 = (XR_REAL(1) - fu) * (XR_REAL(1) - fv);
+  w10 = fu * (XR_REAL(1) - fv);
+  w01 = (XR_REAL(1) - fu) * fv;
+  w11 = fu * fv;
+}
+
+// Uniform Catmull-Rom weights (tension ½) of P[s−1], P[s], P[s+1], P[s+2] at local parameter
+// τ ∈ [0, 1] of segment s: the curve passes through P[s] at τ = 0 and P[s+1] at τ = 1.
+XR_FN void catmullRomWeights(XR_REAL tau, XR_OUT(XR_REAL) w0, XR_OUT(XR_REAL) w1, XR_OUT(XR_REAL) w2,
+                       XR_OUT(XR_REAL) w3) {
+  XR_REAL t2 = tau * tau;
+  XR_REAL t3 = t2 * tau;
+  w0 = XR_REAL(0.5) * (-t3 + XR_REAL(2) * t2 - tau);
+  w1 = XR_REAL(0.5) * (XR_REAL(3) * t3 - XR_REAL(5) * t2 + XR_REAL(2));
+  w2 = XR_REAL(0.5) * (XR_REAL(-3) * t3 + XR_REAL(4) * t2 + tau);
+  w3 = XR_REAL(0.5) * (t3 - t2);
+}
+
+// The four control indices and weights of a uniform Catmull-Rom spline through C ≥ 2 control
+// points P[0..C−1] at t_i = i/(C−1), evaluated at t ∈ [0, 1]. The phantom end points are
+// reflections, P[−1] = 2P[0] − P[1] and P[C] = 2P[C−1] − P[C−2], folded into the weights so that
+// every returned index lies in [0, C−1]: f(t) = Σ w_n P[i_n].
+XR_FN void catmullRomStencil(XR_REAL t, int controlPoints, XR_OUT(int) i0, XR_OUT(int) i1,
+                       XR_OUT(int) i2, XR_OUT(int) i3, XR_OUT(XR_REAL) w0, XR_OUT(XR_REAL) w1,
+                       XR_OUT(XR_REAL) w2, XR_OUT(XR_REAL) w3) {
+  int segments = controlPoints - 1;
+  XR_REAL g = clamp(t, XR_REAL(0), XR_REAL(1)) * XR_REAL(segments);
+  int s = clamp(int(floor(g)), 0, segments - 1);
+  catmullRomWeights(g - XR_REAL(s), w0, w1, w2, w3);
+  i0 = s - 1;
+  i1 = s;
+  i2 = s + 1;
+  i3 = s + 2;
+  if (s == 0) {  // P[−1] = 2P[0] − P[1]
+    w1 = w1 + XR_REAL(2) * w0;
+    w2 = w2 - w0;
+    w0 = XR_REAL(0);
+    i0 = 0;
+  }
+  if (s == segments - 1) {  // P[C] = 2P[C−1] − P[C−2]
+    w2 = w2 + XR_REAL(2) * w3;
+    w1 = w1 - w3;
+    w3 = XR_REAL(0);
+    i3 = controlPoints - 1;
+  }
+}
+
+#ifdef __cplusplus
+}  // namespace xiray::pm
+#endif
+
+#endif  // XIRAY_CORE_PROXY_MATH_H

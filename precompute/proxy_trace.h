@@ -1,0 +1,62 @@
+#pragma once
+/// Proxy-ray shooting and fitting for one element (DESIGN.md §7): every ordered pair of face
+/// grid points is a chord, straight in world space, traced in ξ by Newton continuation in
+/// double; its deviation from the ξ-chord is sampled at C uniform control points.
+
+#include <cstdint>
+#include <span>
+#include <vector>
+
+#include <Eigen/Core>
+
+#include "core/element.h"
+#include "core/newton.h"
+#include "core/proxy.h"
+
+namespace xiray {
+
+struct ProxyTraceOptions {
+  int facePoints = 5;       ///< k: k×k points per face
+  int controlPoints = 8;    ///< C: uniform Catmull-Rom control points, ends included
+  int steps = 64;           ///< M: uniform continuation steps along each chord
+  double tolerance = 1e-3;  ///< ξ: elements whose |δ| stays below it are flagged affine
+  /// A traced chord must end within this distance (ξ, max norm) of its exit point's ξ;
+  /// otherwise Newton followed another preimage (collapsed edges) and the proxy is invalid.
+  double endTolerance = 1e-6;
+};
+
+/// The stations t at which a chord is traced: the M+1 uniform steps m/M and the C control
+/// points c/(C−1), sorted, duplicates merged. Starts at 0, ends at 1.
+std::vector<double> traceStations(int steps, int controlPoints);
+
+/// Traces the chord from X(xiIn) to X(xiOut) at the given stations (stations[0] = 0) by
+/// Newton continuation: predictor ξ + J⁺Δx from the previous station, then Newton to
+/// |X(ξ) − x(t)| ≤ 1e-10·diameter, retried from the best of a 3³ grid if that fails.
+/// Writes ξ(t) into xiAt[0..stations.size()). Returns false (invalid proxy) if any station is
+/// not Inside the slackened box or the chord does not end at xiOut. No allocation.
+bool traceChord(const Element& element, const Eigen::Vector3d& xiIn,
+                const Eigen::Vector3d& xiOut, std::span<const double> stations,
+                std::span<Eigen::Vector3d> xiAt, double endTolerance = 1e-6);
+
+/// All proxies of one element.
+struct ElementProxies {
+  uint8_t degenerateMask = 0;  ///< bit f: face f degenerate
+  bool affine = false;
+  /// Max |δ(t)| over valid proxies and stations (ξ units).
+  double maxDeviation = 0.0;
+  /// [P·P] 1 = valid, index p_in·P + p_out.
+  std::vector<uint8_t> valid;
+  /// [P·P·(C−2)·3] interior control points δ(t_c), c = 1..C−2 (zero for invalid proxies).
+  std::vector<float> control;
+  ProxyElementStats stats;  ///< fitError, invalidFraction, seconds (clusterError later)
+};
+
+/// Whether face `face` of `element` is degenerate (DESIGN.md §2); one call, so the rule lives
+/// in one place (core/faces.h).
+bool proxyFaceDegenerate(const Element& element, int face);
+
+/// Traces every proxy of the element. Only pairs p_in < p_out are traced; the reversed pair
+/// takes the reversed control polygon, δ_ji(t) = δ_ij(1 − t).
+ElementProxies traceElementProxies(const Element& element, const ProxyTraceOptions& options);
+
+}  // namespace xiray

@@ -1,0 +1,183 @@
+// Proxy cache file (DESIGN.md §8): bit-exact round trips and refusals that name the problem.
+#include <catch2/catch.hpp>
+
+#include <hdf5.h>
+
+#include <cstring>
+#include <filesystem>
+#include <fstream>
+#include <random>
+
+#include "formats/proxy_cache.h"
+
+using namespace xiray;
+namespace fs = std::filesystem;
+
+namespace {
+
+fs::path scratch(const std::string& name) {
+  const fs::path dir = fs::path(XIRAY_BINARY_DIR) / "test_proxy_cache";
+  fs::create_directories(dir);
+  return dir / name;
+}
+
+ProxyTable randomTable(size_t clusters, unsigned seed) {
+  std::mt19937 rng(seed);
+  std::uniform_real_distribution<double> u(-1.0, 1.0);
+  ProxyTable t;
+  t.modelHash = "fnv1a64:0123456789abcdef";
+  t.generator = "test";
+  t.created = "2026-12-13T00:00:00Z";
+  t.facePoints = 3;
+  t.controlPoints = 6;
+  t.steps = 17;
+  t.tolerance = 2.5e-4;
+  t.elementCount = 3;
+  const size_t p = t.pointsPerElement();
+  for (int e = 0; e < 3; ++e) {
+    for (int f = 0; f < 6; ++f) t.degenerate.push_back((e + f) % 5 == 0);
+    t.affine.push_back(e == 1);
+    t.stats.push_back({u(rng), u(rng), u(rng), u(rng) + 2.0});
+  }
+  for (size_t i = 0; i < 3 * p * p; ++i)
+    t.cluster.push_back(i % 7 == 3 ? kInvalidProxy : static_cast<uint32_t>(rng() % clusters));
+  for (size_t i = 0; i < clusters * 4 * 3; ++i) t.centroids.push_back(static_cast<float>(u(rng)));
+  REQUIRE(t.consistent());
+  return t;
+}
+
+void requireSame(const ProxyTable& a, const ProxyTable& b) {
+  CHECK(a.modelHash == b.modelHash);
+  CHECK(a.generator == b.generator);
+  CHECK(a.created == b.created);
+  CHECK(a.facePoints == b.facePoints);
+  CHECK(a.controlPoints == b.controlPoints);
+  CHECK(a.steps == b.steps);
+  CHECK(std::memcmp(&a.tolerance, &b.tolerance, sizeof(double)) == 0);
+  CHECK(a.elementCount == b.elementCount);
+  CHECK(a.degenerate == b.degenerate);
+  CHECK(a.affine == b.affine);
+  CHECK(a.cluster == b.cluster);
+  REQUIRE(a.centroids.size() == b.centroids.size());
+  CHECK(std::memcmp(a.centroids.data(), b.centroids.data(), a.centroids.size() * 4) == 0);
+  REQUIRE(a.stats.size() == b.stats.size());
+  CHECK(std::memcmp(a.stats.data(), b.stats.data(), a.stats.size() * sizeof(ProxyElementStats)) ==
+        0);
+}
+
+/// Rewrites a scalar int attribute of an existing file.
+void setIntAttribute(const fs::path& path, const char* object, const char* name, int32_t value) {
+  const hid_t f = H5Fopen(path.c_str(), H5F_ACC_RDWR, H5P_DEFAULT);
+  REQUIRE(f >= 0);
+  const hid_t o = H5Oopen(f, object, H5P_DEFAULT);
+  const hid_t a = H5Aopen(o, name, H5P_DEFAULT);
+  REQUIRE(H5Awrite(a, H5T_NATIVE_INT32, &value) >= 0);
+  H5Aclose(a);
+  H5Oclose(o);
+  H5Fclose(f);
+}
+
+}  // namespace
+
+TEST_CASE("Proxy cache round-trips bit-exactly (uint16 and uint32 indices)", "[formats]") {
+  for (size_t clusters : {size_t{37}, size_t{70000}}) {
+    const ProxyTable t = randomTable(clusters, 1 + static_cast<unsigned>(clusters));
+    const fs::path path = scratch("roundtrip.h5");
+    REQUIRE(writeProxyCache(path, t).ok());
+    CHECK(isProxyCacheFile(path));
+    auto back = readProxyCache(path, t.modelHash);
+    if (!back) FAIL(back.error());
+    CAPTURE(clusters);
+    requireSame(t, *back);
+    auto storage = proxyCacheStorage(path);
+    REQUIRE(storage.ok());
+    bool sawCluster = false;
+    for (const auto& d : storage->datasets)
+      if (d.name == "/proxies/cluster") {
+        sawCluster = true;
+        CHECK(d.type == (clusters <= 65535 ? "uint16" : "uint32"));
+        CHECK(d.shape == std::vector<uint64_t>{3, 54, 54});
+      }
+    CHECK(sawCluster);
+    // No temporary file left beside it.
+    int files = 0;
+    for (const auto& entry : fs::directory_iterator(path.parent_path()))
+      files += entry.path().filename().string().rfind("roundtrip.h5", 0) == 0;
+    CHECK(files == 1);
+  }
+}
+
+TEST_CASE("Proxy cache reader refuses wrong version, hash, truncation and indices", "[formats]") {
+  const ProxyTable t = randomTable(20, 3);
+  const fs::path good = scratch("good.h5");
+  REQUIRE(writeProxyCache(good, t).ok());
+
+  SECTION("wrong version") {
+    const fs::path p = scratch("version.h5");
+    fs::copy_file(good, p, fs::copy_options::overwrite_existing);
+    setIntAttribute(p, "/", "version", 2);
+    auto r = readProxyCache(p);
+    REQUIRE_FALSE(r.ok());
+    CAPTURE(r.error());
+    CHECK(r.error().find(p.string()) != std::string::npos);
+    CHECK(r.error().find("version") != std::string::npos);
+    CHECK(r.error().find("expected 1, found 2") != std::string::npos);
+  }
+  SECTION("wrong model hash") {
+    auto r = readProxyCache(good, "fnv1a64:ffffffffffffffff");
+    REQUIRE_FALSE(r.ok());
+    CAPTURE(r.error());
+    CHECK(r.error().find(good.string()) != std::string::npos);
+    CHECK(r.error().find("model_hash") != std::string::npos);
+    CHECK(r.error().find("fnv1a64:ffffffffffffffff") != std::string::npos);
+    CHECK(r.error().find(t.modelHash) != std::string::npos);
+  }
+  SECTION("truncated file") {
+    const fs::path p = scratch("truncated.h5");
+    fs::copy_file(good, p, fs::copy_options::overwrite_existing);
+    fs::resize_file(p, fs::file_size(p) / 2);
+    auto r = readProxyCache(p);
+    REQUIRE_FALSE(r.ok());
+    CAPTURE(r.error());
+    CHECK(r.error().find(p.string()) != std::string::npos);
+    CHECK(r.error().find("truncated") != std::string::npos);
+    CHECK_FALSE(isProxyCacheFile(p));
+  }
+  SECTION("not a cache") {
+    const fs::path p = scratch("text.h5");
+    std::ofstream(p) << "hello";
+    auto r = readProxyCache(p);
+    REQUIRE_FALSE(r.ok());
+    CHECK(r.error().find(p.string()) != std::string::npos);
+  }
+  SECTION("out-of-range index") {
+    ProxyTable bad = t;
+    bad.cluster[bad.proxyIndex(2, 5, 9)] = 20;  // K = 20
+    const fs::path p = scratch("range.h5");
+    REQUIRE(writeProxyCache(p, bad).ok());
+    auto r = readProxyCache(p);
+    REQUIRE_FALSE(r.ok());
+    CAPTURE(r.error());
+    CHECK(r.error().find(p.string()) != std::string::npos);
+    CHECK(r.error().find("/proxies/cluster") != std::string::npos);
+    CHECK(r.error().find("index 20 out of range at [2,5,9]") != std::string::npos);
+  }
+  SECTION("wrong dataset shape") {
+    const fs::path p = scratch("shape.h5");
+    fs::copy_file(good, p, fs::copy_options::overwrite_existing);
+    const hid_t f = H5Fopen(p.c_str(), H5F_ACC_RDWR, H5P_DEFAULT);
+    REQUIRE(f >= 0);
+    REQUIRE(H5Ldelete(f, "/stats/seconds", H5P_DEFAULT) >= 0);
+    const hsize_t dims[1] = {2};
+    const hid_t space = H5Screate_simple(1, dims, nullptr);
+    const hid_t set = H5Dcreate2(f, "/stats/seconds", H5T_IEEE_F64LE, space, H5P_DEFAULT,
+                                 H5P_DEFAULT, H5P_DEFAULT);
+    H5Dclose(set);
+    H5Sclose(space);
+    H5Fclose(f);
+    auto r = readProxyCache(p);
+    REQUIRE_FALSE(r.ok());
+    CAPTURE(r.error());
+    CHECK(r.error().find("/stats/seconds: expected shape [3], found [2]") != std::string::npos);
+  }
+}

@@ -1,0 +1,290 @@
+// Proxy-ray precompute (DESIGN.md §7): tracing, fitting, reversal, affine detection,
+// degenerate faces and clustering.
+#include <catch2/catch.hpp>
+
+#include <random>
+
+#include "core/faces.h"
+#include "core/proxy.h"
+#include "precompute/proxy_cluster.h"
+#include "precompute/proxy_precompute.h"
+#include "precompute/proxy_trace.h"
+#include "precompute/proxy_validate.h"
+#include "tests/core/test_elements.h"
+
+using namespace xiray;
+
+namespace {
+
+/// A trilinear element with the given 8 corners (corner (i,j,k) at index i + 2j + 4k).
+Element trilinear(const std::array<Eigen::Vector3d, 8>& corners) {
+  BernsteinVolume g({1, 1, 1}, 3);
+  for (int k = 0; k < 2; ++k)
+    for (int j = 0; j < 2; ++j)
+      for (int i = 0; i < 2; ++i)
+        for (int c = 0; c < 3; ++c) g.at(i, j, k, c) = corners[i + 2 * j + 4 * k][c];
+  return Element({}, g);
+}
+
+/// An affine map: a sheared, scaled parallelepiped.
+Element parallelepiped() {
+  const Eigen::Vector3d o{1.0, -2.0, 0.5}, a{2.0, 0.3, 0.1}, b{-0.4, 1.5, 0.2}, c{0.3, 0.2, 0.9};
+  std::array<Eigen::Vector3d, 8> corners;
+  for (int n = 0; n < 8; ++n) corners[n] = o + (n & 1) * a + ((n >> 1) & 1) * b + ((n >> 2) & 1) * c;
+  return trilinear(corners);
+}
+
+ProxyTraceOptions smallOptions() {
+  ProxyTraceOptions o;
+  o.facePoints = 3;
+  o.controlPoints = 8;
+  o.steps = 32;
+  return o;
+}
+
+}  // namespace
+
+TEST_CASE("Trace stations hold the uniform steps and the control points", "[precompute]") {
+  const std::vector<double> s = traceStations(64, 8);
+  CHECK(s.front() == 0.0);
+  CHECK(s.back() == 1.0);
+  CHECK(s.size() == 65 + 6);  // c/7 for c = 1..6 are not multiples of 1/64
+  for (size_t i = 1; i < s.size(); ++i) CHECK(s[i] > s[i - 1]);
+  CHECK(traceStations(14, 8).size() == 15);  // every c/7 is a multiple of 1/14
+}
+
+TEST_CASE("The deviation of an affine element is zero and it is flagged affine", "[precompute]") {
+  const Element e = parallelepiped();
+  const ElementProxies ep = traceElementProxies(e, smallOptions());
+  CHECK(ep.degenerateMask == 0);
+  CHECK(ep.stats.invalidFraction == 0.0);
+  CHECK(ep.maxDeviation <= 1e-12);
+  CHECK(ep.affine);
+  for (float v : ep.control) CHECK(std::abs(v) <= 1e-12f);
+
+  std::mt19937 rng(5);
+  Model m;
+  m.name = "affine";
+  m.elements = {e, test::distortedTricubic(rng, 0.1)};
+  ProxyPrecomputeOptions o;
+  o.trace = smallOptions();
+  o.progress = false;
+  o.threads = 2;
+  ProxyPrecomputeReport r;
+  auto t = precomputeProxyTable(m, o, &r);
+  REQUIRE(t.ok());
+  CHECK(t->affine[0] == 1);
+  CHECK(t->affine[1] == 0);
+  CHECK(r.affineElements == 1);
+  // Valid proxies of the affine element index an all-zero centroid.
+  const int p = t->pointsPerElement();
+  for (int a = 0; a < p; ++a)
+    for (int b = 0; b < p; ++b) {
+      const uint32_t id = t->clusterOf(0, a, b);
+      REQUIRE(id != kInvalidProxy);
+      for (int i = 0; i < t->interiorControlPoints(); ++i)
+        CHECK(t->centroidPoint(id, i).norm() == 0.0);
+    }
+}
+
+TEST_CASE("Traced chords satisfy X(xi(t)) = chord(t) on a curved element", "[precompute]") {
+  std::mt19937 rng(21);
+  const Element e = test::distortedTricubic(rng, 0.1);
+  const std::vector<double> stations = traceStations(64, 8);
+  std::vector<Eigen::Vector3d> xi(stations.size());
+  std::uniform_real_distribution<double> unit(0.0, 1.0);
+  int traced = 0;
+  double worst = 0.0, curvature = 0.0;
+  for (int n = 0; n < 60; ++n) {
+    const int fIn = n % 6, fOut = (n + 1 + n / 6) % 6;
+    const Eigen::Vector3d a = faceXi(fIn, unit(rng), unit(rng));
+    const Eigen::Vector3d b = faceXi(fOut, unit(rng), unit(rng));
+    if (!traceChord(e, a, b, stations, xi)) continue;
+    ++traced;
+    const Eigen::Vector3d xa = e.worldFromXi(a), xb = e.worldFromXi(b);
+    CHECK(xi.front() == a);
+    CHECK((xi.back() - b).cwiseAbs().maxCoeff() <= 1e-6);
+    for (size_t s = 0; s < stations.size(); ++s) {
+      const Eigen::Vector3d chord = xa + stations[s] * (xb - xa);
+      worst = std::max(worst, (e.worldFromXi(xi[s]) - chord).norm());
+      curvature = std::max(curvature, (xi[s] - (a + stations[s] * (b - a))).norm());
+    }
+  }
+  CAPTURE(traced, worst, curvature, e.diameter());
+  CHECK(traced >= 40);
+  CHECK(worst <= 1e-10);
+  CHECK(curvature >= 1e-2);  // the element really bends the chords
+}
+
+TEST_CASE("Reversed pairs give the reversed curve", "[precompute]") {
+  std::mt19937 rng(8);
+  const Element e = test::distortedTricubic(rng, 0.1);
+  const ProxyTraceOptions o = smallOptions();
+  const ElementProxies ep = traceElementProxies(e, o);
+  const int p = 6 * o.facePoints * o.facePoints, interior = o.controlPoints - 2;
+  const std::vector<double> stations = traceStations(o.steps, o.controlPoints);
+  std::vector<Eigen::Vector3d> xi(stations.size());
+  int checked = 0;
+  for (int a = 0; a < p; a += 5)
+    for (int b = 0; b < p; b += 7) {
+      if (a == b) continue;
+      const size_t ab = static_cast<size_t>(a) * p + b, ba = static_cast<size_t>(b) * p + a;
+      REQUIRE(ep.valid[ab] == ep.valid[ba]);
+      if (!ep.valid[ab]) continue;
+      // Stored: reversed polygons.
+      for (int i = 0; i < interior; ++i)
+        for (int d = 0; d < 3; ++d)
+          CHECK(ep.control[(ab * interior + i) * 3 + d] ==
+                ep.control[(ba * interior + interior - 1 - i) * 3 + d]);
+      // Traced independently in the other direction: δ_ba(t) = δ_ab(1 − t).
+      const Eigen::Vector3d xa = proxyPointXi(a, o.facePoints), xb = proxyPointXi(b, o.facePoints);
+      REQUIRE(traceChord(e, xb, xa, stations, xi));
+      for (int c = 1; c <= interior; ++c) {
+        const double t = static_cast<double>(c) / (o.controlPoints - 1);
+        size_t s = 0;
+        while (std::abs(stations[s] - t) > 1e-12) ++s;
+        const Eigen::Vector3d deltaBa = xi[s] - (xb + t * (xa - xb));
+        const int i = interior - c;  // δ_ab at 1 − t is its interior point C−1−c
+        const Eigen::Vector3d deltaAb(ep.control[(ab * interior + i) * 3],
+                                      ep.control[(ab * interior + i) * 3 + 1],
+                                      ep.control[(ab * interior + i) * 3 + 2]);
+        CAPTURE(a, b, c);
+        CHECK((deltaBa - deltaAb).norm() <= 1e-6);  // float storage of δ_ab
+      }
+      ++checked;
+    }
+  CHECK(checked >= 25);
+}
+
+TEST_CASE("Proxies ending on a degenerate face are invalid", "[precompute]") {
+  // A wedge: face 0 (ξ1 = 0) collapsed onto an edge.
+  std::array<Eigen::Vector3d, 8> corners;
+  for (int n = 0; n < 8; ++n)
+    corners[n] = {static_cast<double>(n & 1), static_cast<double>((n >> 1) & 1),
+                  static_cast<double>((n >> 2) & 1)};
+  corners[2] = corners[0];  // (0,1,0) → (0,0,0)
+  corners[6] = corners[4];  // (0,1,1) → (0,0,1)
+  const Element e = trilinear(corners);
+  REQUIRE(isDegenerateFace(e, 0));
+  const ProxyTraceOptions o = smallOptions();
+  const ElementProxies ep = traceElementProxies(e, o);
+  CHECK(ep.degenerateMask == 1);
+  const int kk = o.facePoints * o.facePoints, p = 6 * kk;
+  for (int a = 0; a < kk; ++a)
+    for (int b = 0; b < p; ++b) {
+      CHECK(ep.valid[static_cast<size_t>(a) * p + b] == 0);
+      CHECK(ep.valid[static_cast<size_t>(b) * p + a] == 0);
+    }
+  CHECK(ep.stats.invalidFraction >= 1.0 - (5.0 / 6.0) * (5.0 / 6.0) - 1e-12);
+  CHECK(ep.stats.invalidFraction < 0.6);
+}
+
+TEST_CASE("Spline fit and clustering errors stay within the tolerance", "[precompute]") {
+  std::mt19937 rng(13);
+  Model m;
+  m.name = "curved";
+  for (int n = 0; n < 3; ++n) m.elements.push_back(test::distortedTricubic(rng, 0.08));
+  ProxyPrecomputeOptions o;
+  o.trace = smallOptions();
+  o.progress = false;
+  o.threads = 2;
+  ProxyPrecomputeReport r;
+  auto t = precomputeProxyTable(m, o, &r);
+  REQUIRE(t.ok());
+  CAPTURE(r.maxFitError, r.maxClusterError, r.clusters, r.treeClusters, r.exactClusters,
+          r.validProxies, r.clusteredVectors);
+  CHECK(r.affineElements == 0);
+  CHECK(r.maxFitError > 0.0);
+  CHECK(r.maxFitError < 5e-3);
+  CHECK(r.rmsClusterError <= 1e-3);
+  CHECK(r.rmsClusterError > 0.0);
+  CHECK(r.maxClusterError >= r.rmsClusterError);
+  CHECK(r.clusters < r.clusteredVectors / 2);  // clustering compresses
+
+  // Max criterion: every curve within the tolerance.
+  o.cluster.criterion = ClusterCriterion::Max;
+  auto strict = precomputeProxyTable(m, o, &r);
+  REQUIRE(strict.ok());
+  CHECK(r.maxClusterError <= 1e-3);
+  o.cluster.criterion = ClusterCriterion::Rms;
+  CHECK(t->modelHash.rfind("fnv1a64:", 0) == 0);
+
+  // Unclustered: exact.
+  o.cluster.mode = ClusterMode::None;
+  auto exact = precomputeProxyTable(m, o, &r);
+  REQUIRE(exact.ok());
+  CHECK(r.maxClusterError == 0.0);
+  CHECK(r.clusters == r.clusteredVectors);
+  // Fixed K: at most K centroids.
+  o.cluster.mode = ClusterMode::Fixed;
+  o.cluster.clusters = 40;
+  auto fixed = precomputeProxyTable(m, o, &r);
+  REQUIRE(fixed.ok());
+  CHECK(r.clusters <= 40);
+  CHECK(r.clusters >= 16);
+  CHECK(r.maxClusterError > 1e-3);  // too few clusters for the tolerance
+}
+
+TEST_CASE("Clustering assigns every vector to a centroid within the reported error",
+          "[precompute]") {
+  std::mt19937 rng(4);
+  std::normal_distribution<float> noise(0.0f, 1e-4f);
+  // 40 well-separated groups of 6-D vectors (2 control points × 3).
+  const int dim = 6, groups = 40, per = 50;
+  std::vector<float> data;
+  for (int g = 0; g < groups; ++g)
+    for (int n = 0; n < per; ++n)
+      for (int d = 0; d < dim; ++d) data.push_back(0.05f * ((g * 7 + d * 3) % 11) + noise(rng));
+  ClusterOptions o;
+  o.criterion = ClusterCriterion::Max;
+  o.tolerance = 2e-3;
+  const ClusterOutcome c = clusterDeviations(data, dim, o);
+  CAPTURE(c.treeClusters, c.exactClusters, c.maxError);
+  CHECK(c.maxError <= 2e-3);
+  CHECK(c.centroids.size() / dim < 400u);
+  for (size_t i = 0; i < c.assignment.size(); ++i) {
+    const float* v = &data[i * dim];
+    const float* m = &c.centroids[c.assignment[i] * dim];
+    double worst = 0.0;
+    for (int d = 0; d < dim; d += 3)
+      worst = std::max(worst, std::sqrt(double(v[d] - m[d]) * (v[d] - m[d]) +
+                                        double(v[d + 1] - m[d + 1]) * (v[d + 1] - m[d + 1]) +
+                                        double(v[d + 2] - m[d + 2]) * (v[d + 2] - m[d + 2])));
+    CHECK(worst == Approx(c.error[i]).margin(1e-6));
+  }
+}
+
+TEST_CASE("Blend lookup error falls with the face grid and beats nearest", "[precompute]") {
+  std::mt19937 rng(17);
+  Model m;
+  m.name = "mild";
+  m.elements.push_back(test::distortedTricubic(rng, 0.04));
+  double blendMax[2], nearestMean[2], blendMean[2];
+  const int grids[2] = {3, 6};
+  for (int g = 0; g < 2; ++g) {
+    ProxyPrecomputeOptions o;
+    o.trace.facePoints = grids[g];
+    o.trace.steps = 16;
+    o.trace.controlPoints = 6;
+    o.cluster.mode = ClusterMode::None;
+    o.progress = false;
+    o.threads = 2;
+    auto t = precomputeProxyTable(m, o);
+    REQUIRE(t.ok());
+    ValidationOptions vo;
+    vo.pairsPerElement = 300;
+    vo.progress = false;
+    const ValidationReport v = validateProxyTable(m, *t, vo);
+    CAPTURE(grids[g], v.blend.maxXi, v.blend.meanXi, v.nearest.maxXi, v.nearest.meanXi,
+            v.blend.fallbackRate());
+    CHECK(v.blend.segments == 300);
+    CHECK(v.blend.fallbackRate() < 0.3);  // mostly entry and exit on one face: grazing chords
+    blendMax[g] = v.blend.maxXi;
+    blendMean[g] = v.blend.meanXi;
+    nearestMean[g] = v.nearest.meanXi;
+    CHECK(v.blend.meanXi < v.nearest.meanXi);
+  }
+  CAPTURE(blendMax[0], blendMax[1], blendMean[0], blendMean[1], nearestMean[0], nearestMean[1]);
+  CHECK(blendMean[1] < 0.5 * blendMean[0]);
+  CHECK(blendMax[1] < 5e-3);
+}
