@@ -8,6 +8,7 @@ add_library(xiray_formats STATIC
   ex_reader.cpp
   ex_writer.cpp
   proxy_cache.cpp
+  resample_grid_io.cpp
   model_io.cpp
 )
 target_link_libraries(xiray_formats PUBLIC xiray_core)

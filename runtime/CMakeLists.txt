@@ -1,4 +1,14 @@
 add_library(xiray_runtime STATIC
+  vulkan_context.cpp
+  gpu_buffers.cpp
+  gpu_pipeline.cpp
+  gpu_timestamps.cpp
+  gpu_model.cpp
+  shader_library.cpp
+  depth_peeling.cpp
+  gpu_direct.cpp
+  gpu_resample.cpp
+  gpu_proxy.cpp
   reference_renderer.cpp
 )
 target_link_libraries(xiray_runtime PUBLIC xiray_core xiray_formats Vulkan::Vulkan)

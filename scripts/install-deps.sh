@@ -7,7 +7,7 @@ set -euo pipefail
 packages=(
   build-essential cmake pkg-config
   libeigen3-dev libflann-dev liblz4-dev libhdf5-dev zlib1g-dev
-  libvulkan-dev mesa-vulkan-drivers glslang-tools vulkan-tools
+  libvulkan-dev mesa-vulkan-drivers glslang-tools vulkan-tools vulkan-validationlayers
   catch2 libpng-dev libcli11-dev nlohmann-json3-dev libtinyxml2-dev
   libglfw3-dev libimgui-dev xvfb xauth
 )

@@ -58,6 +58,17 @@ xiray_test_executable(xiray_tests_geometry
     core/test_segments.cpp
   LIBS xiray_core)
 
+xiray_test_executable(xiray_tests_gpu
+  SOURCES
+    runtime/test_vulkan_context.cpp
+    runtime/test_gpu_differential.cpp
+    runtime/test_vulkan_depth_peeling.cpp
+    runtime/test_vulkan_direct.cpp
+    runtime/test_vulkan_proxy.cpp
+    runtime/test_vulkan_resample.cpp
+  LIBS xiray_runtime xiray_core)
+target_link_libraries(xiray_tests_gpu PRIVATE xiray_precompute)
+
 xiray_test_executable(xiray_tests_proxy
   SOURCES
     core/test_proxy.cpp
@@ -65,3 +76,9 @@ xiray_test_executable(xiray_tests_proxy
     formats/test_proxy_cache.cpp
   LIBS xiray_precompute xiray_formats xiray_core hdf5::hdf5)
 
+xiray_test_executable(xiray_tests_resample
+  SOURCES
+    precompute/test_resample_grid.cpp
+    tools/test_xiray_render_cli.cpp
+  LIBS xiray_precompute xiray_formats xiray_core hdf5::hdf5)
+add_dependencies(xiray_tests_resample xiray-render)

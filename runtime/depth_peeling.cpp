@@ -1,0 +1,564 @@
+#include "runtime/depth_peeling.h"
+
+#include <algorithm>
+#include <array>
+#include <cmath>
+#include <numbers>
+
+#include <Eigen/Geometry>
+
+#include "core/faces.h"
+#include "runtime/shader_library.h"
+
+namespace xiray {
+
+namespace {
+
+constexpr VkFormat kIdsFormat = VK_FORMAT_R32G32_UINT;
+constexpr VkFormat kXiSFormat = VK_FORMAT_R32G32B32A32_SFLOAT;
+constexpr VkFormat kSMinFormat = VK_FORMAT_R32_SFLOAT;
+constexpr VkFormat kDepthFormat = VK_FORMAT_D32_SFLOAT;
+constexpr float kFarS = 3.0e38f;
+
+gpu::vec4 vec4Of(const Eigen::Vector3d& v, double w) {
+  return {float(v[0]), float(v[1]), float(v[2]), float(w)};
+}
+
+void fullBarrier(VkCommandBuffer cmd) {
+  memoryBarrier(cmd, VK_PIPELINE_STAGE_ALL_COMMANDS_BIT, VK_ACCESS_MEMORY_WRITE_BIT,
+                VK_PIPELINE_STAGE_ALL_COMMANDS_BIT,
+                VK_ACCESS_MEMORY_READ_BIT | VK_ACCESS_MEMORY_WRITE_BIT);
+}
+
+// The camera frame of Camera::rayAt (core/camera.cpp).
+struct CameraFrame {
+  Eigen::Vector3d forward, right, up;
+};
+CameraFrame frameOf(const Camera& camera) {
+  CameraFrame f;
+  f.forward = camera.forward();
+  f.right = f.forward.cross(camera.up).normalized();
+  f.up = f.right.cross(f.forward);
+  return f;
+}
+
+// clip = P·V·x such that pixel centres land where Camera::ray puts them (Vulkan: NDC y down).
+Eigen::Matrix4d clipFromWorld(const Camera& camera, int width, int height, double nearS,
+                              double farS) {
+  const CameraFrame f = frameOf(camera);
+  Eigen::Matrix4d view = Eigen::Matrix4d::Identity();
+  view.block<1, 3>(0, 0) = f.right.transpose();
+  view.block<1, 3>(1, 0) = f.up.transpose();
+  view.block<1, 3>(2, 0) = f.forward.transpose();
+  view.block<3, 1>(0, 3) = -(view.block<3, 3>(0, 0) * camera.eye);
+  const double aspect = double(width) / height;
+  Eigen::Matrix4d proj = Eigen::Matrix4d::Zero();
+  if (camera.orthographic) {
+    const double half = 0.5 * camera.viewHeight;
+    proj(0, 0) = 1.0 / (half * aspect);
+    proj(1, 1) = -1.0 / half;
+    proj(2, 2) = 1.0 / (farS - nearS);
+    proj(2, 3) = -nearS / (farS - nearS);
+    proj(3, 3) = 1.0;
+  } else {
+    const double t = std::tan(0.5 * camera.fovYDegrees * std::numbers::pi / 180.0);
+    proj(0, 0) = 1.0 / (t * aspect);
+    proj(1, 1) = -1.0 / t;
+    proj(2, 2) = farS / (farS - nearS);
+    proj(2, 3) = -nearS * farS / (farS - nearS);
+    proj(3, 2) = 1.0;
+  }
+  return proj * view;
+}
+
+VkAttachmentDescription colourAttachment(VkFormat format) {
+  VkAttachmentDescription a{};
+  a.format = format;
+  a.samples = VK_SAMPLE_COUNT_1_BIT;
+  a.loadOp = VK_ATTACHMENT_LOAD_OP_CLEAR;
+  a.storeOp = VK_ATTACHMENT_STORE_OP_STORE;
+  a.stencilLoadOp = VK_ATTACHMENT_LOAD_OP_DONT_CARE;
+  a.stencilStoreOp = VK_ATTACHMENT_STORE_OP_DONT_CARE;
+  a.initialLayout = VK_IMAGE_LAYOUT_GENERAL;
+  a.finalLayout = VK_IMAGE_LAYOUT_GENERAL;
+  return a;
+}
+
+Result<VkRenderPass> createRenderPass(VkDevice device, std::span<const VkFormat> colours) {
+  std::vector<VkAttachmentDescription> attachments;
+  std::vector<VkAttachmentReference> refs;
+  for (VkFormat f : colours) {
+    refs.push_back({uint32_t(attachments.size()), VK_IMAGE_LAYOUT_GENERAL});
+    attachments.push_back(colourAttachment(f));
+  }
+  VkAttachmentDescription depth = colourAttachment(kDepthFormat);
+  depth.storeOp = VK_ATTACHMENT_STORE_OP_DONT_CARE;
+  depth.initialLayout = VK_IMAGE_LAYOUT_UNDEFINED;
+  depth.finalLayout = VK_IMAGE_LAYOUT_DEPTH_STENCIL_ATTACHMENT_OPTIMAL;
+  const VkAttachmentReference depthRef{uint32_t(attachments.size()),
+                                       VK_IMAGE_LAYOUT_DEPTH_STENCIL_ATTACHMENT_OPTIMAL};
+  attachments.push_back(depth);
+  VkSubpassDescription subpass{};
+  subpass.pipelineBindPoint = VK_PIPELINE_BIND_POINT_GRAPHICS;
+  subpass.colorAttachmentCount = uint32_t(refs.size());
+  subpass.pColorAttachments = refs.data();
+  subpass.pDepthStencilAttachment = &depthRef;
+  auto info = vkStruct<VkRenderPassCreateInfo>(VK_STRUCTURE_TYPE_RENDER_PASS_CREATE_INFO);
+  info.attachmentCount = uint32_t(attachments.size());
+  info.pAttachments = attachments.data();
+  info.subpassCount = 1;
+  info.pSubpasses = &subpass;
+  VkRenderPass pass = VK_NULL_HANDLE;
+  if (Status s = vkCheck(vkCreateRenderPass(device, &info, nullptr, &pass), "vkCreateRenderPass");
+      !s)
+    return Error{s.error()};
+  return pass;
+}
+
+Result<VkPipeline> createPeelPipeline(const VulkanContext& ctx, VkRenderPass pass,
+                                      VkPipelineLayout layout, const char* fragmentShader,
+                                      uint32_t colourCount) {
+  Result<VkShaderModule> vert = createShaderModule(ctx, "peel_vert");
+  if (!vert) return Error{vert.error()};
+  Result<VkShaderModule> frag = createShaderModule(ctx, fragmentShader);
+  if (!frag) {
+    vkDestroyShaderModule(ctx.device(), *vert, nullptr);
+    return Error{frag.error()};
+  }
+  std::array<VkPipelineShaderStageCreateInfo, 2> stages;
+  for (auto& s : stages)
+    s = vkStruct<VkPipelineShaderStageCreateInfo>(
+        VK_STRUCTURE_TYPE_PIPELINE_SHADER_STAGE_CREATE_INFO);
+  stages[0].stage = VK_SHADER_STAGE_VERTEX_BIT;
+  stages[0].module = *vert;
+  stages[0].pName = "main";
+  stages[1].stage = VK_SHADER_STAGE_FRAGMENT_BIT;
+  stages[1].module = *frag;
+  stages[1].pName = "main";
+
+  const VkVertexInputBindingDescription binding{0, sizeof(gpu::PeelVertex),
+                                                VK_VERTEX_INPUT_RATE_VERTEX};
+  const VkVertexInputAttributeDescription attributes[] = {
+      {0, 0, VK_FORMAT_R32G32B32_SFLOAT, offsetof(gpu::PeelVertex, x)},
+      {1, 0, VK_FORMAT_R32G32B32_SFLOAT, offsetof(gpu::PeelVertex, xi0)},
+      {2, 0, VK_FORMAT_R32G32_UINT, offsetof(gpu::PeelVertex, element)}};
+  auto vertexInput = vkStruct<VkPipelineVertexInputStateCreateInfo>(
+      VK_STRUCTURE_TYPE_PIPELINE_VERTEX_INPUT_STATE_CREATE_INFO);
+  vertexInput.vertexBindingDescriptionCount = 1;
+  vertexInput.pVertexBindingDescriptions = &binding;
+  vertexInput.vertexAttributeDescriptionCount = 3;
+  vertexInput.pVertexAttributeDescriptions = attributes;
+  auto assembly = vkStruct<VkPipelineInputAssemblyStateCreateInfo>(
+      VK_STRUCTURE_TYPE_PIPELINE_INPUT_ASSEMBLY_STATE_CREATE_INFO);
+  assembly.topology = VK_PRIMITIVE_TOPOLOGY_TRIANGLE_LIST;
+  auto viewport = vkStruct<VkPipelineViewportStateCreateInfo>(
+      VK_STRUCTURE_TYPE_PIPELINE_VIEWPORT_STATE_CREATE_INFO);
+  viewport.viewportCount = 1;
+  viewport.scissorCount = 1;
+  auto raster = vkStruct<VkPipelineRasterizationStateCreateInfo>(
+      VK_STRUCTURE_TYPE_PIPELINE_RASTERIZATION_STATE_CREATE_INFO);
+  raster.polygonMode = VK_POLYGON_MODE_FILL;
+  raster.cullMode = VK_CULL_MODE_NONE;  // both facings: entries and exits
+  // core/faces.h winds triangles counter-clockwise seen from outside; with the y-flipped
+  // projection that is VK_FRONT_FACE_COUNTER_CLOCKWISE, so gl_FrontFacing = entry.
+  raster.frontFace = VK_FRONT_FACE_COUNTER_CLOCKWISE;
+  raster.lineWidth = 1.0f;
+  auto multisample = vkStruct<VkPipelineMultisampleStateCreateInfo>(
+      VK_STRUCTURE_TYPE_PIPELINE_MULTISAMPLE_STATE_CREATE_INFO);
+  multisample.rasterizationSamples = VK_SAMPLE_COUNT_1_BIT;
+  auto depth = vkStruct<VkPipelineDepthStencilStateCreateInfo>(
+      VK_STRUCTURE_TYPE_PIPELINE_DEPTH_STENCIL_STATE_CREATE_INFO);
+  depth.depthTestEnable = VK_TRUE;
+  depth.depthWriteEnable = VK_TRUE;
+  depth.depthCompareOp = VK_COMPARE_OP_LESS;
+  std::vector<VkPipelineColorBlendAttachmentState> blends(colourCount);
+  for (auto& b : blends) {
+    b = {};
+    b.colorWriteMask = VK_COLOR_COMPONENT_R_BIT | VK_COLOR_COMPONENT_G_BIT |
+                       VK_COLOR_COMPONENT_B_BIT | VK_COLOR_COMPONENT_A_BIT;
+  }
+  auto blend = vkStruct<VkPipelineColorBlendStateCreateInfo>(
+      VK_STRUCTURE_TYPE_PIPELINE_COLOR_BLEND_STATE_CREATE_INFO);
+  blend.attachmentCount = colourCount;
+  blend.pAttachments = blends.data();
+  const VkDynamicState dynamicStates[] = {VK_DYNAMIC_STATE_VIEWPORT, VK_DYNAMIC_STATE_SCISSOR};
+  auto dynamic = vkStruct<VkPipelineDynamicStateCreateInfo>(
+      VK_STRUCTURE_TYPE_PIPELINE_DYNAMIC_STATE_CREATE_INFO);
+  dynamic.dynamicStateCount = 2;
+  dynamic.pDynamicStates = dynamicStates;
+
+  auto info = vkStruct<VkGraphicsPipelineCreateInfo>(
+      VK_STRUCTURE_TYPE_GRAPHICS_PIPELINE_CREATE_INFO);
+  info.stageCount = 2;
+  info.pStages = stages.data();
+  info.pVertexInputState = &vertexInput;
+  info.pInputAssemblyState = &assembly;
+  info.pViewportState = &viewport;
+  info.pRasterizationState = &raster;
+  info.pMultisampleState = &multisample;
+  info.pDepthStencilState = &depth;
+  info.pColorBlendState = &blend;
+  info.pDynamicState = &dynamic;
+  info.layout = layout;
+  info.renderPass = pass;
+  VkPipeline pipeline = VK_NULL_HANDLE;
+  const VkResult r =
+      vkCreateGraphicsPipelines(ctx.device(), VK_NULL_HANDLE, 1, &info, nullptr, &pipeline);
+  vkDestroyShaderModule(ctx.device(), *vert, nullptr);
+  vkDestroyShaderModule(ctx.device(), *frag, nullptr);
+  if (Status s = vkCheck(r, std::string("vkCreateGraphicsPipelines ") + fragmentShader); !s)
+    return Error{s.error()};
+  return pipeline;
+}
+
+}  // namespace
+
+double PeelStatistics::totalMs() const {
+  double t = 0;
+  for (size_t i = 0; i < nearestMs.size(); ++i) t += nearestMs[i] + selectMs[i] + consumeMs[i];
+  return t;
+}
+
+gpu::GpuCamera toGpuCamera(const Camera& camera, int width, int height) {
+  const CameraFrame f = frameOf(camera);
+  gpu::GpuCamera c;
+  c.eye = vec4Of(camera.eye, camera.orthographic ? 1.0 : 0.0);
+  c.forward = vec4Of(f.forward, std::tan(0.5 * camera.fovYDegrees * std::numbers::pi / 180.0));
+  c.right = vec4Of(f.right, double(width) / height);
+  c.up = vec4Of(f.up, camera.viewHeight);
+  c.size = {gpu::uint(width), gpu::uint(height), 0, 0};
+  return c;
+}
+
+// The full-screen images of one size, their framebuffers.
+struct DepthPeeler::Targets {
+  int width = 0, height = 0;
+  GpuImage sMin, depth, ids, xiS, prevIds, prevXiS;
+  VkFramebuffer nearest = VK_NULL_HANDLE, select = VK_NULL_HANDLE;
+};
+
+DepthPeeler::DepthPeeler(const VulkanContext& ctx) : ctx_(ctx) {}
+
+Result<std::unique_ptr<DepthPeeler>> DepthPeeler::create(const VulkanContext& ctx,
+                                                         const Model& model,
+                                                         const DepthPeelingOptions& options,
+                                                         const ScalarFieldRef* field) {
+  if (options.tessellation < 2)
+    return Error{"depth peeling: expected tessellation >= 2, found " +
+                 std::to_string(options.tessellation)};
+  if (model.elements.empty())
+    return Error{"depth peeling, model '" + model.name + "': expected elements, found none"};
+  std::unique_ptr<DepthPeeler> p(new DepthPeeler(ctx));
+  p->options_ = options;
+  p->bounds_ = model.bounds();
+  p->epsilon_ = options.relativeEpsilon * p->bounds_.diagonal();
+  p->elementCount_ = int(model.elements.size());
+
+  Result<GpuModelData> data = packModel(model, field);
+  if (!data) return Error{data.error()};
+  Result<GpuModelBuffers> buffers = GpuModelBuffers::upload(ctx, *data, false);
+  if (!buffers) return Error{buffers.error()};
+  p->model_ = std::move(*buffers);
+
+  const FaceMesh mesh = tessellateFaces(model, options.tessellation);
+  std::vector<gpu::PeelVertex> vertices;
+  vertices.reserve(mesh.vertices.size());
+  for (const FaceVertex& v : mesh.vertices)
+    vertices.push_back({float(v.xWorld[0]), float(v.xWorld[1]), float(v.xWorld[2]),
+                        float(v.xi[0]), float(v.xi[1]), float(v.xi[2]), gpu::uint(v.element),
+                        gpu::uint(v.face)});
+  Result<GpuBuffer> vb = GpuBuffer::fromSpan(ctx, std::span<const gpu::PeelVertex>(vertices),
+                                             VK_BUFFER_USAGE_VERTEX_BUFFER_BIT);
+  Result<GpuBuffer> ib = GpuBuffer::fromSpan(ctx, std::span<const uint32_t>(mesh.indices),
+                                             VK_BUFFER_USAGE_INDEX_BUFFER_BIT);
+  if (!vb) return Error{vb.error()};
+  if (!ib) return Error{ib.error()};
+  p->vertices_ = std::move(*vb);
+  p->indices_ = std::move(*ib);
+  p->vertexCount_ = int(vertices.size());
+  p->indexCount_ = int(mesh.indices.size());
+  if (Status s = p->createPipelines(); !s) return Error{"depth peeling: " + s.error()};
+  return p;
+}
+
+Status DepthPeeler::createPipelines() {
+  const ResourceBinding bindings[] = {
+      {gpu::kBindingPeelPrevIds, VK_DESCRIPTOR_TYPE_STORAGE_IMAGE},
+      {gpu::kBindingPeelPrevXiS, VK_DESCRIPTOR_TYPE_STORAGE_IMAGE},
+      {gpu::kBindingPeelSMin, VK_DESCRIPTOR_TYPE_STORAGE_IMAGE}};
+  Result<PipelineResources> r = PipelineResources::create(
+      ctx_, bindings, sizeof(gpu::PeelPush), VK_SHADER_STAGE_VERTEX_BIT | VK_SHADER_STAGE_FRAGMENT_BIT);
+  if (!r) return Error{r.error()};
+  resources_ = std::move(*r);
+  const VkFormat nearestColours[] = {kSMinFormat};
+  const VkFormat selectColours[] = {kXiSFormat, kIdsFormat};
+  Result<VkRenderPass> nearest = createRenderPass(ctx_.device(), nearestColours);
+  if (!nearest) return Error{nearest.error()};
+  nearestPass_ = *nearest;
+  Result<VkRenderPass> select = createRenderPass(ctx_.device(), selectColours);
+  if (!select) return Error{select.error()};
+  selectPass_ = *select;
+  Result<VkPipeline> np = createPeelPipeline(ctx_, nearestPass_, resources_.layout(), "peel_nearest_frag", 1);
+  if (!np) return Error{np.error()};
+  nearestPipeline_ = *np;
+  Result<VkPipeline> sp = createPeelPipeline(ctx_, selectPass_, resources_.layout(), "peel_select_frag", 2);
+  if (!sp) return Error{sp.error()};
+  selectPipeline_ = *sp;
+  const ResourceBinding advanceBindings[] = {
+      {gpu::kBindingLayerIds, VK_DESCRIPTOR_TYPE_STORAGE_IMAGE},
+      {gpu::kBindingLayerXiS, VK_DESCRIPTOR_TYPE_STORAGE_IMAGE},
+      {gpu::kBindingPeelPrevIds, VK_DESCRIPTOR_TYPE_STORAGE_IMAGE},
+      {gpu::kBindingPeelPrevXiS, VK_DESCRIPTOR_TYPE_STORAGE_IMAGE}};
+  Result<ComputeKernel> advance = ComputeKernel::create(ctx_, "peel_advance", advanceBindings, 0);
+  if (!advance) return Error{advance.error()};
+  advance_ = std::move(*advance);
+  auto query = vkStruct<VkQueryPoolCreateInfo>(VK_STRUCTURE_TYPE_QUERY_POOL_CREATE_INFO);
+  query.queryType = VK_QUERY_TYPE_OCCLUSION;
+  query.queryCount = 1;
+  if (Status s = vkCheck(vkCreateQueryPool(ctx_.device(), &query, nullptr, &occlusion_),
+                         "vkCreateQueryPool (occlusion)");
+      !s)
+    return s;
+  Result<GpuTimestamps> t = GpuTimestamps::create(ctx_, 3);
+  if (!t) return Error{t.error()};
+  timestamps_ = std::move(*t);
+  return Ok{};
+}
+
+DepthPeeler::~DepthPeeler() {
+  VkDevice d = ctx_.device();
+  vkDeviceWaitIdle(d);
+  destroyTargets();
+  if (occlusion_) vkDestroyQueryPool(d, occlusion_, nullptr);
+  if (nearestPipeline_) vkDestroyPipeline(d, nearestPipeline_, nullptr);
+  if (selectPipeline_) vkDestroyPipeline(d, selectPipeline_, nullptr);
+  if (nearestPass_) vkDestroyRenderPass(d, nearestPass_, nullptr);
+  if (selectPass_) vkDestroyRenderPass(d, selectPass_, nullptr);
+}
+
+void DepthPeeler::destroyTargets() {
+  if (!targets_) return;
+  if (targets_->nearest) vkDestroyFramebuffer(ctx_.device(), targets_->nearest, nullptr);
+  if (targets_->select) vkDestroyFramebuffer(ctx_.device(), targets_->select, nullptr);
+  targets_.reset();
+}
+
+Status DepthPeeler::ensureTargets(int width, int height) {
+  if (targets_ && targets_->width == width && targets_->height == height) return Ok{};
+  destroyTargets();
+  auto t = std::make_unique<Targets>();
+  t->width = width;
+  t->height = height;
+  const VkImageUsageFlags colour = VK_IMAGE_USAGE_COLOR_ATTACHMENT_BIT |
+                                   VK_IMAGE_USAGE_STORAGE_BIT | VK_IMAGE_USAGE_TRANSFER_SRC_BIT |
+                                   VK_IMAGE_USAGE_TRANSFER_DST_BIT;
+  const VkImageUsageFlags stored = VK_IMAGE_USAGE_STORAGE_BIT | VK_IMAGE_USAGE_TRANSFER_DST_BIT |
+                                   VK_IMAGE_USAGE_TRANSFER_SRC_BIT;
+  struct Spec {
+    GpuImage* image;
+    VkFormat format;
+    VkImageUsageFlags usage;
+    VkImageAspectFlags aspect;
+  };
+  const Spec specs[] = {
+      {&t->sMin, kSMinFormat, colour, VK_IMAGE_ASPECT_COLOR_BIT},
+      {&t->depth, kDepthFormat, VK_IMAGE_USAGE_DEPTH_STENCIL_ATTACHMENT_BIT,
+       VK_IMAGE_ASPECT_DEPTH_BIT},
+      {&t->ids, kIdsFormat, colour, VK_IMAGE_ASPECT_COLOR_BIT},
+      {&t->xiS, kXiSFormat, colour, VK_IMAGE_ASPECT_COLOR_BIT},
+      {&t->prevIds, kIdsFormat, stored, VK_IMAGE_ASPECT_COLOR_BIT},
+      {&t->prevXiS, kXiSFormat, stored, VK_IMAGE_ASPECT_COLOR_BIT}};
+  for (const Spec& s : specs) {
+    Result<GpuImage> im = GpuImage::create2D(ctx_, uint32_t(width), uint32_t(height), s.format,
+                                             s.usage, s.aspect);
+    if (!im) return Error{"depth peeling targets: " + im.error()};
+    *s.image = std::move(*im);
+  }
+  auto makeFramebuffer = [&](VkRenderPass pass, std::vector<VkImageView> views,
+                             VkFramebuffer& out) {
+    auto info = vkStruct<VkFramebufferCreateInfo>(VK_STRUCTURE_TYPE_FRAMEBUFFER_CREATE_INFO);
+    info.renderPass = pass;
+    info.attachmentCount = uint32_t(views.size());
+    info.pAttachments = views.data();
+    info.width = uint32_t(width);
+    info.height = uint32_t(height);
+    info.layers = 1;
+    return vkCheck(vkCreateFramebuffer(ctx_.device(), &info, nullptr, &out), "vkCreateFramebuffer");
+  };
+  if (Status s = makeFramebuffer(nearestPass_, {t->sMin.view(), t->depth.view()}, t->nearest); !s)
+    return s;
+  if (Status s = makeFramebuffer(selectPass_, {t->xiS.view(), t->ids.view(), t->depth.view()},
+                                 t->select);
+      !s)
+    return s;
+  Status s = ctx_.submitAndWait([&](VkCommandBuffer cmd) {
+    for (GpuImage* im : {&t->sMin, &t->ids, &t->xiS, &t->prevIds, &t->prevXiS})
+      im->transition(cmd, VK_IMAGE_LAYOUT_UNDEFINED, VK_IMAGE_LAYOUT_GENERAL);
+  });
+  if (!s) return s;
+  resources_.setStorageImage(gpu::kBindingPeelPrevIds, t->prevIds);
+  resources_.setStorageImage(gpu::kBindingPeelPrevXiS, t->prevXiS);
+  resources_.setStorageImage(gpu::kBindingPeelSMin, t->sMin);
+  advance_.resources().setStorageImage(gpu::kBindingLayerIds, t->ids);
+  advance_.resources().setStorageImage(gpu::kBindingLayerXiS, t->xiS);
+  advance_.resources().setStorageImage(gpu::kBindingPeelPrevIds, t->prevIds);
+  advance_.resources().setStorageImage(gpu::kBindingPeelPrevXiS, t->prevXiS);
+  targets_ = std::move(t);
+  return Ok{};
+}
+
+Result<PeelStatistics> DepthPeeler::peel(const Camera& camera, int width, int height,
+                                         LayerConsumer& consumer) {
+  if (width <= 0 || height <= 0 || !camera.valid())
+    return Error{"depth peeling: expected a valid camera and a positive image size, found " +
+                 std::to_string(width) + "x" + std::to_string(height)};
+  if (Status s = ensureTargets(width, height); !s) return Error{s.error()};
+  Targets& t = *targets_;
+
+  // Far distance: every point of the model's box is nearer than this.
+  const double farS = (bounds_.centre() - camera.eye).norm() + bounds_.diagonal();
+  const double nearS = camera.orthographic ? 0.0 : 1e-4 * farS;
+  const Eigen::Matrix4d clip = clipFromWorld(camera, width, height, nearS, farS);
+  gpu::PeelPush push{};
+  for (int c = 0; c < 4; ++c)
+    push.clipFromWorld[c] = {float(clip(0, c)), float(clip(1, c)), float(clip(2, c)),
+                             float(clip(3, c))};
+  push.eye = vec4Of(camera.eye, camera.orthographic ? 1.0 : 0.0);
+  push.forward = vec4Of(camera.forward(), 1.0 / farS);
+  push.epsilon = float(epsilon_);
+  push.elementCount = gpu::uint(elementCount_);
+
+  const VkViewport viewport{0.0f, 0.0f, float(width), float(height), 0.0f, 1.0f};
+  const VkRect2D scissor{{0, 0}, {uint32_t(width), uint32_t(height)}};
+  auto draw = [&](VkCommandBuffer cmd, VkRenderPass pass, VkFramebuffer fb, VkPipeline pipeline,
+                  std::span<const VkClearValue> clears) {
+    auto begin = vkStruct<VkRenderPassBeginInfo>(VK_STRUCTURE_TYPE_RENDER_PASS_BEGIN_INFO);
+    begin.renderPass = pass;
+    begin.framebuffer = fb;
+    begin.renderArea = scissor;
+    begin.clearValueCount = uint32_t(clears.size());
+    begin.pClearValues = clears.data();
+    vkCmdBeginRenderPass(cmd, &begin, VK_SUBPASS_CONTENTS_INLINE);
+    vkCmdBindPipeline(cmd, VK_PIPELINE_BIND_POINT_GRAPHICS, pipeline);
+    resources_.bind(cmd, VK_PIPELINE_BIND_POINT_GRAPHICS, &push);
+    vkCmdSetViewport(cmd, 0, 1, &viewport);
+    vkCmdSetScissor(cmd, 0, 1, &scissor);
+    const VkDeviceSize offset = 0;
+    const VkBuffer vb = vertices_.handle();
+    vkCmdBindVertexBuffers(cmd, 0, 1, &vb, &offset);
+    vkCmdBindIndexBuffer(cmd, indices_.handle(), 0, VK_INDEX_TYPE_UINT32);
+    vkCmdDrawIndexed(cmd, uint32_t(indexCount_), 1, 0, 0, 0);
+    vkCmdEndRenderPass(cmd);
+  };
+  VkClearValue nearestClears[2];
+  nearestClears[0].color.float32[0] = kFarS;
+  nearestClears[1].depthStencil = {1.0f, 0};
+  VkClearValue selectClears[3];
+  selectClears[0].color = {{0.0f, 0.0f, 0.0f, 0.0f}};
+  selectClears[1].color.uint32[0] = selectClears[1].color.uint32[1] = 0;
+  selectClears[2].depthStencil = {1.0f, 0};
+  const VkImageSubresourceRange range{VK_IMAGE_ASPECT_COLOR_BIT, 0, 1, 0, 1};
+  const PeelLayerImages images{t.ids, t.xiS};
+
+  PeelStatistics stats;
+  for (int layer = 0; layer < options_.maxLayers; ++layer) {
+    Status s = ctx_.submitAndWait([&](VkCommandBuffer cmd) {
+      vkCmdResetQueryPool(cmd, occlusion_, 0, 1);
+      timestamps_.reset(cmd);
+      if (layer == 0) {
+        const VkClearColorValue zero{};
+        vkCmdClearColorImage(cmd, t.prevIds.handle(), VK_IMAGE_LAYOUT_GENERAL, &zero, 1, &range);
+        fullBarrier(cmd);
+      }
+      timestamps_.begin(cmd, "nearest");
+      draw(cmd, nearestPass_, t.nearest, nearestPipeline_, nearestClears);
+      timestamps_.end(cmd);
+      fullBarrier(cmd);
+      timestamps_.begin(cmd, "select");
+      vkCmdBeginQuery(cmd, occlusion_, 0, 0);
+      draw(cmd, selectPass_, t.select, selectPipeline_, selectClears);
+      vkCmdEndQuery(cmd, occlusion_, 0);
+      timestamps_.end(cmd);
+      fullBarrier(cmd);
+      timestamps_.begin(cmd, "consume");
+      consumer.record(cmd, images, layer);
+      timestamps_.end(cmd);
+      fullBarrier(cmd);
+      const uint32_t g = gpu::kPeelWorkgroupSize;
+      advance_.record(cmd, nullptr, (uint32_t(width) + g - 1) / g, (uint32_t(height) + g - 1) / g);
+      fullBarrier(cmd);
+    });
+    if (!s) return Error{"depth peeling, layer " + std::to_string(layer) + ": " + s.error()};
+    uint64_t pixels = 0;
+    if (Status q = vkCheck(vkGetQueryPoolResults(ctx_.device(), occlusion_, 0, 1, sizeof(pixels),
+                                                 &pixels, sizeof(pixels),
+                                                 VK_QUERY_RESULT_64_BIT | VK_QUERY_RESULT_WAIT_BIT),
+                           "vkGetQueryPoolResults (occlusion)");
+        !q)
+      return Error{q.error()};
+    Result<std::vector<PassTiming>> timings = timestamps_.read();
+    if (!timings) return Error{timings.error()};
+    if (pixels == 0) break;  // the pass added nothing: every ray has left the model
+    stats.layers = layer + 1;
+    stats.pixelsPerLayer.push_back(pixels);
+    stats.nearestMs.push_back((*timings)[0].milliseconds);
+    stats.selectMs.push_back((*timings)[1].milliseconds);
+    stats.consumeMs.push_back((*timings)[2].milliseconds);
+    if (!consumer.wantsMore()) break;
+  }
+  return stats;
+}
+
+Result<std::unique_ptr<LayerRecorder>> LayerRecorder::create(const VulkanContext& ctx,
+                                                             const DepthPeeler& peeler,
+                                                             const Camera& camera, int width,
+                                                             int height, int maxLayersPerPixel) {
+  std::unique_ptr<LayerRecorder> r(new LayerRecorder());
+  std::vector<ResourceBinding> bindings(std::begin(kElementBindings), std::end(kElementBindings));
+  bindings.push_back({gpu::kBindingLayerIds, VK_DESCRIPTOR_TYPE_STORAGE_IMAGE});
+  bindings.push_back({gpu::kBindingLayerXiS, VK_DESCRIPTOR_TYPE_STORAGE_IMAGE});
+  bindings.push_back({gpu::kBindingLayerRecords, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER});
+  bindings.push_back({gpu::kBindingLayerCounts, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER});
+  Result<ComputeKernel> k = ComputeKernel::create(ctx, "peel_record", bindings, sizeof(gpu::ConsumePush));
+  if (!k) return Error{k.error()};
+  r->kernel_ = std::move(*k);
+  const size_t pixels = size_t(width) * height;
+  Result<GpuBuffer> records = GpuBuffer::create(
+      ctx, pixels * maxLayersPerPixel * sizeof(gpu::LayerRecord), VK_BUFFER_USAGE_STORAGE_BUFFER_BIT);
+  Result<GpuBuffer> counts =
+      GpuBuffer::create(ctx, pixels * sizeof(uint32_t), VK_BUFFER_USAGE_STORAGE_BUFFER_BIT);
+  if (!records) return Error{records.error()};
+  if (!counts) return Error{counts.error()};
+  r->records_ = std::move(*records);
+  r->counts_ = std::move(*counts);
+  peeler.modelBuffers().bindTo(r->kernel_.resources());
+  r->kernel_.resources().setBuffer(gpu::kBindingLayerRecords, r->records_);
+  r->kernel_.resources().setBuffer(gpu::kBindingLayerCounts, r->counts_);
+  r->push_.camera = toGpuCamera(camera, width, height);
+  r->push_.maxLayers = gpu::uint(maxLayersPerPixel);
+  r->width_ = width;
+  r->height_ = height;
+  r->maxLayers_ = maxLayersPerPixel;
+  return r;
+}
+
+void LayerRecorder::record(VkCommandBuffer cmd, const PeelLayerImages& images, int layer) {
+  // The images live as long as the peeler's targets: rebinding per layer is cheap and keeps
+  // this consumer valid across peels of different sizes.
+  kernel_.resources().setStorageImage(gpu::kBindingLayerIds, images.ids);
+  kernel_.resources().setStorageImage(gpu::kBindingLayerXiS, images.xiS);
+  push_.layer = gpu::uint(layer);
+  const uint32_t g = gpu::kPeelWorkgroupSize;
+  kernel_.record(cmd, &push_, (uint32_t(width_) + g - 1) / g, (uint32_t(height_) + g - 1) / g);
+}
+
+std::vector<std::vector<gpu::LayerRecord>> LayerRecorder::lists() const {
+  const std::vector<uint32_t> counts = counts_.read<uint32_t>();
+  const auto* records = static_cast<const gpu::LayerRecord*>(records_.mapped());
+  std::vector<std::vector<gpu::LayerRecord>> out(size_t(width_) * height_);
+  for (size_t p = 0; p < out.size(); ++p)
+    out[p].assign(records + p * maxLayers_, records + p * maxLayers_ + counts[p]);
+  return out;
+}
+
+}  // namespace xiray

@@ -1,0 +1,138 @@
+#pragma once
+/// Depth peeling of the tessellated element faces (DESIGN.md §5 GPU path; the seed's method):
+/// one layer per step, each layer handed to a LayerConsumer (a rendering mode) before the next
+/// is peeled, so memory stays bounded by a few full-screen images whatever the depth
+/// complexity. Ties between coincident faces of neighbouring elements are ordered by
+/// (depth, exit-before-entry, element id) within a tolerance ε, so they never z-fight
+/// (shaders/shared/peel.h documents the two raster passes per layer). Peeling stops when a
+/// layer adds no pixel (occlusion query), when the consumer needs no more (every pixel
+/// opaque), or at maxLayers.
+///
+/// Limitations: the raster passes see flat triangles (tessellation n×n per face), so silhouette
+/// pixels may gain or lose a layer against the exact curved surface; consumers refine the hit
+/// on the exact face (shaders/face_hit.glsl). A ray inside an element at the eye gets no entry.
+
+#include <cstdint>
+#include <memory>
+#include <vector>
+
+#include <vulkan/vulkan.h>
+
+#include "core/camera.h"
+#include "core/model.h"
+#include "core/result.h"
+#include "runtime/gpu_buffers.h"
+#include "runtime/gpu_model.h"
+#include "runtime/gpu_pipeline.h"
+#include "runtime/gpu_timestamps.h"
+#include "runtime/vulkan_context.h"
+#include "shaders/shared/peel.h"
+
+namespace xiray {
+
+struct DepthPeelingOptions {
+  /// Vertices per face direction of the tessellation (core/faces.h tessellateFaces), >= 2.
+  int tessellation = 17;
+  /// Most layers peeled (safety bound; a heart seen from outside needs at most ~8).
+  int maxLayers = 64;
+  /// Tie tolerance ε on the ray distance s, relative to the model's bounding-box diagonal.
+  double relativeEpsilon = 1e-5;
+};
+
+/// The current layer, VK_IMAGE_LAYOUT_GENERAL: ids (RG32UI: element + 1, face | facing·8;
+/// 0 = none) and xiS (RGBA32F: interpolated ξ, s). A consumer may store 0 into a pixel's ids
+/// to end the peeling there (an opaque ray): the pixel is then exhausted for later layers.
+struct PeelLayerImages {
+  const GpuImage& ids;
+  const GpuImage& xiS;
+};
+
+/// What a mode does with each layer.
+class LayerConsumer {
+ public:
+  virtual ~LayerConsumer() = default;
+  /// Records the consumption of layer `layer` into `cmd` (after the select pass; the images
+  /// are in GENERAL layout and may be read as storage images).
+  virtual void record(VkCommandBuffer cmd, const PeelLayerImages& images, int layer) = 0;
+  /// After the layer's commands completed: false stops the peeling.
+  virtual bool wantsMore() { return true; }
+};
+
+/// Per-peel statistics: layer count, per-layer pixels and pass timings.
+struct PeelStatistics {
+  int layers = 0;
+  std::vector<uint64_t> pixelsPerLayer;
+  /// Per layer: the nearest pass, the select pass and the consumer (milliseconds, from
+  /// timestamp queries).
+  std::vector<double> nearestMs, selectMs, consumeMs;
+  double totalMs() const;
+};
+
+/// The camera of core/camera.h for shaders (shaders/shared/peel.h GpuCamera).
+gpu::GpuCamera toGpuCamera(const Camera& camera, int width, int height);
+
+class DepthPeeler {
+ public:
+  /// Tessellates the model, uploads it (float; with one grid-field component when `field` is
+  /// given, for consumers that sample it, see packModel) and builds the pipelines.
+  static Result<std::unique_ptr<DepthPeeler>> create(const VulkanContext& ctx, const Model& model,
+                                                     const DepthPeelingOptions& options = {},
+                                                     const ScalarFieldRef* field = nullptr);
+  ~DepthPeeler();
+  DepthPeeler(const DepthPeeler&) = delete;
+  DepthPeeler& operator=(const DepthPeeler&) = delete;
+
+  /// Peels the model as seen by `camera` into a width × height image, layer by layer.
+  Result<PeelStatistics> peel(const Camera& camera, int width, int height,
+                              LayerConsumer& consumer);
+
+  /// The model's element buffers (float), for consumers that evaluate elements.
+  const GpuModelBuffers& modelBuffers() const { return model_; }
+  int vertexCount() const { return vertexCount_; }
+  int triangleCount() const { return indexCount_ / 3; }
+
+ private:
+  struct Targets;
+  explicit DepthPeeler(const VulkanContext& ctx);
+  Status createPipelines();
+  Status ensureTargets(int width, int height);
+  void destroyTargets();
+
+  const VulkanContext& ctx_;
+  DepthPeelingOptions options_;
+  double epsilon_ = 0.0;
+  Box3 bounds_;
+  int elementCount_ = 0;
+  GpuModelBuffers model_;
+  GpuBuffer vertices_, indices_;
+  int vertexCount_ = 0, indexCount_ = 0;
+  PipelineResources resources_;
+  VkRenderPass nearestPass_ = VK_NULL_HANDLE, selectPass_ = VK_NULL_HANDLE;
+  VkPipeline nearestPipeline_ = VK_NULL_HANDLE, selectPipeline_ = VK_NULL_HANDLE;
+  ComputeKernel advance_;
+  VkQueryPool occlusion_ = VK_NULL_HANDLE;
+  GpuTimestamps timestamps_;
+  std::unique_ptr<Targets> targets_;
+};
+
+/// A consumer that records every pixel's layer list (element, face, entry/exit, ξ and s
+/// refined on the exact face) — the check of the peeling against exact segments.
+class LayerRecorder : public LayerConsumer {
+ public:
+  static Result<std::unique_ptr<LayerRecorder>> create(const VulkanContext& ctx,
+                                                       const DepthPeeler& peeler,
+                                                       const Camera& camera, int width,
+                                                       int height, int maxLayersPerPixel);
+  void record(VkCommandBuffer cmd, const PeelLayerImages& images, int layer) override;
+  /// Per pixel (row-major, top row first), its layers front to back.
+  std::vector<std::vector<gpu::LayerRecord>> lists() const;
+
+ private:
+  LayerRecorder() = default;
+  ComputeKernel kernel_;
+  GpuBuffer records_, counts_;
+  gpu::ConsumePush push_{};
+  int width_ = 0, height_ = 0, maxLayers_ = 0;
+};
+
+}  // namespace xiray

@@ -1,0 +1,123 @@
+#include "runtime/gpu_direct.h"
+
+#include <algorithm>
+
+#include "runtime/reference_renderer.h"
+#include "shaders/shared/direct.h"
+
+namespace xiray {
+
+namespace {
+
+// Consumes each peeled layer with shaders/direct.comp; stops once no pixel is active.
+class DirectConsumer : public LayerConsumer {
+ public:
+  DirectConsumer(const ComputeKernel& kernel, const gpu::DirectPush& push, GpuBuffer& counters)
+      : kernel_(kernel), push_(push), counters_(counters) {}
+
+  void record(VkCommandBuffer cmd, const PeelLayerImages& images, int) override {
+    kernel_.resources().setStorageImage(gpu::kBindingLayerIds, images.ids);
+    kernel_.resources().setStorageImage(gpu::kBindingLayerXiS, images.xiS);
+    const uint32_t g = gpu::kPeelWorkgroupSize;
+    kernel_.record(cmd, &push_, (push_.camera.size.x + g - 1) / g,
+                   (push_.camera.size.y + g - 1) / g);
+  }
+
+  bool wantsMore() override {
+    auto* c = static_cast<uint32_t*>(counters_.mapped());
+    samples_ += c[gpu::kCounterSamples];
+    failures_ += c[gpu::kCounterFailures];
+    const bool active = c[gpu::kCounterActive] > 0;
+    std::fill(c, c + gpu::kCounterCount, 0u);  // the GPU is idle between layers
+    return active;
+  }
+
+  int64_t samples_ = 0, failures_ = 0;
+
+ private:
+  const ComputeKernel& kernel_;
+  const gpu::DirectPush& push_;
+  GpuBuffer& counters_;
+};
+
+}  // namespace
+
+Result<std::unique_ptr<DirectRenderer>> DirectRenderer::create(const VulkanContext& ctx,
+                                                               const Model& model,
+                                                               const ScalarFieldRef& field,
+                                                               const DepthPeelingOptions& peeling) {
+  std::unique_ptr<DirectRenderer> r(new DirectRenderer(ctx, model));
+  r->field_ = field;
+  Result<std::unique_ptr<DepthPeeler>> peeler = DepthPeeler::create(ctx, model, peeling, &field);
+  if (!peeler) return Error{"direct mode: " + peeler.error()};
+  r->peeler_ = std::move(*peeler);
+  std::vector<ResourceBinding> bindings(std::begin(kElementBindings), std::end(kElementBindings));
+  bindings.push_back({gpu::kBindingLayerIds, VK_DESCRIPTOR_TYPE_STORAGE_IMAGE});
+  bindings.push_back({gpu::kBindingLayerXiS, VK_DESCRIPTOR_TYPE_STORAGE_IMAGE});
+  bindings.push_back({gpu::kBindingDirectState, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER});
+  bindings.push_back({gpu::kBindingTransferFunction, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER});
+  bindings.push_back({gpu::kBindingDirectCounters, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER});
+  Result<ComputeKernel> k = ComputeKernel::create(ctx, "direct", bindings, sizeof(gpu::DirectPush));
+  if (!k) return Error{"direct mode: " + k.error()};
+  r->kernel_ = std::move(*k);
+  r->peeler_->modelBuffers().bindTo(r->kernel_.resources());
+  return r;
+}
+
+Result<Image> DirectRenderer::render(const Camera& camera, int width, int height,
+                                     const TransferFunction& transferFunction,
+                                     const DirectOptions& options, DirectStatistics* statistics) {
+  if (Status v = transferFunction.validate(); !v) return Error{"direct mode: " + v.error()};
+  TransferFunction tf = transferFunction;
+  if (tf.rescale) {
+    Result<std::pair<double, double>> range = scalarFieldRange(model_, field_);
+    if (!range) return Error{"direct mode: " + range.error()};
+    tf = tf.rescaledTo(range->first, range->second);
+  }
+  Result<ResolvedSteps> steps = resolveSteps(model_.bounds(), options.integral, tf);
+  if (!steps) return Error{"direct mode: " + steps.error()};
+
+  std::vector<gpu::GpuTransferPoint> points;
+  for (const TransferFunctionPoint& p : tf.points)
+    points.push_back({{float(p.r), float(p.g), float(p.b), float(p.a)}, {float(p.x), 0, 0, 0}});
+  const size_t pixels = size_t(width) * height;
+  Result<GpuBuffer> tfBuffer = GpuBuffer::fromSpan(ctx_, std::span<const gpu::GpuTransferPoint>(points));
+  Result<GpuBuffer> state = GpuBuffer::create(ctx_, pixels * sizeof(gpu::DirectPixelState),
+                                              VK_BUFFER_USAGE_STORAGE_BUFFER_BIT);
+  Result<GpuBuffer> counters = GpuBuffer::create(ctx_, gpu::kCounterCount * sizeof(uint32_t),
+                                                 VK_BUFFER_USAGE_STORAGE_BUFFER_BIT);
+  for (const Result<GpuBuffer>* b : {&tfBuffer, &state, &counters})
+    if (!*b) return Error{"direct mode: " + b->error()};
+  kernel_.resources().setBuffer(gpu::kBindingTransferFunction, *tfBuffer);
+  kernel_.resources().setBuffer(gpu::kBindingDirectState, *state);
+  kernel_.resources().setBuffer(gpu::kBindingDirectCounters, *counters);
+
+  gpu::DirectPush push{};
+  push.camera = toGpuCamera(camera, width, height);
+  push.step = float(steps->step);
+  push.stepRatio = float(steps->stepRatio);
+  push.transferPointCount = gpu::uint(points.size());
+  push.maxIterations = gpu::uint(options.maxIterations);
+  push.residualTolerance = float(options.residualTolerance);
+  push.xiSlack = float(options.xiSlack);
+  DirectConsumer consumer(kernel_, push, *counters);
+  Result<PeelStatistics> peel = peeler_->peel(camera, width, height, consumer);
+  if (!peel) return Error{"direct mode: " + peel.error()};
+
+  const auto* states = static_cast<const gpu::DirectPixelState*>(state->mapped());
+  Image image(width, height);
+  for (int y = 0; y < height; ++y)
+    for (int x = 0; x < width; ++x) {
+      const gpu::vec4& a = states[size_t(y) * width + x].accumulated;
+      const Eigen::Vector4d c = finishRay({a.x, a.y, a.z, a.w}, options.background);
+      image.at(x, y) = {float(c[0]), float(c[1]), float(c[2]), float(c[3])};
+    }
+  if (statistics) {
+    statistics->peel = *peel;
+    statistics->samples = consumer.samples_;
+    statistics->newtonFailures = consumer.failures_;
+  }
+  return image;
+}
+
+}  // namespace xiray

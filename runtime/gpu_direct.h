@@ -1,0 +1,64 @@
+#pragma once
+/// The `direct` mode (DESIGN.md §9): depth peeling (runtime/depth_peeling.h) + Newton per
+/// sample in a shader, float. Samples are the world points s_k = k·Δ of core/integral.h, the
+/// same as the CPU reference's (runtime/reference_renderer.h), so difference images measure
+/// the float mapping error and the peeling's silhouettes only.
+///
+/// Fields: a component or the magnitude of a grid or Bernstein field, ξ1..3 or det J
+/// (packModel, shaders/grid_field.glsl fieldValue).
+
+#include <cstdint>
+#include <memory>
+
+#include <Eigen/Core>
+
+#include "core/camera.h"
+#include "core/field.h"
+#include "core/image.h"
+#include "core/integral.h"
+#include "core/model.h"
+#include "core/transfer_function.h"
+#include "runtime/depth_peeling.h"
+
+namespace xiray {
+
+struct DirectOptions {
+  IntegralOptions integral;
+  /// Composited behind the volume (linear RGB in [0, 1]).
+  Eigen::Vector3d background{0.0, 0.0, 0.0};
+  /// Newton per sample in float (DESIGN.md §4 float defaults).
+  int maxIterations = 8;
+  double residualTolerance = 1e-5;
+  double xiSlack = 1e-6;
+};
+
+struct DirectStatistics {
+  PeelStatistics peel;
+  int64_t samples = 0;         ///< samples composited
+  int64_t newtonFailures = 0;  ///< samples skipped: Newton not Inside after the seeded retry
+};
+
+class DirectRenderer {
+ public:
+  /// Uploads the model with the field `field` and builds the peeling and the integrator.
+  static Result<std::unique_ptr<DirectRenderer>> create(const VulkanContext& ctx,
+                                                        const Model& model,
+                                                        const ScalarFieldRef& field,
+                                                        const DepthPeelingOptions& peeling = {});
+
+  /// Renders width × height; a transfer function with rescale = true is stretched onto the
+  /// field's range first (as the reference renderer does).
+  Result<Image> render(const Camera& camera, int width, int height,
+                       const TransferFunction& transferFunction, const DirectOptions& options,
+                       DirectStatistics* statistics = nullptr);
+
+ private:
+  DirectRenderer(const VulkanContext& ctx, const Model& model) : ctx_(ctx), model_(model) {}
+  const VulkanContext& ctx_;
+  const Model& model_;
+  ScalarFieldRef field_;
+  std::unique_ptr<DepthPeeler> peeler_;
+  ComputeKernel kernel_;
+};
+
+}  // namespace xiray

@@ -1,0 +1,201 @@
+#include "runtime/gpu_proxy.h"
+
+#include <algorithm>
+#include <string>
+#include <vector>
+
+#include "core/model_hash.h"
+#include "runtime/reference_renderer.h"
+#include "shaders/shared/proxy.h"
+
+namespace xiray {
+
+static_assert(gpu::kProxyInvalid == kInvalidProxy);
+static_assert(gpu::kProxyMaxControlPoints <= kMaxControlPoints);
+static_assert(gpu::kProxyLookupBlend == 0u && gpu::kProxyLookupNearest == 1u);
+static_assert(gpu::kProxyCounterCount > gpu::kCounterFallbackSegments &&
+              gpu::kCounterSegments >= gpu::kCounterCount);
+
+Result<GpuProxyTable> GpuProxyTable::upload(const VulkanContext& ctx, const ProxyTable& table) {
+  if (!table.consistent())
+    return Error{"proxy table: shapes do not agree with k = " + std::to_string(table.facePoints) +
+                 ", C = " + std::to_string(table.controlPoints) + ", E = " +
+                 std::to_string(table.elementCount)};
+  if (table.controlPoints > gpu::kProxyMaxControlPoints)
+    return Error{"proxy table: C = " + std::to_string(table.controlPoints) +
+                 " control points, the GPU lookup takes at most " +
+                 std::to_string(gpu::kProxyMaxControlPoints)};
+  const size_t clusters = table.clusterCount();
+  for (size_t i = 0; i < table.cluster.size(); ++i)
+    if (table.cluster[i] != kInvalidProxy && table.cluster[i] >= clusters)
+      return Error{"proxy table: cluster index " + std::to_string(table.cluster[i]) +
+                   " of proxy " + std::to_string(i) + " is not below K = " +
+                   std::to_string(clusters)};
+  GpuProxyTable g;
+  std::vector<uint32_t> affine(table.affine.begin(), table.affine.end());
+  Result<GpuBuffer> a = GpuBuffer::fromSpan(ctx, std::span<const uint32_t>(affine));
+  Result<GpuBuffer> c = GpuBuffer::fromSpan(ctx, std::span<const uint32_t>(table.cluster));
+  Result<GpuBuffer> m = GpuBuffer::fromSpan(ctx, std::span<const float>(table.centroids));
+  for (const Result<GpuBuffer>* b : {&a, &c, &m})
+    if (!*b) return Error{"proxy table: " + b->error()};
+  g.affine = std::move(*a);
+  g.clusters = std::move(*c);
+  g.centroids = std::move(*m);
+  g.facePoints = table.facePoints;
+  g.controlPoints = table.controlPoints;
+  g.elementCount = table.elementCount;
+  g.clusterCount = static_cast<uint32_t>(clusters);
+  return g;
+}
+
+void GpuProxyTable::bindTo(const PipelineResources& resources) const {
+  resources.setBuffer(gpu::kBindingProxyAffine, affine);
+  resources.setBuffer(gpu::kBindingProxyClusters, clusters);
+  resources.setBuffer(gpu::kBindingProxyCentroids, centroids);
+}
+
+namespace {
+
+// Consumes each peeled layer with shaders/proxy.comp; stops once no pixel is active.
+class ProxyConsumer : public LayerConsumer {
+ public:
+  ProxyConsumer(const ComputeKernel& kernel, const gpu::ProxyPush& push, GpuBuffer& counters)
+      : kernel_(kernel), push_(push), counters_(counters) {}
+
+  void record(VkCommandBuffer cmd, const PeelLayerImages& images, int) override {
+    kernel_.resources().setStorageImage(gpu::kBindingLayerIds, images.ids);
+    kernel_.resources().setStorageImage(gpu::kBindingLayerXiS, images.xiS);
+    const uint32_t g = gpu::kPeelWorkgroupSize;
+    kernel_.record(cmd, &push_, (push_.camera.size.x + g - 1) / g,
+                   (push_.camera.size.y + g - 1) / g);
+  }
+
+  bool wantsMore() override {
+    auto* c = static_cast<uint32_t*>(counters_.mapped());
+    samples_ += c[gpu::kCounterSamples];
+    failures_ += c[gpu::kCounterFailures];
+    segments_ += c[gpu::kCounterSegments];
+    fallbacks_ += c[gpu::kCounterFallbackSegments];
+    const bool active = c[gpu::kCounterActive] > 0;
+    std::fill(c, c + gpu::kProxyCounterCount, 0u);  // the GPU is idle between layers
+    return active;
+  }
+
+  int64_t samples_ = 0, failures_ = 0, segments_ = 0, fallbacks_ = 0;
+
+ private:
+  const ComputeKernel& kernel_;
+  const gpu::ProxyPush& push_;
+  GpuBuffer& counters_;
+};
+
+}  // namespace
+
+Result<std::unique_ptr<ProxyRenderer>> ProxyRenderer::create(const VulkanContext& ctx,
+                                                             const Model& model,
+                                                             const ScalarFieldRef& field,
+                                                             const ProxyTable& proxyTable,
+                                                             const DepthPeelingOptions& peeling) {
+  if (proxyTable.elementCount != static_cast<int>(model.elements.size()))
+    return Error{"proxy mode: the proxy table has " + std::to_string(proxyTable.elementCount) +
+                 " elements, the model " + std::to_string(model.elements.size())};
+  if (!proxyTable.modelHash.empty()) {
+    const std::string hash = modelGeometryHashString(model);
+    if (hash != proxyTable.modelHash)
+      return Error{"proxy mode: the proxy table is for geometry " + proxyTable.modelHash +
+                   ", the model's is " + hash};
+  }
+  std::unique_ptr<ProxyRenderer> r(new ProxyRenderer(ctx, model));
+  r->field_ = field;
+  Result<GpuProxyTable> table = GpuProxyTable::upload(ctx, proxyTable);
+  if (!table) return Error{"proxy mode: " + table.error()};
+  r->table_ = std::move(*table);
+  Result<std::unique_ptr<DepthPeeler>> peeler = DepthPeeler::create(ctx, model, peeling, &field);
+  if (!peeler) return Error{"proxy mode: " + peeler.error()};
+  r->peeler_ = std::move(*peeler);
+  std::vector<ResourceBinding> bindings(std::begin(kElementBindings), std::end(kElementBindings));
+  bindings.insert(bindings.end(), std::begin(kProxyTableBindings), std::end(kProxyTableBindings));
+  bindings.push_back({gpu::kBindingLayerIds, VK_DESCRIPTOR_TYPE_STORAGE_IMAGE});
+  bindings.push_back({gpu::kBindingLayerXiS, VK_DESCRIPTOR_TYPE_STORAGE_IMAGE});
+  bindings.push_back({gpu::kBindingDirectState, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER});
+  bindings.push_back({gpu::kBindingTransferFunction, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER});
+  bindings.push_back({gpu::kBindingDirectCounters, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER});
+  Result<ComputeKernel> k = ComputeKernel::create(ctx, "proxy", bindings, sizeof(gpu::ProxyPush));
+  if (!k) return Error{"proxy mode: " + k.error()};
+  r->kernel_ = std::move(*k);
+  r->peeler_->modelBuffers().bindTo(r->kernel_.resources());
+  r->table_.bindTo(r->kernel_.resources());
+  return r;
+}
+
+Result<Image> ProxyRenderer::render(const Camera& camera, int width, int height,
+                                    const TransferFunction& transferFunction,
+                                    const ProxyOptions& options, ProxyStatistics* statistics) {
+  if (Status v = transferFunction.validate(); !v) return Error{"proxy mode: " + v.error()};
+  TransferFunction tf = transferFunction;
+  if (tf.rescale) {
+    Result<std::pair<double, double>> range = scalarFieldRange(model_, field_);
+    if (!range) return Error{"proxy mode: " + range.error()};
+    tf = tf.rescaledTo(range->first, range->second);
+  }
+  Result<ResolvedSteps> steps = resolveSteps(model_.bounds(), options.integral, tf);
+  if (!steps) return Error{"proxy mode: " + steps.error()};
+
+  std::vector<gpu::GpuTransferPoint> points;
+  for (const TransferFunctionPoint& p : tf.points)
+    points.push_back({{float(p.r), float(p.g), float(p.b), float(p.a)}, {float(p.x), 0, 0, 0}});
+  const size_t pixels = size_t(width) * height;
+  Result<GpuBuffer> tfBuffer =
+      GpuBuffer::fromSpan(ctx_, std::span<const gpu::GpuTransferPoint>(points));
+  Result<GpuBuffer> state = GpuBuffer::create(ctx_, pixels * sizeof(gpu::DirectPixelState),
+                                              VK_BUFFER_USAGE_STORAGE_BUFFER_BIT);
+  Result<GpuBuffer> counters = GpuBuffer::create(ctx_, gpu::kProxyCounterCount * sizeof(uint32_t),
+                                                 VK_BUFFER_USAGE_STORAGE_BUFFER_BIT);
+  for (const Result<GpuBuffer>* b : {&tfBuffer, &state, &counters})
+    if (!*b) return Error{"proxy mode: " + b->error()};
+  kernel_.resources().setBuffer(gpu::kBindingTransferFunction, *tfBuffer);
+  kernel_.resources().setBuffer(gpu::kBindingDirectState, *state);
+  kernel_.resources().setBuffer(gpu::kBindingDirectCounters, *counters);
+
+  gpu::ProxyPush push{};
+  push.camera = toGpuCamera(camera, width, height);
+  push.step = float(steps->step);
+  push.stepRatio = float(steps->stepRatio);
+  push.transferPointCount = gpu::uint(points.size());
+  push.lookupMode = options.lookup == ProxyLookupMode::Nearest ? gpu::kProxyLookupNearest
+                                                               : gpu::kProxyLookupBlend;
+  push.facePoints = gpu::uint(table_.facePoints);
+  push.controlPoints = gpu::uint(table_.controlPoints);
+  push.clusterCount = table_.clusterCount;
+  push.maxIterations = gpu::uint(options.maxIterations);
+  push.residualTolerance = float(options.residualTolerance);
+  push.xiSlack = float(options.xiSlack);
+  ProxyConsumer consumer(kernel_, push, *counters);
+  Result<PeelStatistics> peel = peeler_->peel(camera, width, height, consumer);
+  if (!peel) return Error{"proxy mode: " + peel.error()};
+
+  const auto* states = static_cast<const gpu::DirectPixelState*>(state->mapped());
+  Image image(width, height);
+  for (int y = 0; y < height; ++y)
+    for (int x = 0; x < width; ++x) {
+      const gpu::vec4& a = states[size_t(y) * width + x].accumulated;
+      const Eigen::Vector4d c = finishRay({a.x, a.y, a.z, a.w}, options.background);
+      image.at(x, y) = {float(c[0]), float(c[1]), float(c[2]), float(c[3])};
+    }
+  if (statistics) {
+    statistics->peel = *peel;
+    statistics->samples = consumer.samples_;
+    statistics->segments = consumer.segments_;
+    statistics->fallbackSegments = consumer.fallbacks_;
+    statistics->newtonFailures = consumer.failures_;
+    statistics->peelMs = 0.0;
+    statistics->integrateMs = 0.0;
+    for (size_t i = 0; i < peel->nearestMs.size(); ++i) {
+      statistics->peelMs += peel->nearestMs[i] + peel->selectMs[i];
+      statistics->integrateMs += peel->consumeMs[i];
+    }
+  }
+  return image;
+}
+
+}  // namespace xiray

@@ -1,0 +1,112 @@
+#pragma once
+/// The `proxy` mode (DESIGN.md §7 "Runtime lookup", §9): depth peeling
+/// (runtime/depth_peeling.h) + proxy-ray interpolation per segment, float. Each segment
+/// (face_in, (u,v)_in) → (face_out, (u,v)_out) of a peeled entry/exit pair looks up its
+/// deviation curve once (the 16-proxy 4-D multilinear blend, or the seed's nearest proxy;
+/// shaders/proxy.glsl, the twin of core/proxy.cpp lookupProxyCurve), and every sample
+/// s_k = k·Δ (core/integral.h, the same world points as every mode) takes
+/// ξ(t) = ξ_in + t(ξ_out − ξ_in) + δ(t), t = (s − s_in)/(s_out − s_in). Affine elements use the
+/// ξ-chord alone. A segment whose valid weight is below ½ (or whose nearest proxy is invalid)
+/// falls back to the direct mode's float Newton per sample and is counted.
+///
+/// Fields: as DirectRenderer (packModel).
+/// Limitations: the segment ends come from the peeling refined on the exact face (shaders/face_hit.glsl);
+/// where that refinement fails the rasterised ξ is used.
+
+#include <cstdint>
+#include <memory>
+
+#include <Eigen/Core>
+
+#include "core/camera.h"
+#include "core/field.h"
+#include "core/image.h"
+#include "core/integral.h"
+#include "core/model.h"
+#include "core/proxy.h"
+#include "core/transfer_function.h"
+#include "runtime/depth_peeling.h"
+#include "runtime/gpu_buffers.h"
+#include "runtime/gpu_pipeline.h"
+#include "shaders/shared/proxy.h"
+
+namespace xiray {
+
+/// A ProxyTable on a device in the layout of shaders/shared/proxy.h: per element the affine
+/// flag, per proxy its centroid index (or invalid), the centroids [K][C−2][3] as float, and
+/// the parameters k and C (for the push constants).
+struct GpuProxyTable {
+  GpuBuffer affine, clusters, centroids;
+  int facePoints = 0;
+  int controlPoints = 0;
+  int elementCount = 0;
+  uint32_t clusterCount = 0;
+
+  /// Uploads `table`; fails when it is inconsistent, C exceeds gpu::kProxyMaxControlPoints
+  /// (16, shaders/shared/proxy.h), or a cluster index is neither < K nor kInvalidProxy (the
+  /// message names which).
+  static Result<GpuProxyTable> upload(const VulkanContext& ctx, const ProxyTable& table);
+  /// Points the kBindingProxy{Affine,Clusters,Centroids} bindings of `resources` here.
+  void bindTo(const PipelineResources& resources) const;
+};
+
+/// The three proxy-table bindings (storage buffers), for PipelineResources::create.
+inline constexpr ResourceBinding kProxyTableBindings[] = {
+    {gpu::kBindingProxyAffine, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER},
+    {gpu::kBindingProxyClusters, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER},
+    {gpu::kBindingProxyCentroids, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER}};
+
+struct ProxyOptions {
+  IntegralOptions integral;
+  /// Composited behind the volume (linear RGB in [0, 1]).
+  Eigen::Vector3d background{0.0, 0.0, 0.0};
+  /// Blend (DESIGN.md §7) or the seed's nearest proxy (for comparison; shows seams).
+  ProxyLookupMode lookup = ProxyLookupMode::Blend;
+  /// Newton per sample of fallback segments, float (DESIGN.md §4 float defaults).
+  int maxIterations = 8;
+  double residualTolerance = 1e-5;
+  double xiSlack = 1e-6;
+};
+
+struct ProxyStatistics {
+  PeelStatistics peel;
+  int64_t samples = 0;           ///< samples composited (proxy and fallback)
+  int64_t segments = 0;          ///< entry/exit pairs integrated
+  int64_t fallbackSegments = 0;  ///< segments integrated by Newton (valid weight < ½)
+  int64_t newtonFailures = 0;    ///< fallback samples skipped: Newton not Inside after retry
+  /// GPU time of the peeling passes (nearest + select) and of the integration (the consumer),
+  /// summed over the layers, milliseconds (timestamp queries).
+  double peelMs = 0.0, integrateMs = 0.0;
+  double fallbackFraction() const {
+    return segments > 0 ? static_cast<double>(fallbackSegments) / segments : 0.0;
+  }
+};
+
+class ProxyRenderer {
+ public:
+  /// Uploads the model with the field `field` and the proxy table, builds the peeling and the
+  /// integrator. `model` must outlive the renderer; `proxyTable` is copied to the device (it
+  /// must belong to `model`: same element count and, when set, the same model hash).
+  static Result<std::unique_ptr<ProxyRenderer>> create(const VulkanContext& ctx,
+                                                       const Model& model,
+                                                       const ScalarFieldRef& field,
+                                                       const ProxyTable& proxyTable,
+                                                       const DepthPeelingOptions& peeling = {});
+
+  /// Renders width × height; a transfer function with rescale = true is stretched onto the
+  /// field's range first (as the reference renderer does).
+  Result<Image> render(const Camera& camera, int width, int height,
+                       const TransferFunction& transferFunction, const ProxyOptions& options,
+                       ProxyStatistics* statistics = nullptr);
+
+ private:
+  ProxyRenderer(const VulkanContext& ctx, const Model& model) : ctx_(ctx), model_(model) {}
+  const VulkanContext& ctx_;
+  const Model& model_;
+  ScalarFieldRef field_;
+  std::unique_ptr<DepthPeeler> peeler_;
+  GpuProxyTable table_;
+  ComputeKernel kernel_;
+};
+
+}  // namespace xiray

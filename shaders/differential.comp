@@ -1,0 +1,94 @@
+#version 450
+// Runs one GLSL twin of a core function per invocation (shaders/shared/differential.h) for
+// tests/runtime/test_gpu_differential.cpp. Compiled in float and double (-DXIRAY_DOUBLE).
+#extension GL_GOOGLE_include_directive : require
+
+#include "element_buffers.glsl"
+#include "shared/differential.h"
+#include "newton.glsl"
+#include "grid_field.glsl"
+
+layout(local_size_x = kDiffWorkgroupSize) in;
+
+layout(std430, set = 0, binding = kBindingDiffInputs) readonly buffer Inputs {
+  REAL inputs[];
+};
+layout(std430, set = 0, binding = kBindingDiffOutputs) writeonly buffer Outputs {
+  REAL outputs[];
+};
+layout(push_constant) uniform Push {
+  DiffPush push;
+};
+
+VEC3 inputVec(uint base, uint at) {
+  return VEC3(inputs[base + at], inputs[base + at + 1], inputs[base + at + 2]);
+}
+
+void writeVec(uint base, uint at, VEC3 v) {
+  outputs[base + at] = v.x;
+  outputs[base + at + 1] = v.y;
+  outputs[base + at + 2] = v.z;
+}
+
+// Row-major m[r][c] into out[at + 3r + c].
+void writeMatrix(uint base, uint at, MAT3 m) {
+  for (uint r = 0; r < 3; ++r)
+    for (uint c = 0; c < 3; ++c) outputs[base + at + 3 * r + c] = m[c][r];
+}
+
+void main() {
+  uint item = gl_GlobalInvocationID.x;
+  if (item >= push.count) return;
+  uint in0 = item * kDiffInputStride, out0 = item * kDiffOutputStride;
+  for (uint n = 0; n < kDiffOutputStride; ++n) outputs[out0 + n] = REAL(0);
+  uint e = uint(inputs[in0]);
+  VEC3 a = inputVec(in0, 1), b = inputVec(in0, 4), c = inputVec(in0, 7);
+
+  if (push.function == kDiffBernstein) {
+    REAL v[4], d[4];
+    bernsteinWithDerivative(int(inputs[in0]), a.x, v, d);
+    for (uint i = 0; i < 4; ++i) {
+      outputs[out0 + i] = v[i];
+      outputs[out0 + 4 + i] = d[i];
+    }
+  } else if (push.function == kDiffComponents) {
+    VEC3 q;
+    MAT3 dq;
+    elementComponentsWithGradient(e, a, q, dq);
+    writeVec(out0, 0, q);
+    writeMatrix(out0, 3, dq);
+  } else if (push.function == kDiffConversion) {
+    VEC3 x;
+    MAT3 dxdq;
+    toCartesianWithJacobian(elements[e].degrees.w, elementScalars[e].x, a, x, dxdq);
+    writeVec(out0, 0, x);
+    writeMatrix(out0, 3, dxdq);
+  } else if (push.function == kDiffWorldJacobian) {
+    VEC3 x;
+    MAT3 j;
+    worldAndJacobian(e, a, x, j);
+    writeVec(out0, 0, x);
+    writeMatrix(out0, 3, j);
+  } else if (push.function == kDiffNewtonStep) {
+    VEC3 xi = a, x, delta;
+    MAT3 j;
+    worldAndJacobian(e, xi, x, j);
+    REAL r = length(x - b);
+    REAL slack = REAL(push.newton.xiSlack);
+    int step = newtonStep(e, b, -slack, REAL(1) + slack, false, xi, x, j, r, delta);
+    writeVec(out0, 0, xi);
+    outputs[out0 + 3] = step == kStepMoved ? REAL(1) : REAL(0);
+  } else if (push.function == kDiffInverseMap) {
+    InverseResult result = inverseMap(e, b, push.newton, c);
+    writeVec(out0, 0, result.xi);
+    outputs[out0 + 3] = REAL(result.status);
+    outputs[out0 + 4] = REAL(result.iterations);
+    outputs[out0 + 5] = result.residual;
+  } else if (push.function == kDiffGridField) {
+    REAL value;
+    VEC3 gradient;
+    gridFieldWithGradient(e, a, value, gradient);
+    outputs[out0] = value;
+    writeVec(out0, 1, gradient);
+  }
+}

@@ -1,0 +1,79 @@
+#version 450
+// The `direct` mode's layer consumer (shaders/shared/direct.h): entries wait in the pixel
+// state; at the matching exit the segment is integrated with Newton per sample (float), as
+// runtime/reference_renderer.cpp does in double.
+#extension GL_GOOGLE_include_directive : require
+#include "element_buffers.glsl"
+#include "shared/direct.h"
+#include "newton.glsl"
+#include "grid_field.glsl"
+#include "camera.glsl"
+#include "face_hit.glsl"
+#include "integral.glsl"
+
+layout(local_size_x = kPeelWorkgroupSize, local_size_y = kPeelWorkgroupSize) in;
+
+layout(set = 0, binding = kBindingLayerIds, rg32ui) uniform uimage2D layerIds;
+layout(set = 0, binding = kBindingLayerXiS, rgba32f) uniform readonly image2D layerXiS;
+layout(std430, set = 0, binding = kBindingDirectState) buffer States {
+  DirectPixelState states[];
+};
+layout(std430, set = 0, binding = kBindingTransferFunction) readonly buffer Transfer {
+  GpuTransferPoint transferPoints[];
+};
+layout(std430, set = 0, binding = kBindingDirectCounters) buffer Counters {
+  uint counters[];
+};
+layout(push_constant) uniform Push {
+  DirectPush push;
+};
+
+#include "transfer_function.glsl"
+#include "newton_segment.glsl"
+
+// Integrates the samples of element e's segment [sIn, sOut) of the ray o + s·d
+// (shaders/newton_segment.glsl, shared with the proxy mode's fallback).
+void integrateSegment(uint e, vec3 o, vec3 d, vec3 xiIn, float sIn, float sOut,
+                      inout vec4 accumulated) {
+  GpuNewtonOptions given;
+  given.initialGuess = kGuessGiven;
+  given.maxIterations = push.maxIterations;
+  given.polishIterations = 0u;
+  given.residualTolerance = push.residualTolerance;
+  given.xiSlack = push.xiSlack;
+  uint samples = 0u, failures = 0u;
+  integrateSegmentNewton(e, o, d, xiIn, sIn, sOut, push.step, push.stepRatio,
+                         push.transferPointCount, given, accumulated, samples, failures);
+  atomicAdd(counters[kCounterSamples], samples);
+  atomicAdd(counters[kCounterFailures], failures);
+}
+
+void main() {
+  uvec2 pixel = gl_GlobalInvocationID.xy;
+  if (pixel.x >= push.camera.size.x || pixel.y >= push.camera.size.y) return;
+  uvec2 ids = imageLoad(layerIds, ivec2(pixel)).xy;
+  if (ids.x == 0u) return;
+  uint p = pixel.y * push.camera.size.x + pixel.x;
+  DirectPixelState state = states[p];
+  if (state.entry.y != 0u) return;
+  uint e = ids.x - 1u, face = ids.y & 7u;
+  vec4 xiS = imageLoad(layerXiS, ivec2(pixel));
+  vec3 o, d;
+  cameraRayAt(push.camera, float(pixel.x) + 0.5, float(pixel.y) + 0.5, o, d);
+  vec3 xi = xiS.xyz;
+  float s = xiS.w;
+  refineFaceHit(e, face, o, d, xi, s, 4);
+  if ((ids.y & kPeelEntryBit) != 0u) {
+    state.entry.x = e + 1u;
+    state.entryXiS = vec4(xi, s);
+  } else if (state.entry.x == e + 1u) {
+    integrateSegment(e, o, d, state.entryXiS.xyz, state.entryXiS.w, s, state.accumulated);
+    state.entry.x = 0u;
+    if (rayTerminated(state.accumulated)) {
+      state.entry.y = 1u;
+      imageStore(layerIds, ivec2(pixel), uvec4(0u));  // opaque: end the peeling here
+    }
+  }
+  if (state.entry.y == 0u) atomicAdd(counters[kCounterActive], 1u);
+  states[p] = state;
+}

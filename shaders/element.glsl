@@ -1,0 +1,112 @@
+// Element evaluation: line-parallel twins of BernsteinVolume::evaluate/evaluateWithGradient
+// (core/bernstein.cpp), CoordinateSystem::toCartesian/toCartesianWithJacobian
+// (core/coordinate_system.cpp) and Element::worldFromXi/worldAndJacobian (core/element.cpp).
+// The including shader declares the buffers of shaders/shared/element_layout.h as
+// `elements`, `controlPoints` and `elementScalars`.
+// Matrices are GLSL column-major: m[c][r] is row r, column c; J[a] = ∂X/∂ξ_a.
+#ifndef XIRAY_ELEMENT_GLSL
+#define XIRAY_ELEMENT_GLSL
+
+#include "bernstein.glsl"
+
+// q(ξ): the coordinate-system components.
+VEC3 elementComponents(uint e, VEC3 xi) {
+  GpuElement el = elements[e];
+  int p0 = int(el.degrees.x), p1 = int(el.degrees.y), p2 = int(el.degrees.z);
+  REAL b0[4], b1[4], b2[4];
+  bernstein(p0, xi.x, b0);
+  bernstein(p1, xi.y, b1);
+  bernstein(p2, xi.z, b2);
+  VEC3 q = VEC3(0);
+  uint n = el.offsets.x;
+  for (int k = 0; k <= p2; ++k)
+    for (int j = 0; j <= p1; ++j) {
+      REAL wjk = b1[j] * b2[k];
+      for (int i = 0; i <= p0; ++i, ++n) q += (b0[i] * wjk) * controlPoints[n].xyz;
+    }
+  return q;
+}
+
+// q(ξ) and dq[a] = ∂q/∂ξ_a.
+void elementComponentsWithGradient(uint e, VEC3 xi, out VEC3 q, out MAT3 dq) {
+  GpuElement el = elements[e];
+  int p0 = int(el.degrees.x), p1 = int(el.degrees.y), p2 = int(el.degrees.z);
+  REAL b0[4], b1[4], b2[4], d0[4], d1[4], d2[4];
+  bernsteinWithDerivative(p0, xi.x, b0, d0);
+  bernsteinWithDerivative(p1, xi.y, b1, d1);
+  bernsteinWithDerivative(p2, xi.z, b2, d2);
+  q = VEC3(0);
+  dq = MAT3(0);
+  uint n = el.offsets.x;
+  for (int k = 0; k <= p2; ++k)
+    for (int j = 0; j <= p1; ++j)
+      for (int i = 0; i <= p0; ++i, ++n) {
+        VEC3 p = controlPoints[n].xyz;
+        q += (b0[i] * b1[j] * b2[k]) * p;
+        dq[0] += (d0[i] * b1[j] * b2[k]) * p;
+        dq[1] += (b0[i] * d1[j] * b2[k]) * p;
+        dq[2] += (b0[i] * b1[j] * d2[k]) * p;
+      }
+}
+
+VEC3 toCartesian(uint system, REAL focus, VEC3 q) {
+  if (system == kCoordinateCylindrical) {
+    REAL s, c;
+    realSinCos(q.y, s, c);
+    return VEC3(q.x * c, q.x * s, q.z);
+  }
+  if (system == kCoordinateProlate) {
+    REAL ch, sh, sm, cm, st, ct;
+    realCoshSinh(q.x, ch, sh);
+    realSinCos(q.y, sm, cm);
+    realSinCos(q.z, st, ct);
+    return VEC3(focus * ch * cm, focus * sh * sm * ct, focus * sh * sm * st);
+  }
+  return q;
+}
+
+// x(q) and dxdq[c] = ∂x/∂q_c.
+void toCartesianWithJacobian(uint system, REAL focus, VEC3 q, out VEC3 x, out MAT3 dxdq) {
+  if (system == kCoordinateCylindrical) {
+    REAL s, c;
+    realSinCos(q.y, s, c);
+    x = VEC3(q.x * c, q.x * s, q.z);
+    dxdq = MAT3(c, s, 0, -q.x * s, q.x * c, 0, 0, 0, 1);
+    return;
+  }
+  if (system == kCoordinateProlate) {
+    REAL ch, sh, sm, cm, st, ct;
+    realCoshSinh(q.x, ch, sh);
+    realSinCos(q.y, sm, cm);
+    realSinCos(q.z, st, ct);
+    REAL d = focus;
+    x = VEC3(d * ch * cm, d * sh * sm * ct, d * sh * sm * st);
+    dxdq = MAT3(d * sh * cm, d * ch * sm * ct, d * ch * sm * st,     // ∂x/∂λ
+                -d * ch * sm, d * sh * cm * ct, d * sh * cm * st,    // ∂x/∂μ
+                0, -d * sh * sm * st, d * sh * sm * ct);             // ∂x/∂θ
+    return;
+  }
+  x = q;
+  dxdq = MAT3(1);
+}
+
+VEC3 worldFromXi(uint e, VEC3 xi) {
+  return toCartesian(elements[e].degrees.w, elementScalars[e].x, elementComponents(e, xi));
+}
+
+void worldAndJacobian(uint e, VEC3 xi, out VEC3 x, out MAT3 jacobian) {
+  VEC3 q;
+  MAT3 dqdxi;
+  elementComponentsWithGradient(e, xi, q, dqdxi);
+  uint system = elements[e].degrees.w;
+  if (system == kCoordinateRectangular) {
+    x = q;
+    jacobian = dqdxi;
+    return;
+  }
+  MAT3 dxdq;
+  toCartesianWithJacobian(system, elementScalars[e].x, q, x, dxdq);
+  jacobian = dxdq * dqdxi;
+}
+
+#endif

@@ -1,0 +1,30 @@
+// The rendering integral (DESIGN.md §6): line-parallel twins of correctedOpacity,
+// compositeSample, rayTerminated and firstSampleIndex in core/integral.h (float).
+#ifndef XIRAY_INTEGRAL_GLSL
+#define XIRAY_INTEGRAL_GLSL
+
+const float kTerminationOpacity = 0.995;
+
+float correctedOpacity(float alpha, float stepRatio) {
+  return 1.0 - pow(1.0 - clamp(alpha, 0.0, 1.0), stepRatio);
+}
+
+void compositeSample(inout vec4 accumulated, vec4 sampleRgba, float stepRatio) {
+  float alpha = correctedOpacity(sampleRgba.a, stepRatio);
+  float weight = (1.0 - accumulated.a) * alpha;
+  accumulated.rgb += weight * sampleRgba.rgb;
+  accumulated.a += weight;
+}
+
+bool rayTerminated(vec4 accumulated) { return accumulated.a >= kTerminationOpacity; }
+
+// Index of the first sample s_k = k·Δ with s_k >= max(sIn, 0).
+int firstSampleIndex(float sIn, float step) {
+  if (sIn <= 0.0) return 0;
+  int k = int(ceil(sIn / step));
+  while (k > 0 && float(k - 1) * step >= sIn) --k;
+  while (float(k) * step < sIn) ++k;
+  return k;
+}
+
+#endif

@@ -1,0 +1,153 @@
+#version 450
+// The `proxy` mode's layer consumer (shaders/shared/proxy.h; DESIGN.md §7 "Runtime lookup"):
+// entries wait in the pixel state; at the matching exit the segment (face_in, (u,v)_in) →
+// (face_out, (u,v)_out) looks up its deviation curve once (shaders/proxy.glsl) and every
+// sample takes ξ(t) = ξ_in + t(ξ_out − ξ_in) + δ(t), t = (s − s_in)/(s_out − s_in); no Newton
+// runs except on fallback segments, which take the direct mode's Newton per sample
+// (shaders/newton_segment.glsl). The C++ side is runtime/gpu_proxy.cpp.
+//
+// With XIRAY_PROXY_LOOKUP_TEST this compiles instead the lookup kernel of
+// tests/runtime/test_vulkan_proxy.cpp: one ProxyLookupItem in, one ProxyLookupResult out.
+#extension GL_GOOGLE_include_directive : require
+
+#ifdef XIRAY_PROXY_LOOKUP_TEST
+
+#include "proxy.glsl"
+
+layout(local_size_x = 64) in;
+
+layout(std430, set = 0, binding = kBindingProxyLookupItems) readonly buffer Items {
+  ProxyLookupItem items[];
+};
+layout(std430, set = 0, binding = kBindingProxyLookupResults) writeonly buffer Results {
+  ProxyLookupResult results[];
+};
+layout(push_constant) uniform Push {
+  ProxyPush push;
+};
+
+void main() {
+  uint n = gl_GlobalInvocationID.x;
+  if (n >= uint(items.length())) return;
+  ProxyLookupItem item = items[n];
+  ProxyCurve curve = lookupProxyCurve(item.ids.x, int(item.ids.y), item.uv.xy, int(item.ids.z),
+                                      item.uv.zw, int(push.facePoints),
+                                      int(push.controlPoints), item.ids.w);
+  ProxyLookupResult result;
+  result.info = vec4(float(curve.kind), curve.validWeight, 0.0, 0.0);
+  for (int i = 0; i < 4; ++i)
+    result.xi[i] = curve.kind == kProxyFallback
+                       ? vec4(0.0)
+                       : vec4(proxyXi(curve, item.xiIn.xyz, item.xiOut.xyz, item.t[i]), 0.0);
+  results[n] = result;
+}
+
+#else
+
+#include "element_buffers.glsl"
+#include "shared/proxy.h"
+#include "newton.glsl"
+#include "grid_field.glsl"
+#include "camera.glsl"
+#include "face_hit.glsl"
+#include "integral.glsl"
+#include "proxy.glsl"
+
+layout(local_size_x = kPeelWorkgroupSize, local_size_y = kPeelWorkgroupSize) in;
+
+layout(set = 0, binding = kBindingLayerIds, rg32ui) uniform uimage2D layerIds;
+layout(set = 0, binding = kBindingLayerXiS, rgba32f) uniform readonly image2D layerXiS;
+layout(std430, set = 0, binding = kBindingDirectState) buffer States {
+  DirectPixelState states[];
+};
+layout(std430, set = 0, binding = kBindingTransferFunction) readonly buffer Transfer {
+  GpuTransferPoint transferPoints[];
+};
+layout(std430, set = 0, binding = kBindingDirectCounters) buffer Counters {
+  uint counters[];
+};
+layout(push_constant) uniform Push {
+  ProxyPush push;
+};
+
+#include "transfer_function.glsl"
+#include "newton_segment.glsl"
+
+// The face parameters (u, v) of a point ξ on face `face` (DESIGN.md §2).
+vec2 faceUv(uint face, vec3 xi) {
+  int ua, va;
+  faceParameterAxes(face, ua, va);
+  return vec2(xi[ua], xi[va]);
+}
+
+// Integrates element e's segment from (faceIn, ξ_in, s_in) to (faceOut, ξ_out, s_out) of the
+// ray o + s·d.
+void integrateSegment(uint e, vec3 o, vec3 d, uint faceIn, vec3 xiIn, float sIn, uint faceOut,
+                      vec3 xiOut, float sOut, inout vec4 accumulated) {
+  uint samples = 0u, failures = 0u;
+  ProxyCurve curve = lookupProxyCurve(e, int(faceIn), faceUv(faceIn, xiIn), int(faceOut),
+                                      faceUv(faceOut, xiOut), int(push.facePoints),
+                                      int(push.controlPoints), push.lookupMode);
+  if (curve.kind == kProxyFallback) {
+    GpuNewtonOptions given;
+    given.initialGuess = kGuessGiven;
+    given.maxIterations = push.maxIterations;
+    given.polishIterations = 0u;
+    given.residualTolerance = push.residualTolerance;
+    given.xiSlack = push.xiSlack;
+    integrateSegmentNewton(e, o, d, xiIn, sIn, sOut, push.step, push.stepRatio,
+                           push.transferPointCount, given, accumulated, samples, failures);
+    atomicAdd(counters[kCounterFallbackSegments], 1u);
+  } else {
+    float span = sOut - sIn;
+    for (int k = firstSampleIndex(sIn, push.step);; ++k) {
+      float s = float(k) * push.step;
+      if (s >= sOut) break;
+      float t = span > 0.0 ? (s - sIn) / span : 0.0;
+      vec3 xi = proxyXi(curve, xiIn, xiOut, t);
+      float value;
+      if (!fieldValue(e, xi, value)) continue;
+      compositeSample(accumulated, transferLookup(value, push.transferPointCount),
+                      push.stepRatio);
+      ++samples;
+      if (rayTerminated(accumulated)) break;
+    }
+  }
+  atomicAdd(counters[kCounterSegments], 1u);
+  atomicAdd(counters[kCounterSamples], samples);
+  atomicAdd(counters[kCounterFailures], failures);
+}
+
+void main() {
+  uvec2 pixel = gl_GlobalInvocationID.xy;
+  if (pixel.x >= push.camera.size.x || pixel.y >= push.camera.size.y) return;
+  uvec2 ids = imageLoad(layerIds, ivec2(pixel)).xy;
+  if (ids.x == 0u) return;
+  uint p = pixel.y * push.camera.size.x + pixel.x;
+  DirectPixelState state = states[p];
+  if (state.entry.y != 0u) return;
+  uint e = ids.x - 1u, face = ids.y & 7u;
+  vec4 xiS = imageLoad(layerXiS, ivec2(pixel));
+  vec3 o, d;
+  cameraRayAt(push.camera, float(pixel.x) + 0.5, float(pixel.y) + 0.5, o, d);
+  vec3 xi = xiS.xyz;
+  float s = xiS.w;
+  refineFaceHit(e, face, o, d, xi, s, 4);
+  if ((ids.y & kPeelEntryBit) != 0u) {
+    state.entry.x = e + 1u;
+    state.entry.z = face;
+    state.entryXiS = vec4(xi, s);
+  } else if (state.entry.x == e + 1u) {
+    integrateSegment(e, o, d, state.entry.z, state.entryXiS.xyz, state.entryXiS.w, face, xi, s,
+                     state.accumulated);
+    state.entry.x = 0u;
+    if (rayTerminated(state.accumulated)) {
+      state.entry.y = 1u;
+      imageStore(layerIds, ivec2(pixel), uvec4(0u));  // opaque: end the peeling here
+    }
+  }
+  if (state.entry.y == 0u) atomicAdd(counters[kCounterActive], 1u);
+  states[p] = state;
+}
+
+#endif

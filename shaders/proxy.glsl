@@ -1,0 +1,143 @@
+// Proxy-ray lookup (DESIGN.md §7 "Runtime lookup"): line-parallel twin of xiray::lookupProxyCurve,
+// xiray::catmullRom, xiray::proxyDeviation and xiray::proxyXi (core/proxy.cpp), float. The
+// arithmetic (grid cells, bilinear and Catmull-Rom weights) is single source in
+// core/proxy_math.h. Declares the proxy-table buffers of shaders/shared/proxy.h.
+// One deliberate difference: loops over the control polygon run over the constant
+// kProxyMaxControlPoints and test the actual count, so that the local array is only ever
+// indexed by constants after unrolling (a variable index into a local array is lowered to
+// scratch memory or a branch ladder by most drivers, lavapipe included).
+#ifndef XIRAY_PROXY_GLSL
+#define XIRAY_PROXY_GLSL
+
+#include "shared/proxy.h"
+#include "../core/proxy_math.h"
+
+layout(std430, set = 0, binding = kBindingProxyAffine) readonly buffer ProxyAffine {
+  uint proxyAffine[];
+};
+layout(std430, set = 0, binding = kBindingProxyClusters) readonly buffer ProxyClusters {
+  uint proxyClusters[];
+};
+layout(std430, set = 0, binding = kBindingProxyCentroids) readonly buffer ProxyCentroids {
+  float proxyCentroids[];
+};
+
+// The twin of xiray::ProxyCurve: the full control polygon (C points, zero ends).
+struct ProxyCurve {
+  uint kind;  // kProxyCurve / kProxyAffineCurve / kProxyFallback
+  int controlPoints;
+  float validWeight;
+  vec3 control[kProxyMaxControlPoints];
+};
+
+// ProxyTable::clusterOf (k = facePoints).
+uint proxyClusterOf(uint e, int pointIn, int pointOut, int k) {
+  uint p = uint(6 * k * k);
+  return proxyClusters[(e * p + uint(pointIn)) * p + uint(pointOut)];
+}
+
+// ProxyTable::centroidPoint: interior control point i of centroid c.
+vec3 proxyCentroidPoint(uint c, int i, int controlPoints) {
+  uint b = (c * uint(controlPoints - 2) + uint(i)) * 3u;
+  return vec3(proxyCentroids[b], proxyCentroids[b + 1u], proxyCentroids[b + 2u]);
+}
+
+// cornerStencil (core/proxy.cpp): the four grid points around (u, v) on `face` and their
+// bilinear weights.
+void proxyCornerStencil(int face, vec2 uv, int k, out int points[4], out float weights[4]) {
+  float fu, fv;
+  int a0 = proxyGridCell(uv.x, k, fu);
+  int b0 = proxyGridCell(uv.y, k, fv);
+  proxyBilinearWeights(fu, fv, weights[0], weights[1], weights[2], weights[3]);
+  points[0] = proxyPointIndex(face, a0, b0, k);
+  points[1] = proxyPointIndex(face, a0 + 1, b0, k);
+  points[2] = proxyPointIndex(face, a0, b0 + 1, k);
+  points[3] = proxyPointIndex(face, a0 + 1, b0 + 1, k);
+}
+
+// xiray::lookupProxyCurve for element e with k face points and C control points.
+ProxyCurve lookupProxyCurve(uint e, int faceIn, vec2 uvIn, int faceOut, vec2 uvOut, int k,
+                            int controlPoints, uint mode) {
+  ProxyCurve curve;
+  curve.kind = kProxyFallback;
+  int c = controlPoints;
+  curve.controlPoints = c;
+  curve.validWeight = 0.0;
+  for (int i = 0; i < kProxyMaxControlPoints; ++i) curve.control[i] = vec3(0.0);
+  int interior = c - 2;
+
+  if (mode == kProxyLookupNearest) {
+    int pIn = proxyPointIndex(faceIn, proxyNearestGridIndex(uvIn.x, k),
+                              proxyNearestGridIndex(uvIn.y, k), k);
+    int pOut = proxyPointIndex(faceOut, proxyNearestGridIndex(uvOut.x, k),
+                               proxyNearestGridIndex(uvOut.y, k), k);
+    uint id = proxyClusterOf(e, pIn, pOut, k);
+    if (id == kProxyInvalid) return curve;
+    curve.validWeight = 1.0;
+    if (proxyAffine[e] != 0u) {
+      curve.kind = kProxyAffineCurve;
+      return curve;
+    }
+    for (int i = 0; i < kProxyMaxControlPoints - 2; ++i)
+      if (i < interior) curve.control[i + 1] = proxyCentroidPoint(id, i, c);
+    curve.kind = kProxyCurve;
+    return curve;
+  }
+
+  int pointsIn[4], pointsOut[4];
+  float weightsIn[4], weightsOut[4];
+  proxyCornerStencil(faceIn, uvIn, k, pointsIn, weightsIn);
+  proxyCornerStencil(faceOut, uvOut, k, pointsOut, weightsOut);
+  uint ids[16];
+  float weights[16];
+  float valid = 0.0;
+  for (int i = 0; i < 4; ++i)
+    for (int o = 0; o < 4; ++o) {
+      int n = i * 4 + o;
+      ids[n] = proxyClusterOf(e, pointsIn[i], pointsOut[o], k);
+      weights[n] = ids[n] == kProxyInvalid ? 0.0 : weightsIn[i] * weightsOut[o];
+      valid += weights[n];
+    }
+  curve.validWeight = valid;
+  if (valid < 0.5) return curve;
+  if (proxyAffine[e] != 0u) {
+    curve.kind = kProxyAffineCurve;
+    return curve;
+  }
+  for (int n = 0; n < 16; ++n) {
+    if (weights[n] == 0.0) continue;
+    float w = weights[n] / valid;
+    for (int i = 0; i < kProxyMaxControlPoints - 2; ++i)
+      if (i < interior) curve.control[i + 1] += w * proxyCentroidPoint(ids[n], i, c);
+  }
+  curve.kind = kProxyCurve;
+  return curve;
+}
+
+// xiray::catmullRom on the curve's control polygon.
+vec3 proxyCatmullRom(ProxyCurve curve, float t) {
+  int i0, i1, i2, i3;
+  float w0, w1, w2, w3;
+  catmullRomStencil(t, curve.controlPoints, i0, i1, i2, i3, w0, w1, w2, w3);
+  // Σ w_n P[i_n], gathered with constant indices (see the top of this file).
+  vec3 sum = vec3(0.0);
+  for (int j = 0; j < kProxyMaxControlPoints; ++j) {
+    float w = (j == i0 ? w0 : 0.0) + (j == i1 ? w1 : 0.0) + (j == i2 ? w2 : 0.0) +
+              (j == i3 ? w3 : 0.0);
+    sum += w * curve.control[j];
+  }
+  return sum;
+}
+
+// xiray::proxyDeviation: δ(t), zero for an affine curve. Requires kind != kProxyFallback.
+vec3 proxyDeviation(ProxyCurve curve, float t) {
+  if (curve.kind == kProxyAffineCurve) return vec3(0.0);
+  return proxyCatmullRom(curve, t);
+}
+
+// xiray::proxyXi: ξ(t) = (1 − t)ξ_in + t ξ_out + δ(t).
+vec3 proxyXi(ProxyCurve curve, vec3 xiIn, vec3 xiOut, float t) {
+  return (1.0 - t) * xiIn + t * xiOut + proxyDeviation(curve, t);
+}
+
+#endif

@@ -1,0 +1,54 @@
+#ifndef XIRAY_SHADERS_SHARED_DIFFERENTIAL_H
+#define XIRAY_SHADERS_SHARED_DIFFERENTIAL_H
+/// Inputs and outputs of shaders/differential.comp, which runs one GLSL twin of a core function
+/// per invocation for tests/runtime/test_gpu_differential.cpp. Items are REAL arrays (float or
+/// double, as the shader variant) with fixed strides, so both precisions share one layout.
+///
+/// Input item (kDiffInputStride reals): [0] = element index or Bernstein degree p,
+/// [1..3] = a, [4..6] = b, [7..9] = c. Output item (kDiffOutputStride reals), per function:
+/// - kDiffBernstein:      a.x = t;              out[0..3] = B_i^p(t), out[4..7] = dB_i^p/dt
+/// - kDiffComponents:     a = ξ;                out[0..2] = q(ξ), out[3 + 3c + a] = ∂q_c/∂ξ_a
+/// - kDiffConversion:     a = q (system and focus of the element);
+///                                               out[0..2] = x(q), out[3 + 3r + c] = ∂x_r/∂q_c
+/// - kDiffWorldJacobian:  a = ξ;                out[0..2] = X(ξ), out[3 + 3r + a] = J_ra
+/// - kDiffNewtonStep:     a = ξ, b = target x;  out[0..2] = ξ after one damped projected step,
+///                                               out[3] = 1 if the step was taken
+/// - kDiffInverseMap:     b = target, c = guess; out[0..2] = ξ, out[3] = status (kStatus*),
+///                                               out[4] = iterations, out[5] = |X(ξ) − x|
+/// - kDiffGridField:      a = ξ;                out[0] = value, out[1..3] = ∂v/∂ξ
+
+#include "common.h"
+#include "newton_options.h"
+
+XIRAY_GPU_BEGIN
+
+XIRAY_CONST(uint, kBindingDiffInputs, 4u);
+XIRAY_CONST(uint, kBindingDiffOutputs, 5u);
+XIRAY_CONST(uint, kDiffInputStride, 12u);
+XIRAY_CONST(uint, kDiffOutputStride, 16u);
+XIRAY_CONST(uint, kDiffWorkgroupSize, 64u);
+
+XIRAY_CONST(uint, kDiffBernstein, 0u);
+XIRAY_CONST(uint, kDiffComponents, 1u);
+XIRAY_CONST(uint, kDiffConversion, 2u);
+XIRAY_CONST(uint, kDiffWorldJacobian, 3u);
+XIRAY_CONST(uint, kDiffNewtonStep, 4u);
+XIRAY_CONST(uint, kDiffInverseMap, 5u);
+XIRAY_CONST(uint, kDiffGridField, 6u);
+
+struct DiffPush {
+  uint function;  ///< kDiff*
+  uint count;     ///< number of items
+  uint pad0;
+  uint pad1;
+  GpuNewtonOptions newton;
+};
+
+XIRAY_GPU_END
+
+#ifdef __cplusplus
+static_assert(sizeof(xiray::gpu::DiffPush) == 48);
+static_assert(offsetof(xiray::gpu::DiffPush, newton) == 16);
+#endif
+
+#endif

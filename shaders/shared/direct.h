@@ -1,0 +1,59 @@
+#ifndef XIRAY_SHADERS_SHARED_DIRECT_H
+#define XIRAY_SHADERS_SHARED_DIRECT_H
+/// The `direct` mode (DESIGN.md §9): depth peeling + Newton per sample in a shader (float).
+/// Shared by runtime/gpu_direct.cpp and shaders/direct.comp. Each layer is consumed as it is
+/// peeled: an entry stores (element, ξ, s) in the pixel's state; the matching exit integrates
+/// the segment's samples s_k = k·Δ in [s_in, s_out) (core/integral.h) into the accumulated
+/// colour.
+
+#include "common.h"
+#include "peel.h"
+
+XIRAY_GPU_BEGIN
+
+XIRAY_CONST(uint, kBindingDirectState, 11u);
+XIRAY_CONST(uint, kBindingTransferFunction, 12u);
+XIRAY_CONST(uint, kBindingDirectCounters, 13u);
+
+/// Counters (uint each): pixels that took a layer and are not opaque, samples composited,
+/// samples whose Newton failed after the retry.
+XIRAY_CONST(uint, kCounterActive, 0u);
+XIRAY_CONST(uint, kCounterSamples, 1u);
+XIRAY_CONST(uint, kCounterFailures, 2u);
+XIRAY_CONST(uint, kCounterCount, 4u);
+
+/// One pixel's ray state.
+struct DirectPixelState {
+  vec4 accumulated;  ///< premultiplied (C, A) so far (core/integral.h compositeSample)
+  vec4 entryXiS;     ///< pending entry: ξ, s
+  uvec4 entry;       ///< x = pending element + 1 (0 = none), y = 1 once terminated
+};
+
+/// One transfer-function control point (core/transfer_function.h), sorted by x.
+struct GpuTransferPoint {
+  vec4 rgba;
+  vec4 x;  ///< x in .x
+};
+
+struct DirectPush {
+  GpuCamera camera;
+  float step;       ///< Δ, world units
+  float stepRatio;  ///< Δ/Δref
+  uint transferPointCount;
+  uint maxIterations;
+  float residualTolerance;  ///< relative to the element diameter
+  float xiSlack;
+  uint pad0;
+  uint pad1;
+};
+
+XIRAY_GPU_END
+
+#ifdef __cplusplus
+static_assert(sizeof(xiray::gpu::DirectPixelState) == 48);
+static_assert(sizeof(xiray::gpu::GpuTransferPoint) == 32);
+static_assert(sizeof(xiray::gpu::DirectPush) == 112);
+static_assert(offsetof(xiray::gpu::DirectPush, step) == 80);
+#endif
+
+#endif

@@ -1,0 +1,98 @@
+#ifndef XIRAY_SHADERS_SHARED_PEEL_H
+#define XIRAY_SHADERS_SHARED_PEEL_H
+/// Depth peeling (DESIGN.md §5 GPU path), shared by runtime/depth_peeling.cpp and
+/// shaders/peel.vert, peel.frag, peel_record.comp.
+///
+/// Each layer costs two raster passes over the tessellated faces. A fragment's key is
+/// (s, rank) with s its distance along the pixel ray (world units, core/camera.h) and
+/// rank = order·E + element, order 0 for an exit (back-facing) and 1 for an entry: ties between
+/// coincident faces of neighbouring elements go exit-before-entry, then by element id, so the
+/// exit of one element always precedes the entry of the next and they never z-fight. Keys
+/// compare with a tolerance: a fragment comes after the previous layer (s_p, rank_p) when
+/// s > s_p + ε, or |s − s_p| <= ε and rank > rank_p.
+/// - pass "nearest": among fragments after the previous layer, the smallest s (depth test on
+///   gl_FragDepth = s·depthScale), written to the kPeelSMin image;
+/// - pass "select": among fragments after the previous layer with |s − sMin| <= ε, the smallest
+///   rank (gl_FragDepth = (rank + ½)/(2E + 1)); writes the layer: ξ and s (RGBA32F) and ids
+///   (RG32UI: element + 1, face | facing·8; 0 = no layer at this pixel). An occlusion query on
+///   this pass counts the pixels that got a layer; peeling stops at 0.
+/// - compute "advance" (peel_advance.comp): the layer becomes the previous layer, or the pixel
+///   is marked exhausted where the layer is empty.
+
+#include "common.h"
+
+XIRAY_GPU_BEGIN
+
+/// Storage images of the raster passes (set 0).
+XIRAY_CONST(uint, kBindingPeelPrevIds, 4u);
+XIRAY_CONST(uint, kBindingPeelPrevXiS, 5u);
+XIRAY_CONST(uint, kBindingPeelSMin, 6u);
+/// Storage images and buffers of the layer consumers (set 0, beside the element buffers).
+XIRAY_CONST(uint, kBindingLayerIds, 7u);
+XIRAY_CONST(uint, kBindingLayerXiS, 8u);
+XIRAY_CONST(uint, kBindingLayerRecords, 9u);
+XIRAY_CONST(uint, kBindingLayerCounts, 10u);
+
+/// prevIds.x of a pixel whose rays have left the model: every later fragment is discarded.
+XIRAY_CONST(uint, kPeelExhausted, 0xffffffffu);
+/// Facing bit in the ids image (.y = face | facing·kPeelEntryBit).
+XIRAY_CONST(uint, kPeelEntryBit, 8u);
+XIRAY_CONST(uint, kPeelWorkgroupSize, 8u);
+
+/// One vertex of the face tessellation (core/faces.h FaceMesh).
+struct PeelVertex {
+  float x, y, z;      ///< world position
+  float xi0, xi1, xi2;  ///< element ξ
+  uint element;
+  uint face;
+};
+
+/// The camera as core/camera.h defines its rays, for shaders that make pixel rays.
+struct GpuCamera {
+  vec4 eye;      ///< xyz eye, w = 1 for orthographic
+  vec4 forward;  ///< xyz unit view direction, w = tan(fovY/2) (perspective)
+  vec4 right;    ///< xyz unit right, w = width/height
+  vec4 up;       ///< xyz unit true up, w = view height (orthographic)
+  uvec4 size;    ///< x = width, y = height (pixels)
+};
+
+/// Push constants of the raster passes.
+struct PeelPush {
+  vec4 clipFromWorld[4];  ///< columns of the 4×4 projection·view matrix
+  vec4 eye;               ///< xyz eye, w = 1 for orthographic
+  vec4 forward;           ///< xyz view direction, w = depthScale (1 / far s)
+  float epsilon;          ///< tie tolerance on s, world units
+  uint elementCount;
+  uint pad0;
+  uint pad1;
+};
+
+/// One recorded layer at one pixel (peel_record.comp), s and ξ refined on the exact face.
+struct LayerRecord {
+  vec4 xiS;    ///< xyz = ξ, w = s
+  uvec4 ids;   ///< x = element, y = face, z = 1 for entry / 0 for exit, w = 1 if refined
+};
+
+/// Push constants of the layer consumers.
+struct ConsumePush {
+  GpuCamera camera;
+  uint layer;      ///< index of this layer (0 = nearest)
+  uint maxLayers;  ///< records per pixel
+  uint pad0;
+  uint pad1;
+};
+
+XIRAY_GPU_END
+
+#ifdef __cplusplus
+static_assert(sizeof(xiray::gpu::PeelVertex) == 32);
+static_assert(offsetof(xiray::gpu::PeelVertex, element) == 24);
+static_assert(sizeof(xiray::gpu::GpuCamera) == 80);
+static_assert(sizeof(xiray::gpu::PeelPush) == 112);
+static_assert(offsetof(xiray::gpu::PeelPush, epsilon) == 96);
+static_assert(sizeof(xiray::gpu::LayerRecord) == 32);
+static_assert(sizeof(xiray::gpu::ConsumePush) == 96);
+static_assert(offsetof(xiray::gpu::ConsumePush, layer) == 80);
+#endif
+
+#endif

@@ -1,0 +1,90 @@
+#ifndef XIRAY_SHADERS_SHARED_PROXY_H
+#define XIRAY_SHADERS_SHARED_PROXY_H
+/// The `proxy` mode (DESIGN.md §7 "Runtime lookup", §9): depth peeling + proxy-ray
+/// interpolation per segment, Newton only for fallback segments. Shared by
+/// runtime/gpu_proxy.cpp and shaders/proxy.comp (+ shaders/proxy.glsl).
+///
+/// GPU layout of a ProxyTable (core/proxy.h), three storage buffers:
+/// - kBindingProxyAffine:    uint[E], 1 = affine element (the ξ-chord alone);
+/// - kBindingProxyClusters:  uint[E·P·P], centroid index of proxy (e, p_in, p_out) at
+///                           (e·P + p_in)·P + p_out, or kProxyInvalid (P = 6k²);
+/// - kBindingProxyCentroids: float[K·(C−2)·3], the interior control points of the centroids.
+/// k and C travel in ProxyPush. The pixel state is shaders/shared/direct.h's DirectPixelState
+/// with entry.z = the entry face; the transfer function is direct's GpuTransferPoint buffer.
+
+#include "common.h"
+#include "direct.h"
+
+XIRAY_GPU_BEGIN
+
+XIRAY_CONST(uint, kBindingProxyAffine, 14u);
+XIRAY_CONST(uint, kBindingProxyClusters, 15u);
+XIRAY_CONST(uint, kBindingProxyCentroids, 16u);
+/// The lookup test kernel (proxy.comp with XIRAY_PROXY_LOOKUP_TEST): items in, results out.
+XIRAY_CONST(uint, kBindingProxyLookupItems, 17u);
+XIRAY_CONST(uint, kBindingProxyLookupResults, 18u);
+
+/// core/proxy.h kInvalidProxy (static_assert in runtime/gpu_proxy.cpp).
+XIRAY_CONST(uint, kProxyInvalid, 0xffffffffu);
+/// Largest C the shader takes (core/proxy.h allows 32): its per-segment control polygon is a
+/// local array of this size, kept small for the shader's registers and compile time. Larger
+/// tables are refused at upload (runtime/gpu_proxy.cpp).
+XIRAY_CONST(int, kProxyMaxControlPoints, 16);
+
+/// ProxyLookupMode::Blend / Nearest.
+XIRAY_CONST(uint, kProxyLookupBlend, 0u);
+XIRAY_CONST(uint, kProxyLookupNearest, 1u);
+/// ProxyCurveKind::Curve / Affine / Fallback.
+XIRAY_CONST(uint, kProxyCurve, 0u);
+XIRAY_CONST(uint, kProxyAffineCurve, 1u);
+XIRAY_CONST(uint, kProxyFallback, 2u);
+
+/// Counters (uint each). Indices 0..2 are direct's (kCounterActive, kCounterSamples,
+/// kCounterFailures = fallback samples whose Newton failed).
+XIRAY_CONST(uint, kCounterSegments, 4u);
+XIRAY_CONST(uint, kCounterFallbackSegments, 5u);
+XIRAY_CONST(uint, kProxyCounterCount, 8u);
+
+struct ProxyPush {
+  GpuCamera camera;
+  float step;       ///< Δ, world units
+  float stepRatio;  ///< Δ/Δref
+  uint transferPointCount;
+  uint lookupMode;  ///< kProxyLookup*
+  uint facePoints;     ///< k
+  uint controlPoints;  ///< C
+  uint clusterCount;   ///< K
+  uint maxIterations;  ///< fallback Newton (float)
+  float residualTolerance;  ///< relative to the element diameter
+  float xiSlack;
+  uint pad0;
+  uint pad1;
+};
+
+/// One segment of the lookup test: ids = (element, faceIn, faceOut, lookup mode),
+/// uv = (u_in, v_in, u_out, v_out), t = four curve parameters.
+struct ProxyLookupItem {
+  uvec4 ids;
+  vec4 uv;
+  vec4 xiIn;
+  vec4 xiOut;
+  vec4 t;
+};
+
+/// Its result: info = (kind, valid weight); xi[i] = ξ(t_i) (proxyXi), undefined for Fallback.
+struct ProxyLookupResult {
+  vec4 info;
+  vec4 xi[4];
+};
+
+XIRAY_GPU_END
+
+#ifdef __cplusplus
+static_assert(sizeof(xiray::gpu::ProxyPush) == 128);
+static_assert(offsetof(xiray::gpu::ProxyPush, step) == 80);
+static_assert(offsetof(xiray::gpu::ProxyPush, residualTolerance) == 112);
+static_assert(sizeof(xiray::gpu::ProxyLookupItem) == 80);
+static_assert(sizeof(xiray::gpu::ProxyLookupResult) == 80);
+#endif
+
+#endif

@@ -1,0 +1,109 @@
+#pragma once
+// Runs shaders/differential.comp (shaders/shared/differential.h) on a packed model for the
+// [gpu] tests: items in, items out, in float or double.
+#include <cmath>
+#include <cstring>
+#include <vector>
+
+#include <catch2/catch.hpp>
+
+#include "core/model.h"
+#include "runtime/gpu_model.h"
+#include "runtime/gpu_pipeline.h"
+#include "runtime/gpu_timestamps.h"
+#include "shaders/shared/differential.h"
+#include "tests/runtime/gpu_test_context.h"
+
+namespace xiray::test {
+
+/// One input item of the differential kernel, in double on the host.
+struct DiffItem {
+  double id = 0;  ///< element index or Bernstein degree
+  Eigen::Vector3d a{0, 0, 0}, b{0, 0, 0}, c{0, 0, 0};
+};
+
+class DiffRunner {
+ public:
+  DiffRunner(VulkanContext& ctx, const Model& model, bool doublePrecision,
+             const ScalarFieldRef* field = nullptr)
+      : ctx_(ctx), double_(doublePrecision) {
+    Result<GpuModelData> data = packModel(model, field);
+    if (!data) FAIL(data.error());
+    Result<GpuModelBuffers> buffers = GpuModelBuffers::upload(ctx, *data, doublePrecision);
+    if (!buffers) FAIL(buffers.error());
+    model_ = std::move(*buffers);
+    std::vector<ResourceBinding> bindings(std::begin(kElementBindings), std::end(kElementBindings));
+    bindings.push_back({gpu::kBindingDiffInputs, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER});
+    bindings.push_back({gpu::kBindingDiffOutputs, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER});
+    Result<ComputeKernel> k =
+        ComputeKernel::create(ctx, doublePrecision ? "differential_d" : "differential_f", bindings,
+                              sizeof(gpu::DiffPush));
+    if (!k) FAIL(k.error());
+    kernel_ = std::move(*k);
+    model_.bindTo(kernel_.resources());
+  }
+
+  /// Runs `function` on the items; returns kDiffOutputStride doubles per item. With `timer`,
+  /// the dispatch is timed as one pass called `passName`.
+  std::vector<double> run(gpu::uint function, const std::vector<DiffItem>& items,
+                          const gpu::GpuNewtonOptions& newton = {},
+                          GpuTimestamps* timer = nullptr, const char* passName = "") {
+    const size_t n = items.size();
+    std::vector<double> in(n * gpu::kDiffInputStride, 0.0);
+    for (size_t i = 0; i < n; ++i) {
+      double* p = &in[i * gpu::kDiffInputStride];
+      p[0] = items[i].id;
+      for (int k = 0; k < 3; ++k) {
+        p[1 + k] = items[i].a[k];
+        p[4 + k] = items[i].b[k];
+        p[7 + k] = items[i].c[k];
+      }
+    }
+    const size_t realBytes = double_ ? 8 : 4;
+    Result<GpuBuffer> inBuffer =
+        GpuBuffer::create(ctx_, in.size() * realBytes, VK_BUFFER_USAGE_STORAGE_BUFFER_BIT);
+    Result<GpuBuffer> outBuffer = GpuBuffer::create(
+        ctx_, n * gpu::kDiffOutputStride * realBytes, VK_BUFFER_USAGE_STORAGE_BUFFER_BIT);
+    REQUIRE(inBuffer.ok());
+    REQUIRE(outBuffer.ok());
+    if (double_) {
+      std::memcpy(inBuffer->mapped(), in.data(), in.size() * 8);
+    } else {
+      float* f = static_cast<float*>(inBuffer->mapped());
+      for (size_t i = 0; i < in.size(); ++i) f[i] = static_cast<float>(in[i]);
+    }
+    kernel_.resources().setBuffer(gpu::kBindingDiffInputs, *inBuffer);
+    kernel_.resources().setBuffer(gpu::kBindingDiffOutputs, *outBuffer);
+    gpu::DiffPush push{};
+    push.function = function;
+    push.count = static_cast<gpu::uint>(n);
+    push.newton = newton;
+    const uint32_t groups =
+        static_cast<uint32_t>((n + gpu::kDiffWorkgroupSize - 1) / gpu::kDiffWorkgroupSize);
+    Status s = ctx_.submitAndWait([&](VkCommandBuffer cmd) {
+      if (timer) {
+        timer->reset(cmd);
+        timer->begin(cmd, passName);
+      }
+      kernel_.record(cmd, &push, groups);
+      if (timer) timer->end(cmd);
+    });
+    if (!s) FAIL(s.error());
+    std::vector<double> out(n * gpu::kDiffOutputStride);
+    if (double_) {
+      std::memcpy(out.data(), outBuffer->mapped(), out.size() * 8);
+    } else {
+      const float* f = static_cast<const float*>(outBuffer->mapped());
+      for (size_t i = 0; i < out.size(); ++i) out[i] = f[i];
+    }
+    return out;
+  }
+
+ private:
+  VulkanContext& ctx_;
+  bool double_;
+  GpuModelBuffers model_;
+  ComputeKernel kernel_;
+};
+
+}  // namespace xiray::test

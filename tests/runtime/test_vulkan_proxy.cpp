@@ -1,0 +1,387 @@
+// The `proxy` mode on the Vulkan device (lavapipe here): (a) the GLSL lookup
+// (shaders/proxy.glsl) against core/proxy.cpp lookupProxyCurve + proxyXi on seeded segments;
+// (b) images against the CPU reference renderer (runtime/reference_renderer.h) on builtin:heart
+// and a tongue; (c) the 16-proxy blend closer to the reference than the seed's nearest proxy.
+// Proxy tables come from precomputeProxyTable (k = 5, C = 8) once per executable.
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <map>
+#include <random>
+#include <string>
+#include <vector>
+
+#include <catch2/catch.hpp>
+
+#include "core/builtin.h"
+#include "core/camera.h"
+#include "core/check.h"
+#include "core/element.h"
+#include "core/image.h"
+#include "core/proxy.h"
+#include "precompute/proxy_precompute.h"
+#include "runtime/gpu_direct.h"
+#include "runtime/gpu_proxy.h"
+#include "runtime/reference_renderer.h"
+#include "shaders/shared/proxy.h"
+#include "tests/runtime/gpu_test_context.h"
+
+using namespace xiray;
+
+namespace {
+
+// k = 5, C = 8 (the defaults); M = 16 continuation steps instead of 64 (the control points are
+// traced stations either way, M only sets the continuation's step) and a fixed cut of K = 4096
+// clusters instead of the automatic search, so that a table costs seconds, not a minute.
+ProxyTable precomputeTestTable(const Model& model) {
+  ProxyPrecomputeOptions o;
+  o.trace.steps = 16;
+  o.cluster.mode = ClusterMode::Fixed;
+  o.cluster.clusters = 4096;
+  o.progress = false;
+  o.threads = 2;
+  ProxyPrecomputeReport report;
+  const auto start = std::chrono::steady_clock::now();
+  Result<ProxyTable> t = precomputeProxyTable(model, o, &report);
+  if (!t) FAIL(t.error());
+  std::printf("proxy table for %s: %zu valid of %zu proxies, K = %zu, max cluster error %.4f, "
+              "%.1f s\n",
+              model.name.c_str(), report.validProxies, report.proxies, report.clusters,
+              report.maxClusterError,
+              std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count());
+  return std::move(*t);
+}
+
+const Model& heartModel() {
+  static const Model m = [] {
+    Result<Model> r = makeBuiltinModel("heart");
+    XIRAY_CHECK(r.ok());
+    return std::move(*r);
+  }();
+  return m;
+}
+
+// The tongue's fields are nodal tricubic (Bernstein) fields, which the GPU packer does not
+// take yet (runtime/gpu_model.h): the test adds a 9×9×9 grid copy of component 0 of its first
+// field, and every renderer (the reference included) samples that copy.
+Model tongueWithGridField(const std::string& name) {
+  Result<Model> r = makeBuiltinModel(name);
+  XIRAY_CHECK(r.ok());
+  Model m = std::move(*r);
+  XIRAY_CHECK(!m.fields.empty());
+  const Field& source = m.fields[0];
+  Field grid;
+  grid.name = "fibre_grid";
+  grid.components = 1;
+  grid.representation = FieldRepresentation::Grid;
+  std::vector<double> value(source.components);
+  for (int e = 0; e < static_cast<int>(m.elements.size()); ++e) {
+    GridSamples g;
+    g.n = {9, 9, 9};
+    for (int c = 0; c < 9; ++c)
+      for (int b = 0; b < 9; ++b)
+        for (int a = 0; a < 9; ++a) {
+          XIRAY_CHECK(source.evaluate(e, Eigen::Vector3d(a / 8.0, b / 8.0, c / 8.0), value.data()));
+          g.values.push_back(value[0]);
+        }
+    grid.grid.push_back(std::move(g));
+  }
+  m.fields.push_back(std::move(grid));
+  return m;
+}
+
+const Model& tongueModel(const std::string& name) {
+  static std::map<std::string, Model> models;
+  auto it = models.find(name);
+  if (it == models.end()) it = models.emplace(name, tongueWithGridField(name)).first;
+  return it->second;
+}
+
+const ProxyTable& tableFor(const Model& model) {
+  static std::map<const Model*, ProxyTable> tables;
+  auto it = tables.find(&model);
+  if (it == tables.end()) it = tables.emplace(&model, precomputeTestTable(model)).first;
+  return it->second;
+}
+
+struct ModeErrors {
+  ImageDifference blend, nearest, direct;
+  ProxyStatistics blendStats, nearestStats;
+};
+
+// Renders `model` in the reference, direct and proxy (blend, nearest) modes and compares.
+ModeErrors renderAndCompare(const Model& model, const char* fieldSpec, const char* preset,
+                            int size) {
+  VulkanContext& ctx = test::gpuTestContext();
+  OrbitParameters orbit;
+  orbit.azimuthDegrees = 35.0;
+  orbit.elevationDegrees = 25.0;
+  const Camera camera = orbitCamera(model.bounds(), orbit);
+  Result<ScalarFieldRef> field = resolveScalarField(model, fieldSpec);
+  if (!field) FAIL(field.error());
+  Result<TransferFunction> tf = transferFunctionPreset(preset);
+  if (!tf) FAIL(tf.error());
+
+  ReferenceRenderer reference(model);
+  Result<Image> expected = reference.render(camera, size, size, *field, *tf, ReferenceOptions{});
+  if (!expected) FAIL(expected.error());
+
+  Result<std::unique_ptr<DirectRenderer>> direct = DirectRenderer::create(ctx, model, *field);
+  if (!direct) FAIL(direct.error());
+  Result<Image> directImage = (*direct)->render(camera, size, size, *tf, DirectOptions{});
+  if (!directImage) FAIL(directImage.error());
+
+  Result<std::unique_ptr<ProxyRenderer>> proxy =
+      ProxyRenderer::create(ctx, model, *field, tableFor(model));
+  if (!proxy) FAIL(proxy.error());
+  ModeErrors out;
+  ProxyOptions options;
+  Result<Image> blend = (*proxy)->render(camera, size, size, *tf, options, &out.blendStats);
+  if (!blend) FAIL(blend.error());
+  options.lookup = ProxyLookupMode::Nearest;
+  Result<Image> nearest = (*proxy)->render(camera, size, size, *tf, options, &out.nearestStats);
+  if (!nearest) FAIL(nearest.error());
+
+  out.blend = compareImages(*blend, *expected, 0.05, true);
+  out.nearest = compareImages(*nearest, *expected, 0.05, true);
+  out.direct = compareImages(*directImage, *expected, 0.05, true);
+  const auto line = [&](const char* mode, const ImageDifference& d, const ProxyStatistics* s) {
+    std::printf("%-8s vs reference, %s %s / %s, %dx%d: RMSE %.4f, max %.3f, %.2f %% > 0.05",
+                mode, model.name.c_str(), fieldSpec, preset, size, size, d.rmse, d.maxAbsError,
+                100.0 * d.fractionAboveThreshold);
+    if (s)
+      std::printf("; %lld segments, %.2f %% fallback, %lld samples, peel %.2f ms, integrate "
+                  "%.2f ms",
+                  (long long)s->segments, 100.0 * s->fallbackFraction(), (long long)s->samples,
+                  s->peelMs, s->integrateMs);
+    std::printf("\n");
+  };
+  line("direct", out.direct, nullptr);
+  line("blend", out.blend, &out.blendStats);
+  line("nearest", out.nearest, &out.nearestStats);
+  return out;
+}
+
+}  // namespace
+
+TEST_CASE("Proxy lookup: GLSL blend and nearest equal core/proxy.cpp on seeded segments",
+          "[gpu]") {
+  VulkanContext& ctx = test::gpuTestContext();
+  const Model& heart = heartModel();
+  // A copy with one element flagged affine, so that the Affine branch is exercised too.
+  ProxyTable table = tableFor(heart);
+  const int affineElement = 5;
+  table.affine[affineElement] = 1;
+  Result<GpuProxyTable> gpuTable = GpuProxyTable::upload(ctx, table);
+  if (!gpuTable) FAIL(gpuTable.error());
+
+  std::mt19937 rng(20261213);
+  std::uniform_real_distribution<double> unit(0.0, 1.0);
+  std::uniform_int_distribution<int> element(0, table.elementCount - 1), face(0, 5);
+  const int k = table.facePoints;
+  // u on grid lines, on the box edges and anywhere; rounded to float as the GPU sees it.
+  const auto randomU = [&] {
+    const double r = unit(rng);
+    double u = unit(rng);
+    if (r < 0.15) u = std::floor(u * k) / (k - 1);
+    if (r > 0.9) u = r > 0.95 ? 0.0 : 1.0;
+    return static_cast<double>(static_cast<float>(std::min(u, 1.0)));
+  };
+  const int count = 4000;
+  std::vector<gpu::ProxyLookupItem> items(count);
+  for (int n = 0; n < count; ++n) {
+    gpu::ProxyLookupItem& it = items[n];
+    it.ids = {gpu::uint(element(rng)), gpu::uint(face(rng)), gpu::uint(face(rng)),
+              n % 2 == 0 ? gpu::kProxyLookupBlend : gpu::kProxyLookupNearest};
+    it.uv = {float(randomU()), float(randomU()), float(randomU()), float(randomU())};
+    const Eigen::Vector3d in = faceXi(int(it.ids.y), it.uv.x, it.uv.y);
+    const Eigen::Vector3d out = faceXi(int(it.ids.z), it.uv.z, it.uv.w);
+    it.xiIn = {float(in[0]), float(in[1]), float(in[2]), 0};
+    it.xiOut = {float(out[0]), float(out[1]), float(out[2]), 0};
+    it.t = {0.0f, float(unit(rng)), float(unit(rng)), 1.0f};
+  }
+
+  std::vector<ResourceBinding> bindings(std::begin(kProxyTableBindings),
+                                        std::end(kProxyTableBindings));
+  bindings.push_back({gpu::kBindingProxyLookupItems, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER});
+  bindings.push_back({gpu::kBindingProxyLookupResults, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER});
+  Result<ComputeKernel> kernel =
+      ComputeKernel::create(ctx, "proxy_lookup", bindings, sizeof(gpu::ProxyPush));
+  if (!kernel) FAIL(kernel.error());
+  Result<GpuBuffer> in = GpuBuffer::fromSpan(ctx, std::span<const gpu::ProxyLookupItem>(items));
+  Result<GpuBuffer> out = GpuBuffer::create(ctx, count * sizeof(gpu::ProxyLookupResult),
+                                            VK_BUFFER_USAGE_STORAGE_BUFFER_BIT);
+  REQUIRE(in.ok());
+  REQUIRE(out.ok());
+  gpuTable->bindTo(kernel->resources());
+  kernel->resources().setBuffer(gpu::kBindingProxyLookupItems, *in);
+  kernel->resources().setBuffer(gpu::kBindingProxyLookupResults, *out);
+  gpu::ProxyPush push{};
+  push.facePoints = gpu::uint(table.facePoints);
+  push.controlPoints = gpu::uint(table.controlPoints);
+  push.clusterCount = gpu::uint(table.clusterCount());
+  Status ran = ctx.submitAndWait([&](VkCommandBuffer cmd) {
+    kernel->record(cmd, &push, (count + 63) / 64);
+  });
+  if (!ran) FAIL(ran.error());
+  const std::vector<gpu::ProxyLookupResult> results = out->read<gpu::ProxyLookupResult>();
+
+  int kinds[3] = {0, 0, 0}, nearestCurves = 0;
+  double worstXi = 0.0;
+  for (int n = 0; n < count; ++n) {
+    const gpu::ProxyLookupItem& it = items[n];
+    const ProxyLookupMode mode =
+        it.ids.w == gpu::kProxyLookupBlend ? ProxyLookupMode::Blend : ProxyLookupMode::Nearest;
+    const ProxyCurve curve =
+        lookupProxyCurve(table, int(it.ids.x), int(it.ids.y), {it.uv.x, it.uv.y},
+                         int(it.ids.z), {it.uv.z, it.uv.w}, mode);
+    const gpu::ProxyLookupResult& r = results[n];
+    CAPTURE(n, it.ids.x, it.ids.y, it.ids.z, it.ids.w, it.uv.x, it.uv.y, it.uv.z, it.uv.w,
+            curve.validWeight, r.info.y);
+    // float vs double weights: the kind may differ only right at the ½ threshold.
+    REQUIRE(std::abs(r.info.y - curve.validWeight) <= 1e-5);
+    if (std::abs(curve.validWeight - 0.5) < 1e-5) continue;
+    REQUIRE(int(r.info.x) == int(curve.kind));
+    ++kinds[int(curve.kind)];
+    if (curve.kind == ProxyCurveKind::Fallback) continue;
+    if (mode == ProxyLookupMode::Nearest && curve.kind == ProxyCurveKind::Curve) ++nearestCurves;
+    const Eigen::Vector3d xiIn(it.xiIn.x, it.xiIn.y, it.xiIn.z);
+    const Eigen::Vector3d xiOut(it.xiOut.x, it.xiOut.y, it.xiOut.z);
+    const float ts[4] = {it.t.x, it.t.y, it.t.z, it.t.w};
+    for (int i = 0; i < 4; ++i) {
+      const Eigen::Vector3d expected = proxyXi(curve, xiIn, xiOut, ts[i]);
+      const Eigen::Vector3d got(r.xi[i].x, r.xi[i].y, r.xi[i].z);
+      CAPTURE(i, ts[i], expected.transpose(), got.transpose());
+      // Float: centroids are float already; the blend of ≤ 16 curves and the spline add
+      // rounding of a few 1e-7 on |ξ| ≤ ~2.
+      REQUIRE((got - expected).cwiseAbs().maxCoeff() <= 2e-6);
+      worstXi = std::max(worstXi, (got - expected).cwiseAbs().maxCoeff());
+    }
+  }
+  std::printf("proxy lookup: %d curves, %d affine, %d fallbacks; worst |Δξ| %.2e\n", kinds[0],
+              kinds[1], kinds[2], worstXi);
+  // The seeds must reach every branch.
+  CHECK(kinds[0] > 200);
+  CHECK(kinds[1] > 10);
+  CHECK(kinds[2] > 200);
+  CHECK(nearestCurves > 100);
+  test::requireNoValidationErrors(ctx);
+}
+
+TEST_CASE("Proxy mode: refuses a table of other geometry", "[gpu]") {
+  VulkanContext& ctx = test::gpuTestContext();
+  const Model& heart = heartModel();
+  Result<ScalarFieldRef> field = resolveScalarField(heart, "circumferential_strain");
+  REQUIRE(field.ok());
+  ProxyTable table = tableFor(heart);
+  table.modelHash = "fnv1a64:0000000000000000";
+  Result<std::unique_ptr<ProxyRenderer>> r = ProxyRenderer::create(ctx, heart, *field, table);
+  REQUIRE_FALSE(r.ok());
+  CAPTURE(r.error());
+  CHECK(r.error().find("fnv1a64:0000000000000000") != std::string::npos);
+  table = tableFor(heart);
+  table.cluster[7] = static_cast<uint32_t>(table.clusterCount());
+  r = ProxyRenderer::create(ctx, heart, *field, table);
+  REQUIRE_FALSE(r.ok());
+  CAPTURE(r.error());
+  CHECK(r.error().find("not below K") != std::string::npos);
+}
+
+TEST_CASE("Proxy mode: 64² heart matches the CPU reference; blend beats nearest", "[gpu]") {
+  VulkanContext& ctx = test::gpuTestContext();
+  const ModeErrors e = renderAndCompare(heartModel(), "circumferential_strain", "cool-warm", 64);
+  CAPTURE(e.blend.rmse, e.blend.maxAbsError, e.blend.fractionAboveThreshold, e.nearest.rmse,
+          e.direct.rmse, e.blendStats.segments, e.blendStats.fallbackSegments,
+          e.nearestStats.fallbackSegments, e.blendStats.samples);
+  REQUIRE(e.blendStats.samples > 10000);
+  REQUIRE(e.blendStats.segments > 1000);
+  REQUIRE(e.blendStats.peelMs > 0.0);
+  REQUIRE(e.blendStats.integrateMs > 0.0);
+  // Stated thresholds (k = 5, C = 8, K = 4096, float; measured 0.012, 0.07 %, 5 %): RMSE over
+  // RGBA <= 0.02 (direct: 0.011; the peeling's silhouettes dominate both) and at most 1 % of
+  // the pixels off by more than 0.05 in some channel; fallbacks below 15 % of the segments
+  // (the heart's invalid proxies: the collapsed apex and chords that leave the element).
+  REQUIRE(e.blend.rmse <= 0.02);
+  REQUIRE(e.blend.fractionAboveThreshold <= 0.01);
+  REQUIRE(e.blendStats.fallbackFraction() < 0.15);
+  // (c) the blend is closer to the reference than the seed's nearest proxy.
+  REQUIRE(e.blend.rmse < e.nearest.rmse);
+  test::requireNoValidationErrors(ctx);
+}
+
+TEST_CASE("Proxy mode: 64² tongue:2 matches the CPU reference; blend beats nearest", "[gpu]") {
+  VulkanContext& ctx = test::gpuTestContext();
+  const ModeErrors e = renderAndCompare(tongueModel("tongue:2"), "fibre_grid", "cool-warm", 64);
+  CAPTURE(e.blend.rmse, e.blend.maxAbsError, e.blend.fractionAboveThreshold, e.nearest.rmse,
+          e.direct.rmse, e.blendStats.segments, e.blendStats.fallbackSegments,
+          e.blendStats.samples);
+  REQUIRE(e.blendStats.samples > 10000);
+  // Stated thresholds (k = 5, C = 8, K = 4096, float; measured RMSE 0.0002, max 0.003,
+  // 0.7 % fallback): RMSE <= 0.002, no pixel off by more than 0.05, fallbacks below 5 % (the
+  // tongue has no collapsed faces).
+  REQUIRE(e.blend.rmse <= 0.002);
+  REQUIRE(e.blend.fractionAboveThreshold == 0.0);
+  REQUIRE(e.blendStats.fallbackFraction() < 0.05);
+  REQUIRE(e.blend.rmse < e.nearest.rmse);
+  test::requireNoValidationErrors(ctx);
+}
+
+TEST_CASE("Proxy mode: 64² full builtin:tongue matches the CPU reference", "[gpu][slow]") {
+  VulkanContext& ctx = test::gpuTestContext();
+  const ModeErrors e = renderAndCompare(tongueModel("tongue"), "fibre_grid", "cool-warm", 64);
+  CAPTURE(e.blend.rmse, e.blend.maxAbsError, e.blend.fractionAboveThreshold, e.nearest.rmse,
+          e.blendStats.fallbackSegments, e.blendStats.segments);
+  // Stated thresholds as for tongue:2 (measured RMSE 0.0001, max 0.002, 0.8 % fallback).
+  REQUIRE(e.blend.rmse <= 0.002);
+  REQUIRE(e.blend.fractionAboveThreshold == 0.0);
+  REQUIRE(e.blendStats.fallbackFraction() < 0.05);
+  REQUIRE(e.blend.rmse < e.nearest.rmse);
+  test::requireNoValidationErrors(ctx);
+}
+
+TEST_CASE("Proxy mode: frame times of direct and proxy at 128² and 512²", "[gpu][slow]") {
+  VulkanContext& ctx = test::gpuTestContext();
+  const Model& heart = heartModel();
+  Result<ScalarFieldRef> field = resolveScalarField(heart, "circumferential_strain");
+  REQUIRE(field.ok());
+  Result<TransferFunction> tf = transferFunctionPreset("cool-warm");
+  REQUIRE(tf.ok());
+  const Camera camera = orbitCamera(heart.bounds(), OrbitParameters{});
+  Result<std::unique_ptr<DirectRenderer>> direct = DirectRenderer::create(ctx, heart, *field);
+  Result<std::unique_ptr<ProxyRenderer>> proxy =
+      ProxyRenderer::create(ctx, heart, *field, tableFor(heart));
+  if (!direct) FAIL(direct.error());
+  if (!proxy) FAIL(proxy.error());
+  const auto seconds = [](auto&& f) {
+    const auto start = std::chrono::steady_clock::now();
+    f();
+    return std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  };
+  for (int size : {128, 512}) {
+    DirectStatistics ds;
+    ProxyStatistics ps;
+    double directS = 1e30, proxyS = 1e30;
+    for (int repeat = 0; repeat < 2; ++repeat) {  // the best of two (the machine is shared)
+      directS = std::min(directS, seconds([&] {
+        REQUIRE((*direct)->render(camera, size, size, *tf, DirectOptions{}, &ds).ok());
+      }));
+      proxyS = std::min(proxyS, seconds([&] {
+        REQUIRE((*proxy)->render(camera, size, size, *tf, ProxyOptions{}, &ps).ok());
+      }));
+    }
+    double directIntegrate = 0.0, directPeel = 0.0;
+    for (size_t i = 0; i < ds.peel.consumeMs.size(); ++i) {
+      directIntegrate += ds.peel.consumeMs[i];
+      directPeel += ds.peel.nearestMs[i] + ds.peel.selectMs[i];
+    }
+    std::printf("%dx%d heart: direct %.1f ms (peel %.1f, integrate %.1f GPU ms), proxy %.1f ms "
+                "(peel %.1f, integrate %.1f GPU ms, %.2f %% fallback segments)\n",
+                size, size, 1e3 * directS, directPeel, directIntegrate, 1e3 * proxyS,
+                ps.peelMs, ps.integrateMs, 100.0 * ps.fallbackFraction());
+    // The same sample positions in both modes: the counts agree but for fallback failures
+    // and silhouette pixels.
+    CAPTURE(ds.samples, ps.samples);
+    REQUIRE(std::abs(double(ds.samples - ps.samples)) <= 0.02 * double(ds.samples));
+  }
+  test::requireNoValidationErrors(ctx);
+}

@@ -1,0 +1,185 @@
+// xiray-precompute: proxy-ray precompute of a model (DESIGN.md §7, §8, §10) into an HDF5 cache.
+// Exit codes: 0 success, 1 failure (model, options out of range, writing), 2 usage error.
+#include <cstdio>
+#include <filesystem>
+#include <string>
+
+#include <CLI/CLI.hpp>
+
+#include "core/model_hash.h"
+#include "formats/model_io.h"
+#include "formats/proxy_cache.h"
+#include "precompute/proxy_precompute.h"
+#include "precompute/resample_grid.h"
+
+namespace {
+
+std::string formatBytes(double bytes) {
+  char text[32];
+  if (bytes >= 1 << 20)
+    std::snprintf(text, sizeof(text), "%.2f MiB", bytes / (1 << 20));
+  else if (bytes >= 1 << 10)
+    std::snprintf(text, sizeof(text), "%.1f KiB", bytes / (1 << 10));
+  else
+    std::snprintf(text, sizeof(text), "%.0f B", bytes);
+  return text;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  using namespace xiray;
+  CLI::App app{
+      "xiray-precompute: traces proxy rays between face grid points of every element, fits "
+      "their ξ-deviation with Catmull-Rom splines, clusters them (FLANN hierarchical k-means) "
+      "and writes an HDF5 proxy cache (DESIGN.md §7, §8)."};
+  std::string modelSpec, out, clusters = "auto", criterion = "rms";
+  ProxyPrecomputeOptions options;
+  unsigned seed = 1;
+  bool perElement = false, quiet = false;
+  app.add_option("MODEL", modelSpec, modelSpecHelp())->required();
+  app.add_option("--out,-o", out, "cache file to write (HDF5); required unless --resample is "
+                                 "given");
+  int resampleSamples = 0;
+  std::string resampleField, resampleOut;
+  app.add_option("--resample", resampleSamples, "also build a resample-mode world grid with N "
+                                                "samples on the longest axis (cubic voxels)")
+      ->check(CLI::Range(2, 4096));
+  app.add_option("--field", resampleField, "--resample: the field to sample (default: the "
+                                           "first)");
+  app.add_option("--resample-out", resampleOut, "--resample: the grid file to write (HDF5)");
+  app.add_option("--face-points", options.trace.facePoints, "k: k×k grid points per face")
+      ->check(CLI::Range(2, 64))
+      ->capture_default_str();
+  app.add_option("--control-points", options.trace.controlPoints,
+                 "C: Catmull-Rom control points per proxy, ends included")
+      ->check(CLI::Range(3, kMaxControlPoints))
+      ->capture_default_str();
+  app.add_option("--steps", options.trace.steps, "M: Newton continuation steps per chord")
+      ->check(CLI::Range(1, 100000))
+      ->capture_default_str();
+  app.add_option("--tolerance", options.trace.tolerance,
+                 "ξ tolerance of the clustering (max error per control point) and of the "
+                 "affine-element flag")
+      ->check(CLI::PositiveNumber)
+      ->capture_default_str();
+  app.add_option("--clusters", clusters,
+                 "K: a number (fixed), 'auto' (smallest K within the tolerance) or 'none' "
+                 "(unclustered, exact)")
+      ->capture_default_str();
+  app.add_option("--cluster-criterion", criterion,
+                 "what --clusters auto keeps within the tolerance: 'rms' (root mean square of "
+                 "the per-curve errors) or 'max' (every curve; stores outliers exactly)")
+      ->check(CLI::IsMember({"rms", "max"}))
+      ->capture_default_str();
+  app.add_option("--threads", options.threads, "worker threads (0 = all cores)")
+      ->check(CLI::NonNegativeNumber)
+      ->capture_default_str();
+  app.add_option("--seed", seed, "random seed of the k-means initialisation")
+      ->capture_default_str();
+  app.add_flag("--per-element", perElement, "print the per-element statistics table");
+  app.add_flag("--quiet,-q", quiet, "no progress bar");
+  try {
+    app.parse(argc, argv);
+    if (out.empty() && resampleSamples == 0)
+      throw CLI::ValidationError("--out", "a cache file is required (or --resample N)");
+    if ((resampleSamples == 0) != resampleOut.empty())
+      throw CLI::ValidationError("--resample", "--resample N and --resample-out GRID.h5 go "
+                                               "together");
+    if (clusters == "auto") {
+      options.cluster.mode = ClusterMode::Auto;
+    } else if (clusters == "none") {
+      options.cluster.mode = ClusterMode::None;
+    } else {
+      size_t used = 0;
+      long long k = -1;
+      try {
+        k = std::stoll(clusters, &used);
+      } catch (const std::exception&) {
+        used = 0;
+      }
+      if (used != clusters.size() || k < 1)
+        throw CLI::ValidationError("--clusters", "expected a positive number, 'auto' or "
+                                                 "'none', found '" + clusters + "'");
+      options.cluster.mode = ClusterMode::Fixed;
+      options.cluster.clusters = static_cast<size_t>(k);
+    }
+  } catch (const CLI::ParseError& e) {
+    const int code = app.exit(e);
+    return code == 0 ? 0 : 2;
+  }
+  options.cluster.seed = seed;
+  options.cluster.criterion = criterion == "max" ? ClusterCriterion::Max : ClusterCriterion::Rms;
+  options.progress = !quiet;
+  options.generator = "xiray-precompute " XIRAY_VERSION;
+
+  auto model = loadModel(modelSpec);
+  if (!model) {
+    std::fprintf(stderr, "xiray-precompute: %s\n", model.error().c_str());
+    return 1;
+  }
+  if (resampleSamples > 0) {
+    ResampleOptions resample;
+    resample.samples = resampleSamples;
+    resample.threads = options.threads;
+    resample.progress = !quiet;
+    resample.generator = options.generator;
+    auto summary = precomputeResampleGrid(*model, resampleField, resampleOut, resample);
+    if (!summary) {
+      std::fprintf(stderr, "xiray-precompute: %s\n", summary.error().c_str());
+      return 1;
+    }
+    std::printf("%s\n", summary->c_str());
+    if (out.empty()) return 0;
+  }
+  ProxyPrecomputeReport report;
+  auto table = precomputeProxyTable(*model, options, &report);
+  if (!table) {
+    std::fprintf(stderr, "xiray-precompute: %s\n", table.error().c_str());
+    return 1;
+  }
+  if (auto s = writeProxyCache(out, *table); !s) {
+    std::fprintf(stderr, "xiray-precompute: %s\n", s.error().c_str());
+    return 1;
+  }
+  std::error_code ec;
+  const auto bytes = std::filesystem::file_size(out, ec);
+
+  const ProxyTable& t = *table;
+  if (perElement) {
+    std::printf("%8s %6s %10s %10s %9s %9s %s\n", "element", "affine", "fit err", "clust err",
+                "invalid", "seconds", "degenerate faces");
+    for (int e = 0; e < t.elementCount; ++e) {
+      std::string faces;
+      for (int f = 0; f < 6; ++f)
+        if (t.degenerate[e * 6 + f]) {
+          if (!faces.empty()) faces += ",";
+          faces += std::to_string(f);
+        }
+      const auto& st = t.stats[e];
+      std::printf("%8d %6s %10.3g %10.3g %8.2f%% %9.3f %s\n", e, t.affine[e] ? "yes" : "no",
+                  st.fitError, st.clusterError, 100.0 * st.invalidFraction, st.seconds,
+                  faces.empty() ? "-" : faces.c_str());
+    }
+  }
+  std::printf("model          %s (%d elements, %s)\n", model->name.c_str(), t.elementCount,
+              t.modelHash.c_str());
+  std::printf("parameters     k = %d, C = %d, M = %d, tolerance = %g, clusters = %s (%s)\n",
+              t.facePoints, t.controlPoints, t.steps, t.tolerance, clusters.c_str(),
+              criterion.c_str());
+  std::printf("proxies        %zu (%d per element)\n", report.proxies,
+              t.pointsPerElement() * t.pointsPerElement());
+  std::printf("valid          %zu (%.2f %%)\n", report.validProxies,
+              100.0 * report.validProxies / std::max<size_t>(report.proxies, 1));
+  std::printf("affine         %d elements\n", report.affineElements);
+  std::printf("fit error      %.3g (max, ξ)\n", report.maxFitError);
+  std::printf("cluster error  %.3g (max, ξ), %.3g (rms), %.3g (mean)\n", report.maxClusterError,
+              report.rmsClusterError, report.meanClusterError);
+  std::printf("K              %zu (%zu k-means + %zu exact; %zu curves clustered)\n",
+              report.clusters, report.treeClusters, report.exactClusters,
+              report.clusteredVectors);
+  std::printf("cache          %s (%s)\n", out.c_str(), formatBytes(static_cast<double>(bytes)).c_str());
+  std::printf("seconds        %.2f tracing + %.2f clustering\n", report.traceSeconds,
+              report.clusterSeconds);
+  return 0;
+}

@@ -1,0 +1,640 @@
+// xiray-render: renders a model to a PNG (and a float image) in one of the rendering modes
+// (DESIGN.md §9, §10), or compares two images (--compare A B).
+//
+// Exit codes: 0 success, 1 runtime failure (a file that cannot be read, a render that fails),
+// 2 usage error (bad or missing options, a mode this tool does not offer).
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <functional>
+#include <memory>
+#include <map>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include <CLI/CLI.hpp>
+#include <nlohmann/json.hpp>
+
+#include "core/camera.h"
+#include "core/model_hash.h"
+#include "core/parallel.h"
+#include "core/transfer_function.h"
+#include "formats/image_io.h"
+#include "formats/json_io.h"
+#include "formats/model_io.h"
+#include "formats/proxy_cache.h"
+#include "formats/resample_grid_io.h"
+#include "precompute/resample_grid.h"
+#include "runtime/gpu_direct.h"
+#include "runtime/gpu_proxy.h"
+#include "runtime/gpu_resample.h"
+#include "runtime/reference_renderer.h"
+#include "runtime/vulkan_context.h"
+
+namespace {
+
+using namespace xiray;
+
+constexpr int kExitOk = 0;
+constexpr int kExitFailure = 1;
+constexpr int kExitUsage = 2;
+
+/// Everything the command line says about a render.
+struct RenderRequest {
+  std::string model;
+  std::string mode = "reference";
+  std::string field;
+  std::string tf = "cool-warm";
+  std::string tfName;
+  std::string size = "512x512";
+  std::string cameraFile;
+  std::string orbit;
+  std::string up = "0,0,1";
+  double fovDegrees = 30.0;
+  bool orthographic = false;
+  double step = 0.0;
+  std::string out;
+  std::string floatOut;
+  std::string saveCamera;
+  bool json = false;
+  bool keepAlpha = false;
+  int threads = 0;
+  std::string background = "0,0,0";
+  std::string cache;          ///< proxy: the proxy cache
+  std::string grid;           ///< resample: a grid file
+  int resampleSamples = 0;    ///< resample: build an N-sample grid on the fly (0 = use --grid)
+  std::string proxyLookup = "blend";
+  std::string precision;      ///< "", "float" or "double"
+  std::string device;         ///< Vulkan device name (substring)
+};
+
+/// What a mode produces: the image, its wall time, GPU pass times and the mode's counters
+/// (in the order they are printed).
+struct RenderOutcome {
+  Image image;
+  double seconds = 0.0;
+  std::string device;  ///< the Vulkan device (GPU modes)
+  std::vector<PassTiming> passes;
+  std::vector<std::pair<std::string, nlohmann::json>> counters;
+};
+
+/// A prepared render: model, field, transfer function and camera resolved.
+struct RenderJob {
+  const Model* model = nullptr;
+  ScalarFieldRef field;
+  TransferFunction tf;
+  Camera camera;
+  int width = 0, height = 0;
+  double step = 0.0;
+  int threads = 0;
+  Eigen::Vector3d background{0, 0, 0};
+  bool progress = true;
+  const RenderRequest* request = nullptr;
+};
+
+/// A usage problem (exit 2) or a runtime failure (exit 1).
+struct Failure {
+  int code;
+  std::string message;
+};
+
+double secondsSince(std::chrono::steady_clock::time_point start) {
+  return std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+}
+
+Result<RenderOutcome> renderReference(const RenderJob& job) {
+  ReferenceRenderer renderer(*job.model);
+  ReferenceOptions options;
+  options.integral.step = job.step;
+  options.background = job.background;
+  options.threads = job.threads;
+  options.progress = job.progress;
+  RenderOutcome out;
+  RenderStatistics st;
+  auto image = renderer.render(job.camera, job.width, job.height, job.field, job.tf, options, &st);
+  if (!image) return Error{image.error()};
+  out.image = std::move(*image);
+  out.seconds = st.seconds;
+  out.counters = {{"rays", st.rays},
+                  {"raysHit", st.raysHit},
+                  {"segments", st.segments},
+                  {"samples", st.samples},
+                  {"newtonIterations", st.newtonIterations},
+                  {"newtonIterationsPerSample", st.newtonIterationsPerSample()},
+                  {"newtonRetries", st.newtonRetries},
+                  {"newtonFailures", st.newtonFailures},
+                  {"terminatedEarly", st.terminatedEarly},
+                  {"step", st.step},
+                  {"referenceStep", st.referenceStep},
+                  {"threads", resolveThreadCount(job.threads)}};
+  return out;
+}
+
+/// The Vulkan context of a GPU mode: --device (or XIRAY_VULKAN_DEVICE) picks the device.
+Result<std::unique_ptr<VulkanContext>> gpuContext(const RenderJob& job) {
+  VulkanContextBuilder builder;
+  builder.setApplicationName("xiray-render").fromEnvironment();
+  if (!job.request->device.empty()) builder.setDeviceName(job.request->device);
+  return builder.build();
+}
+
+double sum(const std::vector<double>& v) {
+  double s = 0.0;
+  for (double x : v) s += x;
+  return s;
+}
+
+Result<RenderOutcome> renderDirect(const RenderJob& job) {
+  auto ctx = gpuContext(job);
+  if (!ctx) return Error{ctx.error()};
+  auto renderer = DirectRenderer::create(**ctx, *job.model, job.field);
+  if (!renderer) return Error{renderer.error()};
+  DirectOptions options;
+  options.integral.step = job.step;
+  options.background = job.background;
+  DirectStatistics st;
+  const auto start = std::chrono::steady_clock::now();
+  auto image = (*renderer)->render(job.camera, job.width, job.height, job.tf, options, &st);
+  if (!image) return Error{image.error()};
+  RenderOutcome out;
+  out.seconds = secondsSince(start);
+  out.image = std::move(*image);
+  out.device = (*ctx)->describe();
+  out.passes = {{"peel", sum(st.peel.nearestMs) + sum(st.peel.selectMs)},
+                {"integrate", sum(st.peel.consumeMs)}};
+  out.counters = {{"layers", st.peel.layers},
+                  {"samples", st.samples},
+                  {"newtonFailures", st.newtonFailures}};
+  return out;
+}
+
+Result<RenderOutcome> renderProxy(const RenderJob& job) {
+  const RenderRequest& r = *job.request;
+  auto table = readProxyCache(r.cache, modelGeometryHashString(*job.model));
+  if (!table) return Error{table.error()};
+  auto ctx = gpuContext(job);
+  if (!ctx) return Error{ctx.error()};
+  auto renderer = ProxyRenderer::create(**ctx, *job.model, job.field, *table);
+  if (!renderer) return Error{renderer.error()};
+  ProxyOptions options;
+  options.integral.step = job.step;
+  options.background = job.background;
+  options.lookup = r.proxyLookup == "nearest" ? ProxyLookupMode::Nearest : ProxyLookupMode::Blend;
+  ProxyStatistics st;
+  const auto start = std::chrono::steady_clock::now();
+  auto image = (*renderer)->render(job.camera, job.width, job.height, job.tf, options, &st);
+  if (!image) return Error{image.error()};
+  RenderOutcome out;
+  out.seconds = secondsSince(start);
+  out.image = std::move(*image);
+  out.device = (*ctx)->describe();
+  out.passes = {{"peel", st.peelMs}, {"integrate", st.integrateMs}};
+  out.counters = {{"lookup", toString(options.lookup)},
+                  {"layers", st.peel.layers},
+                  {"segments", st.segments},
+                  {"samples", st.samples},
+                  {"fallbackSegments", st.fallbackSegments},
+                  {"fallbackFraction", st.fallbackFraction()},
+                  {"newtonFailures", st.newtonFailures}};
+  return out;
+}
+
+Result<RenderOutcome> renderResample(const RenderJob& job) {
+  const RenderRequest& r = *job.request;
+  const std::string hash = modelGeometryHashString(*job.model);
+  ResampleGrid grid;
+  double buildSeconds = 0.0;
+  if (!r.grid.empty()) {
+    auto read = readResampleGrid(r.grid, hash);
+    if (!read) return Error{read.error()};
+    grid = std::move(*read);
+    if (!r.field.empty() && grid.field != job.field.label)
+      return Error{"resample grid '" + r.grid + "' holds field '" + grid.field +
+                   "', but --field asks for '" + job.field.label + "'"};
+  } else {
+    ResampleOptions options;
+    options.samples = r.resampleSamples;
+    options.threads = job.threads;
+    options.progress = job.progress;
+    ResampleReport report;
+    auto built = buildResampleGrid(*job.model, job.field, options, &report);
+    if (!built) return Error{built.error()};
+    grid = std::move(*built);
+    buildSeconds = report.seconds;
+  }
+  auto ctx = gpuContext(job);
+  if (!ctx) return Error{ctx.error()};
+  auto renderer = ResampleRenderer::create(**ctx, grid, job.model->bounds());
+  if (!renderer) return Error{renderer.error()};
+  // Rescale onto the field's own range, as the other modes do (the grid's range is the
+  // sampled one, slightly narrower).
+  TransferFunction tf = job.tf;
+  if (tf.rescale) {
+    auto range = scalarFieldRange(*job.model, job.field);
+    if (!range) return Error{range.error()};
+    tf = tf.rescaledTo(range->first, range->second);
+  }
+  ResampleRenderOptions options;
+  options.integral.step = job.step;
+  options.background = job.background;
+  ResampleStatistics st;
+  const auto start = std::chrono::steady_clock::now();
+  auto image = (*renderer)->render(job.camera, job.width, job.height, tf, options, &st);
+  if (!image) return Error{image.error()};
+  RenderOutcome out;
+  out.seconds = secondsSince(start);
+  out.image = std::move(*image);
+  out.device = (*ctx)->describe();
+  out.passes = st.passes;
+  out.counters = {{"grid", std::to_string(grid.size[0]) + "x" + std::to_string(grid.size[1]) +
+                               "x" + std::to_string(grid.size[2])},
+                  {"texture", (*renderer)->textureFormat() == VK_FORMAT_R32G32_SFLOAT ? "RG32F"
+                                                                                      : "RG16F"},
+                  {"samples", st.samples},
+                  {"tested", st.tested},
+                  {"raysHit", st.raysHit}};
+  if (r.grid.empty()) out.counters.push_back({"gridBuildSeconds", buildSeconds});
+  return out;
+}
+
+/// The modes this tool renders (DESIGN.md §9).
+const std::map<std::string, std::function<Result<RenderOutcome>(const RenderJob&)>>& modes() {
+  static const std::map<std::string, std::function<Result<RenderOutcome>(const RenderJob&)>> m = {
+      {"reference", renderReference},
+      {"direct", renderDirect},
+      {"proxy", renderProxy},
+      {"resample", renderResample},
+  };
+  return m;
+}
+
+/// Every mode name of DESIGN.md §9.
+const std::vector<std::string> kDesignModes = {"reference", "direct", "proxy", "resample"};
+
+std::string availableModes() {
+  std::string s;
+  for (const auto& [name, fn] : modes()) s += (s.empty() ? "" : ", ") + name;
+  return s;
+}
+
+bool parseNumbers(const std::string& text, char separator, size_t count,
+                  std::vector<double>& out) {
+  out.clear();
+  std::stringstream ss(text);
+  std::string item;
+  while (std::getline(ss, item, separator)) {
+    try {
+      size_t used = 0;
+      const double v = std::stod(item, &used);
+      if (used != item.size() || !std::isfinite(v)) return false;
+      out.push_back(v);
+    } catch (const std::exception&) {
+      return false;
+    }
+  }
+  return out.size() == count;
+}
+
+std::optional<Failure> prepare(const RenderRequest& r, Model& model, RenderJob& job) {
+  bool known = false;
+  for (const auto& m : kDesignModes) known |= m == r.mode;
+  if (!known)
+    return Failure{kExitUsage, "unknown mode '" + r.mode + "'; expected one of: reference, "
+                               "direct, proxy, resample"};
+  if (!modes().count(r.mode))
+    return Failure{kExitUsage, "mode '" + r.mode +
+                                   "' is not offered by this xiray-render (it needs the GPU "
+                                   "runtime); available modes: " + availableModes()};
+  if (r.mode == "proxy" && r.cache.empty())
+    return Failure{kExitUsage, "--mode proxy needs --cache CACHE (written by xiray-precompute "
+                               "MODEL --out CACHE)"};
+  if (r.mode != "proxy" && !r.cache.empty())
+    return Failure{kExitUsage, "--cache is read by --mode proxy only"};
+  if (r.mode == "resample" && r.grid.empty() == (r.resampleSamples == 0))
+    return Failure{kExitUsage, "--mode resample needs exactly one of --grid GRID.h5 (written by "
+                               "xiray-precompute MODEL --resample N --resample-out GRID.h5) or "
+                               "--resample N (build the grid now)"};
+  if (r.mode != "resample" && (!r.grid.empty() || r.resampleSamples != 0))
+    return Failure{kExitUsage, "--grid and --resample are for --mode resample only"};
+  if (r.resampleSamples != 0 && (r.resampleSamples < 2 || r.resampleSamples > 4096))
+    return Failure{kExitUsage, "--resample: expected 2..4096 samples on the longest axis, found " +
+                                   std::to_string(r.resampleSamples)};
+  if (r.mode == "reference" && r.precision == "float")
+    return Failure{kExitUsage, "--precision float: the reference mode is double precision only"};
+  if (r.mode != "reference" && r.precision == "double")
+    return Failure{kExitFailure, "--precision double: the " + r.mode + " mode has float shaders "
+                                 "only; double-precision GPU rendering is not available (use "
+                                 "--mode reference for a double-precision image)"};
+  std::vector<double> v;
+  int w = 0, h = 0;
+  {
+    const auto x = r.size.find('x');
+    std::vector<double> a, b;
+    if (x == std::string::npos || !parseNumbers(r.size.substr(0, x), ',', 1, a) ||
+        !parseNumbers(r.size.substr(x + 1), ',', 1, b) || a[0] != std::floor(a[0]) ||
+        b[0] != std::floor(b[0]) || a[0] < 1 || b[0] < 1 || a[0] > 32768 || b[0] > 32768)
+      return Failure{kExitUsage, "--size: expected WxH with 1 <= W, H <= 32768, found '" +
+                                     r.size + "'"};
+    w = static_cast<int>(a[0]);
+    h = static_cast<int>(b[0]);
+  }
+  if (!parseNumbers(r.background, ',', 3, v))
+    return Failure{kExitUsage, "--background: expected r,g,b, found '" + r.background + "'"};
+  job.background = {v[0], v[1], v[2]};
+  Eigen::Vector3d up;
+  if (!parseNumbers(r.up, ',', 3, v) || Eigen::Vector3d(v[0], v[1], v[2]).norm() == 0.0)
+    return Failure{kExitUsage, "--up: expected a non-zero x,y,z, found '" + r.up + "'"};
+  up = {v[0], v[1], v[2]};
+  OrbitParameters orbit;
+  orbit.up = up;
+  if (!r.orbit.empty()) {
+    if (!parseNumbers(r.orbit, ',', 3, v) || v[2] < 0.0)
+      return Failure{kExitUsage, "--orbit: expected AZ,EL,DIST (degrees, degrees, distance >= 0; "
+                                 "0 = fit), found '" + r.orbit + "'"};
+    orbit.azimuthDegrees = v[0];
+    orbit.elevationDegrees = v[1];
+    orbit.distance = v[2];
+  }
+  if (!(r.fovDegrees > 0.0 && r.fovDegrees < 180.0))
+    return Failure{kExitUsage, "--fov: expected degrees in (0, 180)"};
+  if (r.step < 0.0) return Failure{kExitUsage, "--step: expected a world step >= 0 (0 = default)"};
+
+  auto loaded = loadModel(r.model);
+  if (!loaded) return Failure{kExitFailure, loaded.error()};
+  model = std::move(*loaded);
+  if (model.elements.empty())
+    return Failure{kExitFailure, "model '" + r.model + "' has no elements"};
+  std::string fieldSpec = r.field;
+  if (fieldSpec.empty()) fieldSpec = model.fields.empty() ? "xi3" : model.fields.front().name;
+  auto field = resolveScalarField(model, fieldSpec);
+  if (!field) return Failure{kExitUsage, "--field: " + field.error()};
+
+  auto preset = transferFunctionPreset(r.tf);
+  if (preset) {
+    job.tf = std::move(*preset);
+  } else {
+    auto file = readTransferFunction(r.tf, r.tfName);
+    if (!file)
+      return Failure{kExitFailure, "--tf '" + r.tf + "' is neither a preset (" +
+                                       preset.error() + ") nor a readable file: " + file.error()};
+    job.tf = std::move(*file);
+  }
+  if (!r.cameraFile.empty()) {
+    auto camera = readCamera(r.cameraFile);
+    if (!camera) return Failure{kExitFailure, camera.error()};
+    job.camera = *camera;
+  } else {
+    job.camera = orbitCamera(model.bounds(), orbit, r.fovDegrees, r.orthographic);
+  }
+  job.model = &model;
+  job.field = *field;
+  job.width = w;
+  job.height = h;
+  job.step = r.step;
+  job.threads = r.threads;
+  job.request = &r;
+  return std::nullopt;
+}
+
+int runRender(const RenderRequest& r) {
+  Model model;
+  RenderJob job;
+  job.progress = !r.json;
+  if (auto f = prepare(r, model, job)) {
+    std::fprintf(stderr, "xiray-render: %s\n", f->message.c_str());
+    return f->code;
+  }
+  if (!r.saveCamera.empty()) {
+    if (auto s = writeCamera(r.saveCamera, job.camera); !s) {
+      std::fprintf(stderr, "xiray-render: %s\n", s.error().c_str());
+      return kExitFailure;
+    }
+  }
+  auto outcome = modes().at(r.mode)(job);
+  if (!outcome) {
+    std::fprintf(stderr, "xiray-render: %s\n", outcome.error().c_str());
+    return kExitFailure;
+  }
+  // The colour is already composited over the background, so the PNG is opaque unless the
+  // accumulated opacity is asked for as its alpha channel.
+  Image png = outcome->image;
+  if (!r.keepAlpha)
+    for (auto& p : png.pixels()) p.a = 1.0f;
+  if (!r.out.empty())
+    if (auto s = writeImage(r.out, png); !s) {
+      std::fprintf(stderr, "xiray-render: %s\n", s.error().c_str());
+      return kExitFailure;
+    }
+  if (!r.floatOut.empty())
+    if (auto s = writePfm(r.floatOut, outcome->image); !s) {
+      std::fprintf(stderr, "xiray-render: %s\n", s.error().c_str());
+      return kExitFailure;
+    }
+  const RenderOutcome& o = *outcome;
+  if (r.json) {
+    nlohmann::json j;
+    j["mode"] = r.mode;
+    j["model"] = r.model;
+    j["field"] = job.field.label;
+    j["transferFunction"] = job.tf.name;
+    j["width"] = job.width;
+    j["height"] = job.height;
+    j["precision"] = r.mode == "reference" ? "double" : "float";
+    j["seconds"] = o.seconds;
+    if (!o.device.empty()) j["device"] = o.device;
+    for (const auto& [name, value] : o.counters) j[name] = value;
+    nlohmann::json gpu = nlohmann::json::object();
+    for (const PassTiming& p : o.passes) gpu[p.name] = p.milliseconds;
+    j["gpuMs"] = gpu;
+    std::printf("%s\n", j.dump().c_str());
+  } else {
+    std::string line = r.mode + " " + std::to_string(job.width) + "x" +
+                       std::to_string(job.height) + ": ";
+    char text[64];
+    std::snprintf(text, sizeof(text), "%.3f s", o.seconds);
+    line += text;
+    for (const auto& [name, value] : o.counters) {
+      line += ", " + name + " ";
+      if (value.is_string())
+        line += value.get<std::string>();
+      else if (value.is_number_float()) {
+        std::snprintf(text, sizeof(text), "%.4g", value.get<double>());
+        line += text;
+      } else {
+        line += value.dump();
+      }
+    }
+    if (!o.passes.empty()) {
+      line += "; GPU";
+      for (const PassTiming& p : o.passes) {
+        std::snprintf(text, sizeof(text), " %s %.3f ms", p.name.c_str(), p.milliseconds);
+        line += text;
+      }
+    }
+    if (!o.device.empty()) line += " on " + o.device;
+    std::printf("%s\n", line.c_str());
+  }
+  return kExitOk;
+}
+
+int runCompare(const std::vector<std::string>& files, const std::string& out, double threshold,
+               double scale, bool json) {
+  auto a = readImage(files[0]);
+  if (!a) {
+    std::fprintf(stderr, "xiray-render: %s\n", a.error().c_str());
+    return kExitFailure;
+  }
+  auto b = readImage(files[1]);
+  if (!b) {
+    std::fprintf(stderr, "xiray-render: %s\n", b.error().c_str());
+    return kExitFailure;
+  }
+  if (a->width() != b->width() || a->height() != b->height()) {
+    std::fprintf(stderr, "xiray-render: cannot compare '%s' (%dx%d) with '%s' (%dx%d): sizes differ\n",
+                 files[0].c_str(), a->width(), a->height(), files[1].c_str(), b->width(),
+                 b->height());
+    return kExitFailure;
+  }
+  const ImageDifference d = compareImages(*a, *b, threshold);
+  const double heatScale = scale > 0.0 ? scale : (d.maxAbsError > 0.0 ? d.maxAbsError : 1.0);
+  if (!out.empty())
+    if (auto s = writePng(out, differenceHeatmap(*a, *b, heatScale)); !s) {
+      std::fprintf(stderr, "xiray-render: %s\n", s.error().c_str());
+      return kExitFailure;
+    }
+  if (json) {
+    nlohmann::json j;
+    j["a"] = files[0];
+    j["b"] = files[1];
+    j["width"] = a->width();
+    j["height"] = a->height();
+    j["rmse"] = d.rmse;
+    j["psnr"] = std::isinf(d.psnr) ? nlohmann::json("inf") : nlohmann::json(d.psnr);
+    j["maxAbsError"] = d.maxAbsError;
+    j["threshold"] = d.threshold;
+    j["fractionAboveThreshold"] = d.fractionAboveThreshold;
+    j["heatmapScale"] = heatScale;
+    std::printf("%s\n", j.dump().c_str());
+  } else {
+    std::printf("RMSE %.6g, PSNR %.2f dB, max |A-B| %.6g, %.4f%% of pixels above %.4g "
+                "(heatmap scale %.4g)\n",
+                d.rmse, d.psnr, d.maxAbsError, 100.0 * d.fractionAboveThreshold, d.threshold,
+                heatScale);
+  }
+  return kExitOk;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  CLI::App app{
+      "xiray-render: render a finite element model by direct volume rendering in material "
+      "coordinates, or compare two images.\n"
+      "  xiray-render MODEL --mode reference|direct|proxy|resample --field NAME --tf PRESET|FILE "
+      "--size WxH (--camera FILE | --orbit AZ,EL,DIST) --out image.png [--float image.pfm] "
+      "[--cache CACHE] [--grid GRID.h5 | --resample N] [--device NAME]\n"
+      "  xiray-render --compare A B [--out diff.png] [--threshold T]\n"
+      "Exit codes: 0 ok, 1 runtime failure, 2 usage error."};
+  RenderRequest r;
+  std::vector<std::string> compare;
+  double threshold = 1.0 / 255.0, scale = 0.0;
+  std::string presets;
+  for (const auto& p : transferFunctionPresetNames()) presets += (presets.empty() ? "" : ", ") + p;
+
+  app.add_option("MODEL", r.model, modelSpecHelp());
+  app.add_option("--mode", r.mode, "rendering mode: reference (CPU, double, exact), direct "
+                                   "(GPU, Newton per sample), proxy (GPU, proxy rays; needs "
+                                   "--cache), resample (GPU, world grid; needs --grid or "
+                                   "--resample N)")
+      ->capture_default_str();
+  app.add_option("--field", r.field, "scalar to render: NAME, NAME[i], NAME.COMPONENT, "
+                                     "NAME:magnitude, xi1, xi2, xi3, detJ (default: the first "
+                                     "field)");
+  app.add_option("--tf", r.tf, "transfer function: a preset (" + presets +
+                                   ") or a JSON file (ours or a ParaView preset export)")
+      ->capture_default_str();
+  app.add_option("--tf-name", r.tfName, "preset name inside a ParaView preset file");
+  app.add_option("--size", r.size, "image size WxH")->capture_default_str();
+  auto* cameraOpt = app.add_option("--camera", r.cameraFile, "camera JSON file");
+  app.add_option("--orbit", r.orbit, "orbit camera AZ,EL,DIST in degrees, degrees and world units "
+                                     "around the bounding-box centre (DIST 0 = fit); default "
+                                     "30,20,0")
+      ->excludes(cameraOpt);
+  app.add_option("--up", r.up, "orbit up axis x,y,z")->capture_default_str();
+  app.add_option("--fov", r.fovDegrees, "orbit vertical field of view (degrees)")
+      ->capture_default_str();
+  app.add_flag("--ortho", r.orthographic, "orthographic orbit camera");
+  app.add_option("--save-camera", r.saveCamera, "write the camera used to this JSON file");
+  app.add_option("--step", r.step, "world sampling step Δ (0 = bounding-box diagonal / 512)")
+      ->capture_default_str();
+  app.add_option("--out", r.out, "output PNG (8-bit RGBA); with --compare: the heatmap PNG");
+  app.add_option("--float", r.floatOut, "output float image (PFM, RGB float32)");
+  app.add_flag("--json", r.json, "print the statistics as one JSON object");
+  app.add_flag("--keep-alpha", r.keepAlpha, "write the accumulated opacity A as the PNG's alpha "
+                                            "(default: opaque; the colour is composited over "
+                                            "--background either way)");
+  app.add_option("--threads", r.threads, "worker threads (0 = all cores)")->capture_default_str();
+  app.add_option("--background", r.background, "background colour r,g,b in [0, 1]")
+      ->capture_default_str();
+  app.add_option("--cache", r.cache, "proxy mode: the proxy cache (HDF5, from xiray-precompute; "
+                                     "its model hash must match MODEL)");
+  auto* gridOpt = app.add_option("--grid", r.grid, "resample mode: the grid file (HDF5, from "
+                                                   "xiray-precompute --resample N "
+                                                   "--resample-out GRID.h5)");
+  app.add_option("--resample", r.resampleSamples, "resample mode: build an N-sample grid (N on "
+                                                  "the longest axis, cubic voxels) now instead "
+                                                  "of reading --grid")
+      ->excludes(gridOpt);
+  app.add_option("--proxy-lookup", r.proxyLookup, "proxy mode: blend (16-proxy multilinear) or "
+                                                  "nearest (the seed's; shows seams)")
+      ->check(CLI::IsMember({"blend", "nearest"}))
+      ->capture_default_str();
+  app.add_option("--precision", r.precision, "float (GPU modes) or double (reference); default: "
+                                             "the mode's own")
+      ->check(CLI::IsMember({"float", "double"}));
+  app.add_option("--device", r.device, "Vulkan device: a substring of its name (default: "
+                                       "discrete, else integrated GPU, else lavapipe)");
+  app.add_option("--compare", compare, "compare two images (PNG or PFM): RMSE, PSNR, max error, "
+                                       "fraction above --threshold, heatmap to --out")
+      ->expected(2);
+  app.add_option("--threshold", threshold, "per-pixel error threshold for --compare")
+      ->capture_default_str();
+  app.add_option("--scale", scale, "error mapped to white in the heatmap (0 = the max error)")
+      ->capture_default_str();
+
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::CallForHelp& e) {
+    return app.exit(e);
+  } catch (const CLI::CallForAllHelp& e) {
+    return app.exit(e);
+  } catch (const CLI::ParseError& e) {
+    app.exit(e);
+    return kExitUsage;
+  }
+  if (!compare.empty()) {
+    if (!r.model.empty()) {
+      std::fprintf(stderr, "xiray-render: --compare takes two images and no MODEL\n");
+      return kExitUsage;
+    }
+    if (!(threshold >= 0.0) || !(scale >= 0.0)) {
+      std::fprintf(stderr, "xiray-render: --threshold and --scale must be >= 0\n");
+      return kExitUsage;
+    }
+    return runCompare(compare, r.out, threshold, scale, r.json);
+  }
+  if (r.model.empty()) {
+    std::fprintf(stderr, "xiray-render: a MODEL is required (or --compare A B); see --help\n");
+    return kExitUsage;
+  }
+  if (r.out.empty() && r.floatOut.empty()) {
+    std::fprintf(stderr, "xiray-render: expected --out and/or --float\n");
+    return kExitUsage;
+  }
+  if (r.threads < 0) {
+    std::fprintf(stderr, "xiray-render: --threads must be >= 0\n");
+    return kExitUsage;
+  }
+  return runRender(r);
+}
