@@ -463,20 +463,9 @@ TEST_CASE("Segments agree with marching: 500 corner or edge rays and 1000 grazin
   grazingRays(1000, 32);
 }
 
-TEST_CASE("Segments agree with brute-force marching: 100 rays, heart and tongue", "[core]") {
-  for (const char* name : {"heart", "tongue"}) {
-    const Comparison c = compareWithMarching(builtin(name), 100, 1234);
-    CAPTURE(name, c.raysHittingModel, c.segments, c.mismatchedRays, c.maxEndError);
-    std::printf("[segments] %s: 100 rays, %d hit the model, %d segments, %d mismatched, max end "
-                "error %.2f h\n",
-                name, c.raysHittingModel, c.segments, c.mismatchedRays, c.maxEndError);
-    CHECK(c.mismatchedRays == 0);
-    CHECK(c.raysHittingModel > 40);
-  }
-}
-
-TEST_CASE("Segments agree with brute-force marching: 1,000 rays, heart and tongue",
-          "[core][slow]") {
+// The foundation issue's acceptance test; about 40 s on 2 cores, so it stays in the default run.
+TEST_CASE("Segments agree with brute-force marching: 1000 random rays, heart and tongue",
+          "[core]") {
   for (const char* name : {"heart", "tongue"}) {
     const Comparison c = compareWithMarching(builtin(name), 1000, 99);
     CAPTURE(name, c.raysHittingModel, c.segments, c.mismatchedRays, c.maxEndError);
@@ -488,7 +477,8 @@ TEST_CASE("Segments agree with brute-force marching: 1,000 rays, heart and tongu
   }
 }
 
-TEST_CASE("Segment query speed on the heart (single thread)", "[core]") {
+// A measurement, not a check of speed (speed is for benchmarks on a quiet machine): [slow].
+TEST_CASE("Segment query speed on the heart (single thread)", "[core][slow]") {
   const Model m = builtin("heart");
   const RaySegmenter t(m);
   const Box3 box = m.bounds();
@@ -522,7 +512,6 @@ TEST_CASE("Segment query speed on the heart (single thread)", "[core]") {
               double(ws.facesTested) / rays, double(ws.newtonSolves) / rays,
               double(ws.midpointTests) / rays);
   CHECK(segments > rays);
-  CHECK(rays / cpuSeconds > 2000.0);
 }
 
 TEST_CASE("Warm segment and point queries do not allocate", "[core]") {

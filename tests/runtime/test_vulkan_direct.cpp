@@ -63,27 +63,27 @@ Camera testCamera(const Model& model) {
 
 }  // namespace
 
-TEST_CASE("Direct mode: 64² heart matches the CPU reference", "[gpu]") {
+TEST_CASE("Direct mode: 128² heart matches the CPU reference", "[gpu]") {
   VulkanContext& ctx = test::gpuTestContext();
   Result<Model> heart = makeBuiltinModel("heart");
   REQUIRE(heart.ok());
   const Camera camera = testCamera(*heart);
   // A smooth rescaled map and the seed's narrow three-band preset on grid fields (DESIGN.md
   // §11), a nodal Bernstein field, and a derived field (ξ3, transmural depth).
-  checkDirectAgainstReference(ctx, *heart, camera, "circumferential_strain", "cool-warm", 64);
-  checkDirectAgainstReference(ctx, *heart, camera, "radial_strain", "three-band", 64);
-  checkDirectAgainstReference(ctx, *heart, camera, "fibre_angle", "viridis", 64);
-  checkDirectAgainstReference(ctx, *heart, camera, "xi3", "cool-warm", 64);
+  checkDirectAgainstReference(ctx, *heart, camera, "circumferential_strain", "cool-warm", 128);
+  checkDirectAgainstReference(ctx, *heart, camera, "radial_strain", "three-band", 128);
+  checkDirectAgainstReference(ctx, *heart, camera, "fibre_angle", "viridis", 128);
+  checkDirectAgainstReference(ctx, *heart, camera, "xi3", "cool-warm", 128);
   test::requireNoValidationErrors(ctx);
 }
 
-TEST_CASE("Direct mode: 64² tongue fibre fields match the CPU reference", "[gpu]") {
+TEST_CASE("Direct mode: 128² tongue fibre fields match the CPU reference", "[gpu]") {
   VulkanContext& ctx = test::gpuTestContext();
   Result<Model> tongue = makeBuiltinModel("tongue");
   REQUIRE(tongue.ok());
   const Camera camera = testCamera(*tongue);
   // One component of a nodal tricubic vector field, and the magnitude of another.
-  checkDirectAgainstReference(ctx, *tongue, camera, "fibre_longitudinal[2]", "cool-warm", 64);
-  checkDirectAgainstReference(ctx, *tongue, camera, "fibre_transverse:magnitude", "viridis", 64);
+  checkDirectAgainstReference(ctx, *tongue, camera, "fibre_longitudinal[2]", "cool-warm", 128);
+  checkDirectAgainstReference(ctx, *tongue, camera, "fibre_transverse:magnitude", "viridis", 128);
   test::requireNoValidationErrors(ctx);
 }

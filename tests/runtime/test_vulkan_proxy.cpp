@@ -287,9 +287,9 @@ TEST_CASE("Proxy mode: refuses a table of other geometry", "[gpu]") {
   CHECK(r.error().find("not below K") != std::string::npos);
 }
 
-TEST_CASE("Proxy mode: 64² heart matches the CPU reference; blend beats nearest", "[gpu]") {
+TEST_CASE("Proxy mode: 128² heart matches the CPU reference; blend beats nearest", "[gpu]") {
   VulkanContext& ctx = test::gpuTestContext();
-  const ModeErrors e = renderAndCompare(heartModel(), "circumferential_strain", "cool-warm", 64);
+  const ModeErrors e = renderAndCompare(heartModel(), "circumferential_strain", "cool-warm", 128);
   CAPTURE(e.blend.rmse, e.blend.maxAbsError, e.blend.fractionAboveThreshold, e.nearest.rmse,
           e.direct.rmse, e.blendStats.segments, e.blendStats.fallbackSegments,
           e.nearestStats.fallbackSegments, e.blendStats.samples);
