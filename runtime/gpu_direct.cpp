@@ -42,6 +42,14 @@ class DirectConsumer : public LayerConsumer {
 
 }  // namespace
 
+Result<GpuBuffer> uploadTransferFunction(const VulkanContext& ctx, const TransferFunction& tf) {
+  std::vector<gpu::GpuTransferPoint> points;
+  points.reserve(tf.points.size());
+  for (const TransferFunctionPoint& p : tf.points)
+    points.push_back({{float(p.r), float(p.g), float(p.b), float(p.a)}, {float(p.x), 0, 0, 0}});
+  return GpuBuffer::fromSpan(ctx, std::span<const gpu::GpuTransferPoint>(points));
+}
+
 Result<std::unique_ptr<DirectRenderer>> DirectRenderer::create(const VulkanContext& ctx,
                                                                const Model& model,
                                                                const ScalarFieldRef& field,
@@ -77,11 +85,8 @@ Result<Image> DirectRenderer::render(const Camera& camera, int width, int height
   Result<ResolvedSteps> steps = resolveSteps(model_.bounds(), options.integral, tf);
   if (!steps) return Error{"direct mode: " + steps.error()};
 
-  std::vector<gpu::GpuTransferPoint> points;
-  for (const TransferFunctionPoint& p : tf.points)
-    points.push_back({{float(p.r), float(p.g), float(p.b), float(p.a)}, {float(p.x), 0, 0, 0}});
   const size_t pixels = size_t(width) * height;
-  Result<GpuBuffer> tfBuffer = GpuBuffer::fromSpan(ctx_, std::span<const gpu::GpuTransferPoint>(points));
+  Result<GpuBuffer> tfBuffer = uploadTransferFunction(ctx_, tf);
   Result<GpuBuffer> state = GpuBuffer::create(ctx_, pixels * sizeof(gpu::DirectPixelState),
                                               VK_BUFFER_USAGE_STORAGE_BUFFER_BIT);
   Result<GpuBuffer> counters = GpuBuffer::create(ctx_, gpu::kCounterCount * sizeof(uint32_t),
@@ -96,7 +101,7 @@ Result<Image> DirectRenderer::render(const Camera& camera, int width, int height
   push.camera = toGpuCamera(camera, width, height);
   push.step = float(steps->step);
   push.stepRatio = float(steps->stepRatio);
-  push.transferPointCount = gpu::uint(points.size());
+  push.transferPointCount = gpu::uint(tf.points.size());
   push.maxIterations = gpu::uint(options.maxIterations);
   push.residualTolerance = float(options.residualTolerance);
   push.xiSlack = float(options.xiSlack);

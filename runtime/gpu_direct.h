@@ -38,6 +38,10 @@ struct DirectStatistics {
   int64_t newtonFailures = 0;  ///< samples skipped: Newton not Inside after the seeded retry
 };
 
+/// The transfer function's points in the GPU layout (shaders/shared/direct.h GpuTransferPoint),
+/// read by shaders/transfer_function.glsl; shared by the direct, proxy and resample modes.
+Result<GpuBuffer> uploadTransferFunction(const VulkanContext& ctx, const TransferFunction& tf);
+
 class DirectRenderer {
  public:
   /// Uploads the model with the field `field` and builds the peeling and the integrator.

@@ -5,6 +5,7 @@
 #include <vector>
 
 #include "core/model_hash.h"
+#include "runtime/gpu_direct.h"
 #include "runtime/reference_renderer.h"
 #include "shaders/shared/proxy.h"
 
@@ -141,12 +142,8 @@ Result<Image> ProxyRenderer::render(const Camera& camera, int width, int height,
   Result<ResolvedSteps> steps = resolveSteps(model_.bounds(), options.integral, tf);
   if (!steps) return Error{"proxy mode: " + steps.error()};
 
-  std::vector<gpu::GpuTransferPoint> points;
-  for (const TransferFunctionPoint& p : tf.points)
-    points.push_back({{float(p.r), float(p.g), float(p.b), float(p.a)}, {float(p.x), 0, 0, 0}});
   const size_t pixels = size_t(width) * height;
-  Result<GpuBuffer> tfBuffer =
-      GpuBuffer::fromSpan(ctx_, std::span<const gpu::GpuTransferPoint>(points));
+  Result<GpuBuffer> tfBuffer = uploadTransferFunction(ctx_, tf);
   Result<GpuBuffer> state = GpuBuffer::create(ctx_, pixels * sizeof(gpu::DirectPixelState),
                                               VK_BUFFER_USAGE_STORAGE_BUFFER_BIT);
   Result<GpuBuffer> counters = GpuBuffer::create(ctx_, gpu::kProxyCounterCount * sizeof(uint32_t),
@@ -161,7 +158,7 @@ Result<Image> ProxyRenderer::render(const Camera& camera, int width, int height,
   push.camera = toGpuCamera(camera, width, height);
   push.step = float(steps->step);
   push.stepRatio = float(steps->stepRatio);
-  push.transferPointCount = gpu::uint(points.size());
+  push.transferPointCount = gpu::uint(tf.points.size());
   push.lookupMode = options.lookup == ProxyLookupMode::Nearest ? gpu::kProxyLookupNearest
                                                                : gpu::kProxyLookupBlend;
   push.facePoints = gpu::uint(table_.facePoints);

@@ -5,6 +5,7 @@
 
 #include "runtime/depth_peeling.h"
 #include "runtime/gpu_buffers.h"
+#include "runtime/gpu_direct.h"
 #include "shaders/shared/direct.h"
 #include "shaders/shared/resample.h"
 
@@ -199,12 +200,8 @@ Result<Image> ResampleRenderer::render(const Camera& camera, int width, int heig
   Result<ResolvedSteps> steps = resolveSteps(modelBounds_, options.integral, tf);
   if (!steps) return Error{"resample mode: " + steps.error()};
 
-  std::vector<gpu::GpuTransferPoint> points;
-  for (const TransferFunctionPoint& p : tf.points)
-    points.push_back({{float(p.r), float(p.g), float(p.b), float(p.a)}, {float(p.x), 0, 0, 0}});
   const size_t pixels = size_t(width) * height;
-  Result<GpuBuffer> tfBuffer =
-      GpuBuffer::fromSpan(ctx_, std::span<const gpu::GpuTransferPoint>(points));
+  Result<GpuBuffer> tfBuffer = uploadTransferFunction(ctx_, tf);
   Result<GpuBuffer> output = GpuBuffer::create(ctx_, pixels * sizeof(gpu::vec4),
                                                VK_BUFFER_USAGE_STORAGE_BUFFER_BIT);
   Result<GpuBuffer> counters = GpuBuffer::create(
@@ -221,7 +218,7 @@ Result<Image> ResampleRenderer::render(const Camera& camera, int width, int heig
   push.boxHi = {float(gridBox_.hi[0]), float(gridBox_.hi[1]), float(gridBox_.hi[2]), 0.0f};
   push.step = float(steps->step);
   push.stepRatio = float(steps->stepRatio);
-  push.transferPointCount = gpu::uint(points.size());
+  push.transferPointCount = gpu::uint(tf.points.size());
 
   const bool timed = ctx_.timestampValidBits() > 0;
   const uint32_t g = gpu::kResampleWorkgroupSize;
