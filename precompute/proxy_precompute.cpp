@@ -1,5 +1,7 @@
 #include "precompute/proxy_precompute.h"
 
+#include <cstdio>
+
 #include <chrono>
 #include <ctime>
 
@@ -136,6 +138,28 @@ Result<ProxyTable> precomputeProxyTable(const Model& model, const ProxyPrecomput
   if (report) *report = r;
   XIRAY_CHECK(table.consistent());
   return table;
+}
+
+std::string formatProxyElementTable(const ProxyTable& t) {
+  std::string out;
+  char line[256];
+  std::snprintf(line, sizeof line, "%8s %6s %10s %10s %9s %9s %s\n", "element", "affine",
+                "fit err", "clust err", "invalid", "seconds", "degenerate faces");
+  out += line;
+  for (int e = 0; e < t.elementCount; ++e) {
+    std::string faces;
+    for (int f = 0; f < 6; ++f)
+      if (t.degenerate[e * 6 + f]) {
+        if (!faces.empty()) faces += ",";
+        faces += std::to_string(f);
+      }
+    const auto& s = t.stats[e];
+    std::snprintf(line, sizeof line, "%8d %6s %10.3g %10.3g %8.2f%% %9.3f %s\n", e,
+                  t.affine[e] ? "yes" : "no", s.fitError, s.clusterError,
+                  100.0 * s.invalidFraction, s.seconds, faces.empty() ? "-" : faces.c_str());
+    out += line;
+  }
+  return out;
 }
 
 }  // namespace xiray

@@ -37,6 +37,10 @@ struct ProxyPrecomputeReport {
 Result<ProxyTable> precomputeProxyTable(const Model& model, const ProxyPrecomputeOptions& options,
                                         ProxyPrecomputeReport* report = nullptr);
 
+/// The per-element statistics table (affine flag, fit and cluster errors, invalid fraction,
+/// seconds, degenerate faces), one line per element, as the tools print it.
+std::string formatProxyElementTable(const ProxyTable& table);
+
 /// Current UTC time in ISO 8601 ("2026-12-13T01:02:03Z").
 std::string isoTimestampUtc();
 

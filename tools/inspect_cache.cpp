@@ -14,6 +14,7 @@
 #include "formats/image_io.h"
 #include "formats/model_io.h"
 #include "formats/proxy_cache.h"
+#include "precompute/proxy_precompute.h"
 #include "precompute/proxy_trace.h"
 #include "precompute/proxy_validate.h"
 
@@ -257,20 +258,7 @@ int inspectCacheMain(int argc, char** argv) {
                   d.type.c_str(), shape.c_str(), static_cast<unsigned long long>(d.logicalBytes),
                   static_cast<unsigned long long>(d.storedBytes));
     }
-    std::printf("%8s %6s %10s %10s %9s %9s %s\n", "element", "affine", "fit err", "clust err",
-                "invalid", "seconds", "degenerate faces");
-    for (int e = 0; e < t.elementCount; ++e) {
-      std::string faces;
-      for (int f = 0; f < 6; ++f)
-        if (t.degenerate[e * 6 + f]) {
-          if (!faces.empty()) faces += ",";
-          faces += std::to_string(f);
-        }
-      const auto& s = t.stats[e];
-      std::printf("%8d %6s %10.3g %10.3g %8.2f%% %9.3f %s\n", e, t.affine[e] ? "yes" : "no",
-                  s.fitError, s.clusterError, 100.0 * s.invalidFraction, s.seconds,
-                  faces.empty() ? "-" : faces.c_str());
-    }
+    std::fputs(formatProxyElementTable(t).c_str(), stdout);
   }
 
   if (validate > 0) {

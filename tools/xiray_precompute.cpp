@@ -147,20 +147,7 @@ int main(int argc, char** argv) {
 
   const ProxyTable& t = *table;
   if (perElement) {
-    std::printf("%8s %6s %10s %10s %9s %9s %s\n", "element", "affine", "fit err", "clust err",
-                "invalid", "seconds", "degenerate faces");
-    for (int e = 0; e < t.elementCount; ++e) {
-      std::string faces;
-      for (int f = 0; f < 6; ++f)
-        if (t.degenerate[e * 6 + f]) {
-          if (!faces.empty()) faces += ",";
-          faces += std::to_string(f);
-        }
-      const auto& st = t.stats[e];
-      std::printf("%8d %6s %10.3g %10.3g %8.2f%% %9.3f %s\n", e, t.affine[e] ? "yes" : "no",
-                  st.fitError, st.clusterError, 100.0 * st.invalidFraction, st.seconds,
-                  faces.empty() ? "-" : faces.c_str());
-    }
+    std::fputs(formatProxyElementTable(t).c_str(), stdout);
   }
   std::printf("model          %s (%d elements, %s)\n", model->name.c_str(), t.elementCount,
               t.modelHash.c_str());
