@@ -42,6 +42,49 @@ class DirectConsumer : public LayerConsumer {
 
 }  // namespace
 
+Result<PeeledFrame> preparePeeledFrame(const VulkanContext& ctx, const Model& model,
+                                       const ScalarFieldRef& field,
+                                       const TransferFunction& transferFunction,
+                                       const IntegralOptions& integral, int width, int height,
+                                       size_t counterCount, const ComputeKernel& kernel,
+                                       const std::string& mode) {
+  if (Status v = transferFunction.validate(); !v) return Error{mode + ": " + v.error()};
+  TransferFunction tf = transferFunction;
+  if (tf.rescale) {
+    Result<std::pair<double, double>> range = scalarFieldRange(model, field);
+    if (!range) return Error{mode + ": " + range.error()};
+    tf = tf.rescaledTo(range->first, range->second);
+  }
+  Result<ResolvedSteps> steps = resolveSteps(model.bounds(), integral, tf);
+  if (!steps) return Error{mode + ": " + steps.error()};
+
+  const size_t pixels = size_t(width) * height;
+  Result<GpuBuffer> tfBuffer = uploadTransferFunction(ctx, tf);
+  Result<GpuBuffer> state = GpuBuffer::create(ctx, pixels * sizeof(gpu::DirectPixelState),
+                                              VK_BUFFER_USAGE_STORAGE_BUFFER_BIT);
+  Result<GpuBuffer> counters = GpuBuffer::create(ctx, counterCount * sizeof(uint32_t),
+                                                 VK_BUFFER_USAGE_STORAGE_BUFFER_BIT);
+  for (const Result<GpuBuffer>* b : {&tfBuffer, &state, &counters})
+    if (!*b) return Error{mode + ": " + b->error()};
+  kernel.resources().setBuffer(gpu::kBindingTransferFunction, *tfBuffer);
+  kernel.resources().setBuffer(gpu::kBindingDirectState, *state);
+  kernel.resources().setBuffer(gpu::kBindingDirectCounters, *counters);
+  return PeeledFrame{std::move(tf), *steps, std::move(*tfBuffer), std::move(*state),
+                     std::move(*counters)};
+}
+
+Image PeeledFrame::readImage(int width, int height, const Eigen::Vector3d& background) const {
+  const auto* states = static_cast<const gpu::DirectPixelState*>(pixelState.mapped());
+  Image image(width, height);
+  for (int y = 0; y < height; ++y)
+    for (int x = 0; x < width; ++x) {
+      const gpu::vec4& a = states[size_t(y) * width + x].accumulated;
+      const Eigen::Vector4d c = finishRay({a.x, a.y, a.z, a.w}, background);
+      image.at(x, y) = {float(c[0]), float(c[1]), float(c[2]), float(c[3])};
+    }
+  return image;
+}
+
 Result<GpuBuffer> uploadTransferFunction(const VulkanContext& ctx, const TransferFunction& tf) {
   std::vector<gpu::GpuTransferPoint> points;
   points.reserve(tf.points.size());
@@ -75,48 +118,24 @@ Result<std::unique_ptr<DirectRenderer>> DirectRenderer::create(const VulkanConte
 Result<Image> DirectRenderer::render(const Camera& camera, int width, int height,
                                      const TransferFunction& transferFunction,
                                      const DirectOptions& options, DirectStatistics* statistics) {
-  if (Status v = transferFunction.validate(); !v) return Error{"direct mode: " + v.error()};
-  TransferFunction tf = transferFunction;
-  if (tf.rescale) {
-    Result<std::pair<double, double>> range = scalarFieldRange(model_, field_);
-    if (!range) return Error{"direct mode: " + range.error()};
-    tf = tf.rescaledTo(range->first, range->second);
-  }
-  Result<ResolvedSteps> steps = resolveSteps(model_.bounds(), options.integral, tf);
-  if (!steps) return Error{"direct mode: " + steps.error()};
-
-  const size_t pixels = size_t(width) * height;
-  Result<GpuBuffer> tfBuffer = uploadTransferFunction(ctx_, tf);
-  Result<GpuBuffer> state = GpuBuffer::create(ctx_, pixels * sizeof(gpu::DirectPixelState),
-                                              VK_BUFFER_USAGE_STORAGE_BUFFER_BIT);
-  Result<GpuBuffer> counters = GpuBuffer::create(ctx_, gpu::kCounterCount * sizeof(uint32_t),
-                                                 VK_BUFFER_USAGE_STORAGE_BUFFER_BIT);
-  for (const Result<GpuBuffer>* b : {&tfBuffer, &state, &counters})
-    if (!*b) return Error{"direct mode: " + b->error()};
-  kernel_.resources().setBuffer(gpu::kBindingTransferFunction, *tfBuffer);
-  kernel_.resources().setBuffer(gpu::kBindingDirectState, *state);
-  kernel_.resources().setBuffer(gpu::kBindingDirectCounters, *counters);
+  Result<PeeledFrame> frame = preparePeeledFrame(ctx_, model_, field_, transferFunction,
+                                                 options.integral, width, height,
+                                                 gpu::kCounterCount, kernel_, "direct mode");
+  if (!frame) return Error{frame.error()};
 
   gpu::DirectPush push{};
   push.camera = toGpuCamera(camera, width, height);
-  push.step = float(steps->step);
-  push.stepRatio = float(steps->stepRatio);
-  push.transferPointCount = gpu::uint(tf.points.size());
+  push.step = float(frame->steps.step);
+  push.stepRatio = float(frame->steps.stepRatio);
+  push.transferPointCount = gpu::uint(frame->transferFunction.points.size());
   push.maxIterations = gpu::uint(options.maxIterations);
   push.residualTolerance = float(options.residualTolerance);
   push.xiSlack = float(options.xiSlack);
-  DirectConsumer consumer(kernel_, push, *counters);
+  DirectConsumer consumer(kernel_, push, frame->counters);
   Result<PeelStatistics> peel = peeler_->peel(camera, width, height, consumer);
   if (!peel) return Error{"direct mode: " + peel.error()};
 
-  const auto* states = static_cast<const gpu::DirectPixelState*>(state->mapped());
-  Image image(width, height);
-  for (int y = 0; y < height; ++y)
-    for (int x = 0; x < width; ++x) {
-      const gpu::vec4& a = states[size_t(y) * width + x].accumulated;
-      const Eigen::Vector4d c = finishRay({a.x, a.y, a.z, a.w}, options.background);
-      image.at(x, y) = {float(c[0]), float(c[1]), float(c[2]), float(c[3])};
-    }
+  Image image = frame->readImage(width, height, options.background);
   if (statistics) {
     statistics->peel = *peel;
     statistics->samples = consumer.samples_;

@@ -42,6 +42,28 @@ struct DirectStatistics {
 /// read by shaders/transfer_function.glsl; shared by the direct, proxy and resample modes.
 Result<GpuBuffer> uploadTransferFunction(const VulkanContext& ctx, const TransferFunction& tf);
 
+/// What the peeled modes (direct, proxy) set up per frame, the same for both: the transfer
+/// function (validated, and stretched onto the field's range when it asks for rescale), the
+/// resolved steps, and the per-pixel state, counter and transfer-function buffers, bound to the
+/// kernel's kBindingDirectState, kBindingDirectCounters and kBindingTransferFunction.
+struct PeeledFrame {
+  TransferFunction transferFunction;
+  ResolvedSteps steps;
+  GpuBuffer transferPoints, pixelState, counters;
+
+  /// The accumulated pixel states composited over `background` (core/integral.h finishRay).
+  Image readImage(int width, int height, const Eigen::Vector3d& background) const;
+};
+
+/// Builds a PeeledFrame for width × height pixels with `counterCount` uint32 counters; errors
+/// are prefixed with `mode` ("direct mode", "proxy mode").
+Result<PeeledFrame> preparePeeledFrame(const VulkanContext& ctx, const Model& model,
+                                       const ScalarFieldRef& field,
+                                       const TransferFunction& transferFunction,
+                                       const IntegralOptions& integral, int width, int height,
+                                       size_t counterCount, const ComputeKernel& kernel,
+                                       const std::string& mode);
+
 class DirectRenderer {
  public:
   /// Uploads the model with the field `field` and builds the peeling and the integrator.

@@ -132,33 +132,16 @@ Result<std::unique_ptr<ProxyRenderer>> ProxyRenderer::create(const VulkanContext
 Result<Image> ProxyRenderer::render(const Camera& camera, int width, int height,
                                     const TransferFunction& transferFunction,
                                     const ProxyOptions& options, ProxyStatistics* statistics) {
-  if (Status v = transferFunction.validate(); !v) return Error{"proxy mode: " + v.error()};
-  TransferFunction tf = transferFunction;
-  if (tf.rescale) {
-    Result<std::pair<double, double>> range = scalarFieldRange(model_, field_);
-    if (!range) return Error{"proxy mode: " + range.error()};
-    tf = tf.rescaledTo(range->first, range->second);
-  }
-  Result<ResolvedSteps> steps = resolveSteps(model_.bounds(), options.integral, tf);
-  if (!steps) return Error{"proxy mode: " + steps.error()};
-
-  const size_t pixels = size_t(width) * height;
-  Result<GpuBuffer> tfBuffer = uploadTransferFunction(ctx_, tf);
-  Result<GpuBuffer> state = GpuBuffer::create(ctx_, pixels * sizeof(gpu::DirectPixelState),
-                                              VK_BUFFER_USAGE_STORAGE_BUFFER_BIT);
-  Result<GpuBuffer> counters = GpuBuffer::create(ctx_, gpu::kProxyCounterCount * sizeof(uint32_t),
-                                                 VK_BUFFER_USAGE_STORAGE_BUFFER_BIT);
-  for (const Result<GpuBuffer>* b : {&tfBuffer, &state, &counters})
-    if (!*b) return Error{"proxy mode: " + b->error()};
-  kernel_.resources().setBuffer(gpu::kBindingTransferFunction, *tfBuffer);
-  kernel_.resources().setBuffer(gpu::kBindingDirectState, *state);
-  kernel_.resources().setBuffer(gpu::kBindingDirectCounters, *counters);
+  Result<PeeledFrame> frame = preparePeeledFrame(ctx_, model_, field_, transferFunction,
+                                                 options.integral, width, height,
+                                                 gpu::kProxyCounterCount, kernel_, "proxy mode");
+  if (!frame) return Error{frame.error()};
 
   gpu::ProxyPush push{};
   push.camera = toGpuCamera(camera, width, height);
-  push.step = float(steps->step);
-  push.stepRatio = float(steps->stepRatio);
-  push.transferPointCount = gpu::uint(tf.points.size());
+  push.step = float(frame->steps.step);
+  push.stepRatio = float(frame->steps.stepRatio);
+  push.transferPointCount = gpu::uint(frame->transferFunction.points.size());
   push.lookupMode = options.lookup == ProxyLookupMode::Nearest ? gpu::kProxyLookupNearest
                                                                : gpu::kProxyLookupBlend;
   push.facePoints = gpu::uint(table_.facePoints);
@@ -167,18 +150,11 @@ Result<Image> ProxyRenderer::render(const Camera& camera, int width, int height,
   push.maxIterations = gpu::uint(options.maxIterations);
   push.residualTolerance = float(options.residualTolerance);
   push.xiSlack = float(options.xiSlack);
-  ProxyConsumer consumer(kernel_, push, *counters);
+  ProxyConsumer consumer(kernel_, push, frame->counters);
   Result<PeelStatistics> peel = peeler_->peel(camera, width, height, consumer);
   if (!peel) return Error{"proxy mode: " + peel.error()};
 
-  const auto* states = static_cast<const gpu::DirectPixelState*>(state->mapped());
-  Image image(width, height);
-  for (int y = 0; y < height; ++y)
-    for (int x = 0; x < width; ++x) {
-      const gpu::vec4& a = states[size_t(y) * width + x].accumulated;
-      const Eigen::Vector4d c = finishRay({a.x, a.y, a.z, a.w}, options.background);
-      image.at(x, y) = {float(c[0]), float(c[1]), float(c[2]), float(c[3])};
-    }
+  Image image = frame->readImage(width, height, options.background);
   if (statistics) {
     statistics->peel = *peel;
     statistics->samples = consumer.samples_;
