@@ -245,6 +245,11 @@ class Parser {
   std::optional<Error> finishLine();
   std::optional<Error> readNumbers(size_t n, std::vector<double>& out, const std::string& what);
   std::optional<Error> readTokens(size_t n, std::vector<std::string>& out, const std::string& what);
+  /// The next whitespace-separated token of a data block, which may wrap over lines; false at
+  /// the end of the file.
+  bool nextToken(string_view& token);
+  /// "FILE:LAST_LINE: expected n WHAT, found FOUND before the end of the file (truncated?)".
+  Error truncated(size_t n, size_t found, const std::string& what) const;
 
   std::optional<Error> parseFieldLine(FieldInfo& info, int expectedNumber, bool allowNonReal);
   std::optional<Error> skipNonRealValues(const NodeField& field, long node);
@@ -283,15 +288,9 @@ std::optional<Error> Parser::finishLine() {
   return std::nullopt;
 }
 
-std::optional<Error> Parser::readTokens(size_t n, std::vector<std::string>& out,
-                                        const std::string& what) {
-  out.clear();
+bool Parser::nextToken(string_view& token) {
   // Bounded: every iteration consumes a token or advances a line.
-  while (out.size() < n) {
-    if (ln_ >= lines_.size())
-      return Error{file_ + ":" + std::to_string(lines_.size()) + ": expected " + std::to_string(n) +
-                   " " + what + ", found " + std::to_string(out.size()) +
-                   " before the end of the file (truncated?)"};
+  while (ln_ < lines_.size()) {
     const string_view l = lines_[ln_];
     while (col_ < l.size() && std::isspace(static_cast<unsigned char>(l[col_]))) ++col_;
     if (col_ >= l.size()) {
@@ -301,8 +300,26 @@ std::optional<Error> Parser::readTokens(size_t n, std::vector<std::string>& out,
     }
     size_t e = col_;
     while (e < l.size() && !std::isspace(static_cast<unsigned char>(l[e]))) ++e;
-    out.emplace_back(l.substr(col_, e - col_));
+    token = l.substr(col_, e - col_);
     col_ = e;
+    return true;
+  }
+  return false;
+}
+
+Error Parser::truncated(size_t n, size_t found, const std::string& what) const {
+  return Error{file_ + ":" + std::to_string(lines_.size()) + ": expected " + std::to_string(n) +
+               " " + what + ", found " + std::to_string(found) +
+               " before the end of the file (truncated?)"};
+}
+
+std::optional<Error> Parser::readTokens(size_t n, std::vector<std::string>& out,
+                                        const std::string& what) {
+  out.clear();
+  string_view token;
+  while (out.size() < n) {
+    if (!nextToken(token)) return truncated(n, out.size(), what);
+    out.emplace_back(token);
   }
   return std::nullopt;
 }
@@ -311,21 +328,10 @@ std::optional<Error> Parser::readNumbers(size_t n, std::vector<double>& out,
                                          const std::string& what) {
   out.clear();
   out.reserve(std::min<size_t>(n, 1 << 16));  // n comes from the file
+  string_view token;
   while (out.size() < n) {
-    if (ln_ >= lines_.size())
-      return Error{file_ + ":" + std::to_string(lines_.size()) + ": expected " + std::to_string(n) +
-                   " " + what + ", found " + std::to_string(out.size()) +
-                   " before the end of the file (truncated?)"};
-    const string_view l = lines_[ln_];
-    while (col_ < l.size() && std::isspace(static_cast<unsigned char>(l[col_]))) ++col_;
-    if (col_ >= l.size()) {
-      ++ln_;
-      col_ = 0;
-      continue;
-    }
-    size_t e = col_;
-    while (e < l.size() && !std::isspace(static_cast<unsigned char>(l[e]))) ++e;
-    const std::string tok(l.substr(col_, e - col_));
+    if (!nextToken(token)) return truncated(n, out.size(), what);
+    const std::string tok(token);
     char* endp = nullptr;
     const double v = std::strtod(tok.c_str(), &endp);
     if (endp != tok.c_str() + tok.size() || tok.empty())
@@ -334,7 +340,6 @@ std::optional<Error> Parser::readNumbers(size_t n, std::vector<double>& out,
     if (!std::isfinite(v))
       return err("expected a finite number in " + what + ", found " + quote(tok));
     out.push_back(v);
-    col_ = e;
   }
   return std::nullopt;
 }
