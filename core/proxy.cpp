@@ -1,5 +1,7 @@
 #include "core/proxy.h"
 
+#include <Eigen/QR>
+
 #include "core/check.h"
 #include "core/element.h"
 #include "core/proxy_math.h"
@@ -9,7 +11,8 @@ namespace xiray {
 bool ProxyTable::consistent() const {
   if (facePoints < 2 || controlPoints < 3 || controlPoints > kMaxControlPoints) return false;
   const size_t e = elementCount, p = pointsPerElement();
-  return degenerate.size() == e * 6 && affine.size() == e && cluster.size() == e * p * p &&
+  return degenerate.size() == e * 6 && affine.size() == e && baseline.size() == e &&
+         baselineMatrix.size() == e * 9 && cluster.size() == e * p * p &&
          centroids.size() % (3 * static_cast<size_t>(interiorControlPoints())) == 0 &&
          stats.size() == e;
 }
@@ -28,6 +31,107 @@ Eigen::Vector3d proxyPointXi(int point, int facePoints) {
   double u, v;
   proxyPointFaceUv(point, facePoints, face, u, v);
   return faceXi(face, u, v);
+}
+
+const char* toString(ProxyBaseline baseline) {
+  switch (baseline) {
+    case ProxyBaseline::XiChord: return "xi-chord";
+    case ProxyBaseline::Coordinates: return "coordinates";
+  }
+  return "?";
+}
+
+Eigen::Matrix3d ProxyTable::baselineMatrixOf(int element) const {
+  Eigen::Matrix3d m;
+  const double* v = &baselineMatrix[static_cast<size_t>(element) * 9];
+  m << v[0], v[1], v[2], v[3], v[4], v[5], v[6], v[7], v[8];
+  return m;
+}
+
+Eigen::Matrix3d proxyBaselineMatrix(const Element& element) {
+  constexpr int n = 5;
+  Eigen::Matrix<double, n * n * n, 4> a;
+  Eigen::Matrix<double, n * n * n, 3> b;
+  int row = 0;
+  for (int i = 0; i < n; ++i)
+    for (int j = 0; j < n; ++j)
+      for (int k = 0; k < n; ++k, ++row) {
+        const Eigen::Vector3d xi((i + 0.5) / n, (j + 0.5) / n, (k + 0.5) / n);
+        const Eigen::Vector3d q = element.components(xi);
+        a.row(row) << q[0], q[1], q[2], 1.0;
+        b.row(row) = xi.transpose();
+      }
+  const Eigen::Matrix<double, 4, 3> fit = a.colPivHouseholderQr().solve(b);
+  return fit.topRows<3>().transpose();
+}
+
+namespace {
+
+int proxyCoordinateCode(const Element& element) {
+  switch (element.coordinates().type) {
+    case CoordinateSystemType::RectangularCartesian: return XR_COORDINATES_RECTANGULAR;
+    case CoordinateSystemType::CylindricalPolar: return XR_COORDINATES_CYLINDRICAL;
+    case CoordinateSystemType::ProlateSpheroidal: return XR_COORDINATES_PROLATE;
+  }
+  return XR_COORDINATES_RECTANGULAR;
+}
+
+/// q(x), θ unwrapped to within π of thetaRef.
+Eigen::Vector3d coordinatesOf(int code, double focus, const Eigen::Vector3d& x,
+                              double thetaRef) {
+  Eigen::Vector3d q;
+  pm::coordinatesFromWorld(code, focus, x[0], x[1], x[2], thetaRef, q[0], q[1], q[2]);
+  return q;
+}
+
+/// The component of q that is an angle θ (unwrapped), or -1.
+int angleComponent(int code) {
+  return code == XR_COORDINATES_CYLINDRICAL ? 1 : code == XR_COORDINATES_PROLATE ? 2 : -1;
+}
+
+}  // namespace
+
+ProxySegmentBaseline proxySegmentBaseline(ProxyBaseline baseline, const Eigen::Matrix3d& matrix,
+                                          const Element& element, const Eigen::Vector3d& xiIn,
+                                          const Eigen::Vector3d& xiOut,
+                                          const Eigen::Vector3d& xIn,
+                                          const Eigen::Vector3d& xOut) {
+  ProxySegmentBaseline b;
+  b.kind = baseline;
+  b.xiIn = xiIn;
+  b.rest = xiOut - xiIn;
+  if (baseline == ProxyBaseline::XiChord) return b;
+  b.coordinates = proxyCoordinateCode(element);
+  b.focus = element.coordinates().focus;
+  b.matrix = matrix;
+  b.qIn = coordinatesOf(b.coordinates, b.focus, xIn, 0.0);
+  const int a = angleComponent(b.coordinates);
+  const Eigen::Vector3d qOut = coordinatesOf(b.coordinates, b.focus, xOut, a >= 0 ? b.qIn[a] : 0.0);
+  b.rest -= matrix * (qOut - b.qIn);
+  return b;
+}
+
+ProxySegmentBaseline proxySegmentBaseline(const ProxyTable& table, int element,
+                                          const Element& geometry, const Eigen::Vector3d& xiIn,
+                                          const Eigen::Vector3d& xiOut,
+                                          const Eigen::Vector3d& xIn,
+                                          const Eigen::Vector3d& xOut) {
+  XIRAY_CHECK(element >= 0 && element < table.elementCount);
+  return proxySegmentBaseline(table.baselineOf(element), table.baselineMatrixOf(element),
+                              geometry, xiIn, xiOut, xIn, xOut);
+}
+
+Eigen::Vector3d proxyBaselineXi(const ProxySegmentBaseline& b, double t,
+                                const Eigen::Vector3d& x) {
+  if (b.kind == ProxyBaseline::XiChord) return b.xiIn + t * b.rest;
+  const int a = angleComponent(b.coordinates);
+  const Eigen::Vector3d q = coordinatesOf(b.coordinates, b.focus, x, a >= 0 ? b.qIn[a] : 0.0);
+  return b.xiIn + b.matrix * (q - b.qIn) + t * b.rest;
+}
+
+Eigen::Vector3d proxyXi(const ProxyCurve& curve, const ProxySegmentBaseline& baseline, double t,
+                        const Eigen::Vector3d& x) {
+  return proxyBaselineXi(baseline, t, x) + proxyDeviation(curve, t);
 }
 
 const char* toString(ProxyLookupMode mode) {

@@ -7,7 +7,10 @@
 /// (a/(k−1), b/(k−1)), point index p = f·k² + b·k + a, P = 6k² points. A proxy is an ordered
 /// pair (p_in, p_out); its chord, straight in world space, is a curve in ξ whose deviation from
 /// the ξ-chord, δ(t) = ξ(t) − [ξ_in + t(ξ_out − ξ_in)], is a uniform Catmull-Rom spline through
-/// C control points at t_i = i/(C−1) with δ_0 = δ_{C−1} = 0 (not stored). The C−2 interior
+/// C control points at t_i = i/(C−1) with δ_0 = δ_{C−1} = 0 (not stored). The deviation is
+/// taken from a per-element baseline (ProxyBaseline): the ξ-chord of DESIGN.md §7, or, for
+/// elements in curvilinear coordinates, the chord's exact image in the coordinates mapped to ξ
+/// by an affine fit, which takes most of the curvature out of δ. The C−2 interior
 /// control points of each valid proxy are one of K shared centroids (clustering); invalid
 /// proxies carry kInvalidProxy.
 
@@ -19,6 +22,21 @@
 #include <Eigen/Core>
 
 namespace xiray {
+
+class Element;
+
+/// What a segment's deviation δ(t) is measured from, per element. With x(t) = x_in +
+/// t(x_out − x_in) and q(x) the coordinates of x in the element's coordinate system
+/// (core/proxy_math.h coordinatesFromWorld):
+/// - XiChord: b(t) = ξ_in + t(ξ_out − ξ_in) (DESIGN.md §7);
+/// - Coordinates: b(t) = ξ_in + M(q(x(t)) − q_in) + t[(ξ_out − ξ_in) − M(q_out − q_in)], with M
+///   the least-squares affine fit of ξ as a function of q over the element
+///   (proxyBaselineMatrix). Exact at both ends like the ξ-chord, and exact everywhere when the
+///   element is affine in its coordinates (a prolate or cylindrical element whose coordinates
+///   are trilinear in ξ needs no δ at all). For rectangular cartesian elements both are the
+///   same curve.
+enum class ProxyBaseline : uint8_t { XiChord = 0, Coordinates = 1 };
+const char* toString(ProxyBaseline baseline);
 
 /// Cluster index of an invalid proxy (all ones, DESIGN.md §8).
 inline constexpr uint32_t kInvalidProxy = 0xffffffffu;
@@ -51,7 +69,10 @@ struct ProxyTable {
 
   int elementCount = 0;
   std::vector<uint8_t> degenerate;  ///< [E·6] 1 = face degenerate
-  std::vector<uint8_t> affine;      ///< [E] 1 = runtime uses the ξ-chord alone
+  std::vector<uint8_t> affine;      ///< [E] 1 = runtime uses the baseline alone (δ ≡ 0)
+  std::vector<uint8_t> baseline;    ///< [E] ProxyBaseline of each element
+  /// [E·9] M of the Coordinates baseline, row-major (ξ per unit of q); zero for XiChord.
+  std::vector<double> baselineMatrix;
   /// [E·P·P] centroid index of proxy (e, p_in, p_out) at (e·P + p_in)·P + p_out, or
   /// kInvalidProxy. Valid proxies of affine elements index an all-zero centroid.
   std::vector<uint32_t> cluster;
@@ -76,6 +97,10 @@ struct ProxyTable {
     const float* v = &centroids[(static_cast<size_t>(c) * interiorControlPoints() + i) * 3];
     return {v[0], v[1], v[2]};
   }
+  ProxyBaseline baselineOf(int element) const {
+    return static_cast<ProxyBaseline>(baseline[element]);
+  }
+  Eigen::Matrix3d baselineMatrixOf(int element) const;
   /// Shapes agree with the counts (a bug check for writers and tests, not input validation).
   bool consistent() const;
 };
@@ -118,9 +143,45 @@ ProxyCurve lookupProxyCurve(const ProxyTable& table, int element, int faceIn,
 
 /// δ(t) of a curve (zero for Affine). Requires kind != Fallback.
 Eigen::Vector3d proxyDeviation(const ProxyCurve& curve, double t);
-/// ξ(t) = (1 − t)ξ_in + t ξ_out + δ(t). Exact at both ends (δ(0) = δ(1) = 0 exactly).
+/// ξ(t) = (1 − t)ξ_in + t ξ_out + δ(t) for a ξ-chord baseline. Exact at both ends
+/// (δ(0) = δ(1) = 0 exactly).
 Eigen::Vector3d proxyXi(const ProxyCurve& curve, const Eigen::Vector3d& xiIn,
                         const Eigen::Vector3d& xiOut, double t);
+
+/// M of the Coordinates baseline: the least-squares fit ξ ≈ M q + m over 5³ points of the
+/// element (q = Element::components(ξ), continuous in θ). Deterministic.
+Eigen::Matrix3d proxyBaselineMatrix(const Element& element);
+
+/// A segment's baseline b(t), set up once per segment from its end points (ξ and world).
+struct ProxySegmentBaseline {
+  ProxyBaseline kind = ProxyBaseline::XiChord;
+  int coordinates = 0;  ///< core/proxy_math.h XR_COORDINATES_*
+  double focus = 1.0;
+  Eigen::Matrix3d matrix = Eigen::Matrix3d::Zero();
+  Eigen::Vector3d xiIn{0, 0, 0};
+  Eigen::Vector3d qIn{0, 0, 0};  ///< q(x_in)
+  Eigen::Vector3d rest{0, 0, 0}; ///< (ξ_out − ξ_in) − M(q_out − q_in); ξ_out − ξ_in for XiChord
+};
+
+/// The baseline of element `element`'s segment (ξ_in, x_in) → (ξ_out, x_out) under
+/// `baseline` with matrix M (ignored for XiChord).
+ProxySegmentBaseline proxySegmentBaseline(ProxyBaseline baseline, const Eigen::Matrix3d& matrix,
+                                          const Element& element, const Eigen::Vector3d& xiIn,
+                                          const Eigen::Vector3d& xiOut,
+                                          const Eigen::Vector3d& xIn,
+                                          const Eigen::Vector3d& xOut);
+/// The same with the table's baseline and M for the element.
+ProxySegmentBaseline proxySegmentBaseline(const ProxyTable& table, int element,
+                                          const Element& geometry, const Eigen::Vector3d& xiIn,
+                                          const Eigen::Vector3d& xiOut,
+                                          const Eigen::Vector3d& xIn,
+                                          const Eigen::Vector3d& xOut);
+/// b(t) at the world point x = x(t) of the segment.
+Eigen::Vector3d proxyBaselineXi(const ProxySegmentBaseline& baseline, double t,
+                                const Eigen::Vector3d& x);
+/// ξ(t) = b(t) + δ(t) at x = x(t). Exact at both ends.
+Eigen::Vector3d proxyXi(const ProxyCurve& curve, const ProxySegmentBaseline& baseline, double t,
+                        const Eigen::Vector3d& x);
 
 /// Uniform Catmull-Rom spline through values[0..count−1] (three components each) at
 /// t_i = i/(count−1), phantom end points by reflection (core/proxy_math.h).

@@ -13,6 +13,10 @@
 namespace xiray::pm {
 using std::clamp;
 using std::floor;
+using std::sqrt;
+using std::log;
+using std::max;
+#define XR_ATAN2(y, x) std::atan2(y, x)
 #define XR_REAL double
 #define XR_OUT(T) T&
 #define XR_FN inline
@@ -22,6 +26,7 @@ using std::floor;
 #endif
 #define XR_OUT(T) out T
 #define XR_FN
+#define XR_ATAN2(y, x) atan(y, x)
 #endif
 
 // Index of face grid point (a, b) on face f with k×k points: p = f·k² + b·k + a.
@@ -90,6 +95,47 @@ XR_FN void catmullRomStencil(XR_REAL t, int controlPoints, XR_OUT(int) i0, XR_OU
     w1 = w1 - w3;
     w3 = XR_REAL(0);
     i3 = controlPoints - 1;
+  }
+}
+
+// Coordinate system codes (core/coordinate_system.h CoordinateSystemType, in that order).
+#define XR_COORDINATES_RECTANGULAR 0
+#define XR_COORDINATES_CYLINDRICAL 1
+#define XR_COORDINATES_PROLATE 2
+
+// Angle a moved by a whole number of turns to within π of `reference` (θ continuity).
+XR_FN XR_REAL unwrapAngle(XR_REAL a, XR_REAL reference) {
+  XR_REAL turn = XR_REAL(6.283185307179586476925);
+  return a + turn * floor((reference - a) / turn + XR_REAL(0.5));
+}
+
+// The coordinates q of world point x in a coordinate system (the inverse of
+// CoordinateSystem::toCartesian), θ unwrapped to within π of thetaRef:
+// - cylindrical polar (r, θ, z): r = |(x, y)|, θ = atan2(y, x);
+// - prolate spheroidal (λ, μ, θ), foci (±d, 0, 0): with r± the distances to them,
+//   cosh λ = (r+ + r−)/2d, μ = atan2(ρ/(d sinh λ), x/(d cosh λ)) with ρ = |(y, z)|,
+//   θ = atan2(z, y). Well conditioned away from the focal segment (λ = 0), where the
+//   coordinates themselves are singular.
+XR_FN void coordinatesFromWorld(int type, XR_REAL focus, XR_REAL x, XR_REAL y, XR_REAL z,
+                                XR_REAL thetaRef, XR_OUT(XR_REAL) q0, XR_OUT(XR_REAL) q1,
+                                XR_OUT(XR_REAL) q2) {
+  if (type == XR_COORDINATES_CYLINDRICAL) {
+    q0 = sqrt(x * x + y * y);
+    q1 = unwrapAngle(XR_ATAN2(y, x), thetaRef);
+    q2 = z;
+  } else if (type == XR_COORDINATES_PROLATE) {
+    XR_REAL rho2 = y * y + z * z;
+    XR_REAL rPlus = sqrt((x - focus) * (x - focus) + rho2);
+    XR_REAL rMinus = sqrt((x + focus) * (x + focus) + rho2);
+    XR_REAL ch = max(XR_REAL(0.5) * (rPlus + rMinus) / focus, XR_REAL(1));
+    XR_REAL sh = sqrt(max(ch * ch - XR_REAL(1), XR_REAL(0)));
+    q0 = log(ch + sh);
+    q1 = XR_ATAN2(sqrt(rho2) * ch, x * sh);
+    q2 = unwrapAngle(XR_ATAN2(z, y), thetaRef);
+  } else {
+    q0 = x;
+    q1 = y;
+    q2 = z;
   }
 }
 

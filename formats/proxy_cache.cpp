@@ -3,9 +3,14 @@
 #include <hdf5.h>
 
 #include <algorithm>
+#include <cmath>
 #include <cstring>
+#include <memory>
 
 #include "formats/atomic_file.h"
+#ifdef XIRAY_MPI
+#include "formats/proxy_cache_mpi.h"
+#endif
 
 namespace xiray {
 
@@ -67,9 +72,10 @@ bool writeScalarAttr(hid_t loc, const char* name, hid_t fileType, hid_t memType,
   return attr.valid() && H5Awrite(attr.get(), memType, &value) >= 0;
 }
 
-bool writeDataset(hid_t loc, const char* name, hid_t fileType, hid_t memType,
-                  const std::vector<hsize_t>& dims, const void* data,
-                  const std::vector<hsize_t>& chunk = {}) {
+/// Creates a dataset (chunked, shuffled and deflated when `chunk` is given). Collective in a
+/// parallel file (every rank passes the same arguments).
+Handle createDataset(hid_t loc, const char* name, hid_t fileType, const std::vector<hsize_t>& dims,
+                     const std::vector<hsize_t>& chunk = {}) {
   Handle space(H5Screate_simple(static_cast<int>(dims.size()), dims.data(), nullptr), H5Sclose);
   Handle dcpl(H5Pcreate(H5P_DATASET_CREATE), H5Pclose);
   if (!chunk.empty()) {
@@ -77,13 +83,132 @@ bool writeDataset(hid_t loc, const char* name, hid_t fileType, hid_t memType,
     H5Pset_shuffle(dcpl.get());
     H5Pset_deflate(dcpl.get(), 6);
   }
-  Handle set(H5Dcreate2(loc, name, fileType, space.get(), H5P_DEFAULT, dcpl.get(), H5P_DEFAULT),
-             H5Dclose);
+  return Handle(H5Dcreate2(loc, name, fileType, space.get(), H5P_DEFAULT, dcpl.get(), H5P_DEFAULT),
+                H5Dclose);
+}
+
+/// Writes rows [first, first + rows) (along the first dimension) of a dataset of shape `dims`
+/// from `data`, through the transfer property list `transfer` (collective in a parallel file:
+/// every rank calls it, a rank with no rows too). A dataset with no values is not written.
+bool writeRows(const Handle& set, hid_t memType, const std::vector<hsize_t>& dims, hsize_t first,
+               hsize_t rows, const void* data, hid_t transfer) {
   if (!set.valid()) return false;
   hsize_t total = 1;
   for (hsize_t d : dims) total *= d;
   if (total == 0) return true;
-  return H5Dwrite(set.get(), memType, H5S_ALL, H5S_ALL, H5P_DEFAULT, data) >= 0;
+  Handle fileSpace(H5Dget_space(set.get()), H5Sclose);
+  std::vector<hsize_t> start(dims.size(), 0), count = dims;
+  start[0] = first;
+  count[0] = rows;
+  const unsigned char none = 0;
+  Handle memSpace;
+  if (rows == 0) {
+    const hsize_t one = 1;
+    memSpace = Handle(H5Screate_simple(1, &one, nullptr), H5Sclose);
+    if (H5Sselect_none(memSpace.get()) < 0 || H5Sselect_none(fileSpace.get()) < 0) return false;
+    data = &none;
+  } else {
+    memSpace = Handle(H5Screate_simple(static_cast<int>(count.size()), count.data(), nullptr),
+                      H5Sclose);
+    if (H5Sselect_hyperslab(fileSpace.get(), H5S_SELECT_SET, start.data(), nullptr, count.data(),
+                            nullptr) < 0)
+      return false;
+  }
+  return H5Dwrite(set.get(), memType, memSpace.get(), fileSpace.get(), transfer, data) >= 0;
+}
+
+/// Where one writer's part of a cache lies: `table` holds element rows [firstRow, firstRow +
+/// table.elementCount) of totalRows and centroids [firstCentroid, firstCentroid +
+/// table.clusterCount()) of totalCentroids. A serial write holds all of both.
+struct CachePart {
+  hsize_t firstRow = 0, totalRows = 0;
+  hsize_t firstCentroid = 0, totalCentroids = 0;
+  hid_t transfer = H5P_DEFAULT;  ///< dataset transfer properties (collective MPI-IO when parallel)
+};
+
+/// Writes the attributes, groups and datasets of DESIGN.md §8 into an open file; returns the
+/// name of what could not be written, or an empty string. Every rank of a parallel write calls
+/// it with the same header and totals.
+std::string writeCacheContents(hid_t f, const ProxyTable& table, const CachePart& part) {
+  if (!writeStringAttr(f, "format", kProxyCacheFormat) ||
+      !writeScalarAttr(f, "version", H5T_STD_I32LE, H5T_NATIVE_INT32,
+                       static_cast<int32_t>(kProxyCacheVersion)) ||
+      !writeStringAttr(f, "model_hash", table.modelHash) ||
+      !writeStringAttr(f, "generator", table.generator) ||
+      !writeStringAttr(f, "created", table.created))
+    return "root attributes";
+
+  const uint64_t k = part.totalCentroids;
+  {
+    Handle params(H5Gcreate2(f, "params", H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT), H5Gclose);
+    const hid_t g = params.get();
+    if (!params.valid() ||
+        !writeScalarAttr(g, "face_points", H5T_STD_I32LE, H5T_NATIVE_INT32,
+                         static_cast<int32_t>(table.facePoints)) ||
+        !writeScalarAttr(g, "control_points", H5T_STD_I32LE, H5T_NATIVE_INT32,
+                         static_cast<int32_t>(table.controlPoints)) ||
+        !writeScalarAttr(g, "clusters", H5T_STD_U64LE, H5T_NATIVE_UINT64, k) ||
+        !writeScalarAttr(g, "tolerance", H5T_IEEE_F64LE, H5T_NATIVE_DOUBLE, table.tolerance) ||
+        !writeScalarAttr(g, "steps", H5T_STD_I32LE, H5T_NATIVE_INT32,
+                         static_cast<int32_t>(table.steps)))
+      return "/params";
+  }
+  const hsize_t e = part.totalRows, p = table.pointsPerElement();
+  const hsize_t first = part.firstRow, rows = table.elementCount;
+  const hid_t io = part.transfer;
+  {
+    Handle elements(H5Gcreate2(f, "elements", H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT), H5Gclose);
+    Handle degenerate = createDataset(elements.get(), "degenerate", H5T_STD_U8LE, {e, 6});
+    Handle affine = createDataset(elements.get(), "affine", H5T_STD_U8LE, {e});
+    Handle baseline = createDataset(elements.get(), "baseline", H5T_STD_U8LE, {e});
+    Handle matrix = createDataset(elements.get(), "baseline_matrix", H5T_IEEE_F64LE, {e, 3, 3});
+    if (!writeRows(degenerate, H5T_NATIVE_UINT8, {e, 6}, first, rows, table.degenerate.data(),
+                   io) ||
+        !writeRows(affine, H5T_NATIVE_UINT8, {e}, first, rows, table.affine.data(), io) ||
+        !writeRows(baseline, H5T_NATIVE_UINT8, {e}, first, rows, table.baseline.data(), io) ||
+        !writeRows(matrix, H5T_NATIVE_DOUBLE, {e, 3, 3}, first, rows,
+                   table.baselineMatrix.data(), io))
+      return "/elements";
+  }
+  {
+    Handle proxies(H5Gcreate2(f, "proxies", H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT), H5Gclose);
+    bool ok;
+    if (k <= 0xffff) {
+      std::vector<uint16_t> narrow(table.cluster.size());
+      for (size_t i = 0; i < narrow.size(); ++i)
+        narrow[i] = table.cluster[i] == kInvalidProxy ? uint16_t{0xffff}
+                                                      : static_cast<uint16_t>(table.cluster[i]);
+      Handle set = createDataset(proxies.get(), "cluster", H5T_STD_U16LE, {e, p, p}, {1, p, p});
+      ok = writeRows(set, H5T_NATIVE_UINT16, {e, p, p}, first, rows, narrow.data(), io);
+    } else {
+      Handle set = createDataset(proxies.get(), "cluster", H5T_STD_U32LE, {e, p, p}, {1, p, p});
+      ok = writeRows(set, H5T_NATIVE_UINT32, {e, p, p}, first, rows, table.cluster.data(), io);
+    }
+    const hsize_t interior = table.interiorControlPoints();
+    std::vector<hsize_t> chunk;
+    if (k > 0) chunk = {std::min<hsize_t>(k, 4096), interior, 3};
+    Handle centroids = createDataset(proxies.get(), "centroids", H5T_IEEE_F32LE, {k, interior, 3},
+                                     chunk);
+    ok = ok && writeRows(centroids, H5T_NATIVE_FLOAT, {k, interior, 3}, part.firstCentroid,
+                         table.clusterCount(), table.centroids.data(), io);
+    if (!ok) return "/proxies";
+  }
+  {
+    Handle stats(H5Gcreate2(f, "stats", H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT), H5Gclose);
+    std::vector<double> column(rows);
+    auto put = [&](const char* name, double ProxyElementStats::*member) {
+      for (hsize_t i = 0; i < rows; ++i) column[i] = table.stats[i].*member;
+      Handle set = createDataset(stats.get(), name, H5T_IEEE_F64LE, {e});
+      return writeRows(set, H5T_NATIVE_DOUBLE, {e}, first, rows, column.data(), io);
+    };
+    if (!put("fit_error", &ProxyElementStats::fitError) ||
+        !put("cluster_error", &ProxyElementStats::clusterError) ||
+        !put("invalid_fraction", &ProxyElementStats::invalidFraction) ||
+        !put("seconds", &ProxyElementStats::seconds))
+      return "/stats";
+  }
+  if (H5Fflush(f, H5F_SCOPE_GLOBAL) < 0) return "file (flush)";
+  return {};
 }
 
 // ---- reading -------------------------------------------------------------------------------
@@ -192,75 +317,11 @@ Status writeProxyCache(const std::filesystem::path& path, const ProxyTable& tabl
   {
     Handle file(H5Fcreate(tmp.c_str(), H5F_ACC_TRUNC, H5P_DEFAULT, H5P_DEFAULT), H5Fclose);
     if (!file.valid()) return failed("file");
-    const hid_t f = file.get();
-    if (!writeStringAttr(f, "format", kProxyCacheFormat) ||
-        !writeScalarAttr(f, "version", H5T_STD_I32LE, H5T_NATIVE_INT32,
-                         static_cast<int32_t>(kProxyCacheVersion)) ||
-        !writeStringAttr(f, "model_hash", table.modelHash) ||
-        !writeStringAttr(f, "generator", table.generator) ||
-        !writeStringAttr(f, "created", table.created))
-      return failed("root attributes");
-
-    const uint64_t k = table.clusterCount();
-    {
-      Handle params(H5Gcreate2(f, "params", H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT), H5Gclose);
-      const hid_t g = params.get();
-      if (!params.valid() ||
-          !writeScalarAttr(g, "face_points", H5T_STD_I32LE, H5T_NATIVE_INT32,
-                           static_cast<int32_t>(table.facePoints)) ||
-          !writeScalarAttr(g, "control_points", H5T_STD_I32LE, H5T_NATIVE_INT32,
-                           static_cast<int32_t>(table.controlPoints)) ||
-          !writeScalarAttr(g, "clusters", H5T_STD_U64LE, H5T_NATIVE_UINT64, k) ||
-          !writeScalarAttr(g, "tolerance", H5T_IEEE_F64LE, H5T_NATIVE_DOUBLE, table.tolerance) ||
-          !writeScalarAttr(g, "steps", H5T_STD_I32LE, H5T_NATIVE_INT32,
-                           static_cast<int32_t>(table.steps)))
-        return failed("/params");
-    }
-    const hsize_t e = table.elementCount, p = table.pointsPerElement();
-    {
-      Handle elements(H5Gcreate2(f, "elements", H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT), H5Gclose);
-      if (!writeDataset(elements.get(), "degenerate", H5T_STD_U8LE, H5T_NATIVE_UINT8, {e, 6},
-                        table.degenerate.data()) ||
-          !writeDataset(elements.get(), "affine", H5T_STD_U8LE, H5T_NATIVE_UINT8, {e},
-                        table.affine.data()))
-        return failed("/elements");
-    }
-    {
-      Handle proxies(H5Gcreate2(f, "proxies", H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT), H5Gclose);
-      bool ok;
-      if (k <= 0xffff) {
-        std::vector<uint16_t> narrow(table.cluster.size());
-        for (size_t i = 0; i < narrow.size(); ++i)
-          narrow[i] = table.cluster[i] == kInvalidProxy ? uint16_t{0xffff}
-                                                        : static_cast<uint16_t>(table.cluster[i]);
-        ok = writeDataset(proxies.get(), "cluster", H5T_STD_U16LE, H5T_NATIVE_UINT16, {e, p, p},
-                          narrow.data(), {1, p, p});
-      } else {
-        ok = writeDataset(proxies.get(), "cluster", H5T_STD_U32LE, H5T_NATIVE_UINT32, {e, p, p},
-                          table.cluster.data(), {1, p, p});
-      }
-      const hsize_t interior = table.interiorControlPoints();
-      std::vector<hsize_t> chunk;
-      if (k > 0) chunk = {std::min<hsize_t>(k, 4096), interior, 3};
-      ok = ok && writeDataset(proxies.get(), "centroids", H5T_IEEE_F32LE, H5T_NATIVE_FLOAT,
-                              {k, interior, 3}, table.centroids.data(), chunk);
-      if (!ok) return failed("/proxies");
-    }
-    {
-      Handle stats(H5Gcreate2(f, "stats", H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT), H5Gclose);
-      std::vector<double> column(e);
-      auto put = [&](const char* name, double ProxyElementStats::*member) {
-        for (hsize_t i = 0; i < e; ++i) column[i] = table.stats[i].*member;
-        return writeDataset(stats.get(), name, H5T_IEEE_F64LE, H5T_NATIVE_DOUBLE, {e},
-                            column.data());
-      };
-      if (!put("fit_error", &ProxyElementStats::fitError) ||
-          !put("cluster_error", &ProxyElementStats::clusterError) ||
-          !put("invalid_fraction", &ProxyElementStats::invalidFraction) ||
-          !put("seconds", &ProxyElementStats::seconds))
-        return failed("/stats");
-    }
-    if (H5Fflush(f, H5F_SCOPE_GLOBAL) < 0) return failed("file (flush)");
+    CachePart all;
+    all.totalRows = static_cast<hsize_t>(table.elementCount);
+    all.totalCentroids = table.clusterCount();
+    if (const std::string what = writeCacheContents(file.get(), table, all); !what.empty())
+      return failed(what);
   }
   return atomic.commit();
 }
@@ -285,8 +346,8 @@ Result<ProxyTable> readProxyCache(const std::filesystem::path& path,
                    "\", found \"" + *format + "\"");
   auto version = rd.scalarAttr<int32_t>(f, "/", "version", H5T_NATIVE_INT32);
   if (!version) return Error{version.error()};
-  if (*version != kProxyCacheVersion)
-    return rd.fail("attribute /version: expected " + std::to_string(kProxyCacheVersion) +
+  if (*version != 1 && *version != kProxyCacheVersion)
+    return rd.fail("attribute /version: expected 1 or " + std::to_string(kProxyCacheVersion) +
                    ", found " + std::to_string(*version));
   auto hash = rd.stringAttr(f, "/", "model_hash");
   if (!hash) return Error{hash.error()};
@@ -355,6 +416,32 @@ Result<ProxyTable> readProxyCache(const std::filesystem::path& path,
     if (!set) return Error{set.error()};
     if (auto s = rd.read(*set, "/elements/degenerate", H5T_NATIVE_UINT8, t.degenerate.data()); !s)
       return Error{s.error()};
+  }
+  t.baseline.assign(e, 0);
+  t.baselineMatrix.assign(e * 9, 0.0);
+  if (*version >= 2) {
+    {
+      auto set = rd.dataset("/elements/baseline", {e});
+      if (!set) return Error{set.error()};
+      if (auto s = rd.read(*set, "/elements/baseline", H5T_NATIVE_UINT8, t.baseline.data()); !s)
+        return Error{s.error()};
+      for (hsize_t i = 0; i < e; ++i)
+        if (t.baseline[i] > static_cast<uint8_t>(ProxyBaseline::Coordinates))
+          return rd.fail("dataset /elements/baseline: expected 0 (xi-chord) or 1 (coordinates) "
+                         "at [" + std::to_string(i) + "], found " +
+                         std::to_string(int(t.baseline[i])));
+    }
+    auto set = rd.dataset("/elements/baseline_matrix", {e, 3, 3});
+    if (!set) return Error{set.error()};
+    if (auto s = rd.read(*set, "/elements/baseline_matrix", H5T_NATIVE_DOUBLE,
+                         t.baselineMatrix.data());
+        !s)
+      return Error{s.error()};
+    for (size_t i = 0; i < t.baselineMatrix.size(); ++i)
+      if (!std::isfinite(t.baselineMatrix[i]))
+        return rd.fail("dataset /elements/baseline_matrix: expected finite values, found " +
+                       std::to_string(t.baselineMatrix[i]) + " in element " +
+                       std::to_string(i / 9));
   }
   {
     auto set = rd.dataset("/proxies/cluster", {e, p, p});
@@ -432,7 +519,8 @@ Result<ProxyCacheStorage> proxyCacheStorage(const std::filesystem::path& path) {
   std::error_code ec;
   out.fileBytes = std::filesystem::file_size(path, ec);
   for (const char* name :
-       {"/elements/degenerate", "/elements/affine", "/proxies/cluster", "/proxies/centroids",
+       {"/elements/degenerate", "/elements/affine", "/elements/baseline",
+        "/elements/baseline_matrix", "/proxies/cluster", "/proxies/centroids",
         "/stats/fit_error", "/stats/cluster_error", "/stats/invalid_fraction", "/stats/seconds"}) {
     if (H5Lexists(file.get(), name + 1, H5P_DEFAULT) <= 0) continue;
     Handle set(H5Dopen2(file.get(), name, H5P_DEFAULT), H5Dclose);
@@ -460,3 +548,84 @@ Result<ProxyCacheStorage> proxyCacheStorage(const std::filesystem::path& path) {
 }
 
 }  // namespace xiray
+
+#ifdef XIRAY_MPI
+#ifndef H5_HAVE_PARALLEL
+#error "XIRAY_MPI needs the parallel HDF5 library (libhdf5-openmpi-dev)"
+#endif
+
+namespace xiray {
+
+namespace {
+
+/// Broadcasts a string from `root`.
+void broadcastString(MPI_Comm comm, std::string& text, int root) {
+  uint64_t size = text.size();
+  MPI_Bcast(&size, 1, MPI_UINT64_T, root, comm);
+  text.resize(size);
+  if (size > 0) MPI_Bcast(text.data(), static_cast<int>(size), MPI_CHAR, root, comm);
+}
+
+}  // namespace
+
+Status writeProxyCacheParallel(MPI_Comm comm, const std::filesystem::path& path,
+                               const ProxyTable& part, const ProxyCacheSlice& slice) {
+  XIRAY_CHECK(part.consistent());
+  XIRAY_CHECK(slice.firstElement >= 0 &&
+              slice.firstElement + part.elementCount <= slice.totalElements);
+  XIRAY_CHECK(slice.firstCentroid + part.clusterCount() <= slice.totalCentroids);
+  quietHdf5();
+  int rank = 0, ranks = 1;
+  MPI_Comm_rank(comm, &rank);
+  MPI_Comm_size(comm, &ranks);
+  // Rank 0 owns the temporary file (beside the final one) and the rename.
+  std::unique_ptr<AtomicFile> atomic;
+  std::string tmp;
+  if (rank == 0) {
+    atomic = std::make_unique<AtomicFile>(path);
+    tmp = atomic->temporaryPath().string();
+  }
+  broadcastString(comm, tmp, 0);
+  auto failed = [&](int where, const std::string& what) {
+    return Error{"proxy cache '" + str(path) + "': rank " + std::to_string(where) + " of " +
+                 std::to_string(ranks) + " cannot write " + what + " (temporary '" + tmp + "')"};
+  };
+
+  std::string what;
+  {
+    Handle fapl(H5Pcreate(H5P_FILE_ACCESS), H5Pclose);
+    H5Pset_fapl_mpio(fapl.get(), comm, MPI_INFO_NULL);
+    Handle file(H5Fcreate(tmp.c_str(), H5F_ACC_TRUNC, H5P_DEFAULT, fapl.get()), H5Fclose);
+    if (!file.valid()) {
+      what = "file";
+    } else {
+      Handle transfer(H5Pcreate(H5P_DATASET_XFER), H5Pclose);
+      // Filtered (deflated) datasets are written collectively only.
+      H5Pset_dxpl_mpio(transfer.get(), H5FD_MPIO_COLLECTIVE);
+      CachePart mine;
+      mine.firstRow = static_cast<hsize_t>(slice.firstElement);
+      mine.totalRows = static_cast<hsize_t>(slice.totalElements);
+      mine.firstCentroid = slice.firstCentroid;
+      mine.totalCentroids = slice.totalCentroids;
+      mine.transfer = transfer.get();
+      what = writeCacheContents(file.get(), part, mine);
+    }
+  }  // the collective close
+
+  // The first rank that failed names the failure; every rank returns it.
+  int failing = what.empty() ? ranks : rank, first = ranks;
+  MPI_Allreduce(&failing, &first, 1, MPI_INT, MPI_MIN, comm);
+  if (first < ranks) {
+    broadcastString(comm, what, first);
+    return failed(first, what);
+  }
+  std::string renamed;
+  if (rank == 0)
+    if (auto s = atomic->commit(); !s) renamed = s.error();
+  broadcastString(comm, renamed, 0);
+  if (!renamed.empty()) return Error{"proxy cache '" + str(path) + "': " + renamed};
+  return Ok{};
+}
+
+}  // namespace xiray
+#endif  // XIRAY_MPI

@@ -21,31 +21,53 @@ double vectorError(const float* a, const float* b, int dim) {
   return std::sqrt(worst);
 }
 
+/// Nearest centroid of every vector, approximately: a search of FLANN's randomised kd-trees,
+/// or with `repeatable` of a hierarchical k-means tree over the centroids, built from FLANN's
+/// generator seeded with `seed`, which gives the same assignment on every run and process.
+void nearestCentroids(const std::vector<float>& data, int dim, const std::vector<float>& centroids,
+                      int threads, bool repeatable, unsigned seed,
+                      std::vector<uint32_t>& assignment) {
+  const size_t n = data.size() / dim, k = centroids.size() / dim;
+  assignment.assign(n, 0);
+  if (k <= 1) return;
+  flann::Matrix<float> centres(const_cast<float*>(centroids.data()), k, dim);
+  if (repeatable) flann::seed_random(seed);
+  flann::Index<flann::L2<float>> index(
+      centres, repeatable ? flann::IndexParams(flann::KMeansIndexParams(
+                                16, 7, flann::FLANN_CENTERS_KMEANSPP))
+                          : flann::IndexParams(flann::KDTreeIndexParams(4)));
+  index.buildIndex();
+  std::vector<int> nearest(n);
+  std::vector<float> distances(n);
+  // Concurrent searches of one built index are safe (FLANN's own OpenMP search does the same).
+  const size_t chunk = 4096, chunks = (n + chunk - 1) / chunk;
+  parallelFor(chunks, threads, [&](size_t c) {
+    const size_t first = c * chunk, count = std::min(chunk, n - first);
+    flann::Matrix<float> queries(const_cast<float*>(data.data()) + first * dim, count, dim);
+    flann::Matrix<int> indices(nearest.data() + first, count, 1);
+    flann::Matrix<float> dists(distances.data() + first, count, 1);
+    flann::SearchParams params(32);
+    params.cores = 1;
+    index.knnSearch(queries, indices, dists, 1, params);
+  });
+  for (size_t i = 0; i < n; ++i) assignment[i] = static_cast<uint32_t>(nearest[i]);
+}
+
+void assignmentErrors(const std::vector<float>& data, int dim, const std::vector<float>& centroids,
+                      const std::vector<uint32_t>& assignment, std::vector<float>& error) {
+  const size_t n = data.size() / dim;
+  error.resize(n);
+  for (size_t i = 0; i < n; ++i)
+    error[i] = static_cast<float>(
+        vectorError(&data[i * dim], &centroids[assignment[i] * dim], dim));
+}
+
 /// Assigns every vector to a near centroid (approximate kd-tree search), replaces each
 /// centroid by the mean of its members and records the errors.
 void assignAndUpdate(const std::vector<float>& data, int dim, std::vector<float>& centroids,
-                     int threads, ClusterOutcome& out) {
+                     int threads, bool repeatable, unsigned seed, ClusterOutcome& out) {
   const size_t n = data.size() / dim, k = centroids.size() / dim;
-  out.assignment.assign(n, 0);
-  if (k > 1) {
-    flann::Matrix<float> centres(centroids.data(), k, dim);
-    flann::Index<flann::L2<float>> index(centres, flann::KDTreeIndexParams(4));
-    index.buildIndex();
-    std::vector<int> nearest(n);
-    std::vector<float> distances(n);
-    // Concurrent searches of one built index are safe (FLANN's own OpenMP search does the same).
-    const size_t chunk = 4096, chunks = (n + chunk - 1) / chunk;
-    parallelFor(chunks, threads, [&](size_t c) {
-      const size_t first = c * chunk, count = std::min(chunk, n - first);
-      flann::Matrix<float> queries(const_cast<float*>(data.data()) + first * dim, count, dim);
-      flann::Matrix<int> indices(nearest.data() + first, count, 1);
-      flann::Matrix<float> dists(distances.data() + first, count, 1);
-      flann::SearchParams params(32);
-      params.cores = 1;
-      index.knnSearch(queries, indices, dists, 1, params);
-    });
-    for (size_t i = 0; i < n; ++i) out.assignment[i] = static_cast<uint32_t>(nearest[i]);
-  }
+  nearestCentroids(data, dim, centroids, threads, repeatable, seed, out.assignment);
   std::vector<double> sum(k * dim, 0.0);
   std::vector<size_t> count(k, 0);
   for (size_t i = 0; i < n; ++i) {
@@ -57,10 +79,7 @@ void assignAndUpdate(const std::vector<float>& data, int dim, std::vector<float>
     if (count[c] > 0)
       for (int d = 0; d < dim; ++d)
         centroids[c * dim + d] = static_cast<float>(sum[c * dim + d] / count[c]);
-  out.error.resize(n);
-  for (size_t i = 0; i < n; ++i)
-    out.error[i] = static_cast<float>(
-        vectorError(&data[i * dim], &centroids[out.assignment[i] * dim], dim));
+  assignmentErrors(data, dim, centroids, out.assignment, out.error);
 }
 
 /// Cut of the k-means tree at (at most) `clusters`, assignment and update; then, unless
@@ -68,13 +87,13 @@ void assignAndUpdate(const std::vector<float>& data, int dim, std::vector<float>
 /// vector over the tolerance (Max), or the largest errors until the RMS error meets it (Rms).
 ClusterOutcome cut(flann::KMeansIndex<flann::L2<float>>& tree, const std::vector<float>& data,
                    int dim, size_t clusters, bool augment, ClusterCriterion criterion,
-                   double tolerance, int threads) {
+                   double tolerance, int threads, bool repeatable, unsigned seed) {
   ClusterOutcome out;
   std::vector<float> centres(clusters * dim);
   flann::Matrix<float> m(centres.data(), clusters, dim);
   const int got = tree.getClusterCenters(m);
   centres.resize(static_cast<size_t>(got) * dim);
-  assignAndUpdate(data, dim, centres, threads, out);
+  assignAndUpdate(data, dim, centres, threads, repeatable, seed, out);
   out.treeClusters = got;
   const size_t n = data.size() / dim;
   auto makeExact = [&](size_t i) {
@@ -119,6 +138,15 @@ void summarise(ClusterOutcome& out) {
 
 }  // namespace
 
+void assignToCentroids(const std::vector<float>& data, int dim, const std::vector<float>& centroids,
+                       int threads, unsigned seed, std::vector<uint32_t>& assignment,
+                       std::vector<float>& error) {
+  XIRAY_CHECK(dim > 0 && dim % 3 == 0 && data.size() % dim == 0 && centroids.size() % dim == 0);
+  XIRAY_CHECK(data.empty() || !centroids.empty());
+  nearestCentroids(data, dim, centroids, threads, true, seed, assignment);
+  assignmentErrors(data, dim, centroids, assignment, error);
+}
+
 ClusterOutcome clusterDeviations(const std::vector<float>& data, int dim,
                                  const ClusterOptions& options) {
   XIRAY_CHECK(dim > 0 && dim % 3 == 0 && data.size() % dim == 0);
@@ -143,7 +171,7 @@ ClusterOutcome clusterDeviations(const std::vector<float>& data, int dim,
   if (options.mode == ClusterMode::Fixed) {
     XIRAY_CHECK(options.clusters >= 1);
     out = cut(tree, data, dim, std::min(options.clusters, n), false, options.criterion,
-              options.tolerance, options.threads);
+              options.tolerance, options.threads, options.repeatableSearch, options.seed);
     summarise(out);
     return out;
   }
@@ -155,7 +183,8 @@ ClusterOutcome clusterDeviations(const std::vector<float>& data, int dim,
     // 65,535 rather than 65,536 keeps uint16 indices in the cache (DESIGN.md §12).
     const size_t asked = std::min(request == 65536 ? size_t{65535} : request, n);
     ClusterOutcome candidate =
-        cut(tree, data, dim, asked, true, options.criterion, options.tolerance, options.threads);
+        cut(tree, data, dim, asked, true, options.criterion, options.tolerance, options.threads,
+            options.repeatableSearch, options.seed);
     const size_t k = candidate.centroids.size() / dim;
     const bool exhausted = candidate.treeClusters <= previous || asked >= n;
     const bool done = candidate.exactClusters == 0;

@@ -35,6 +35,11 @@ struct ClusterOptions {
   int branching = 16;       ///< k-means tree branching factor
   int iterations = 7;       ///< k-means iterations per tree node
   int threads = 0;          ///< threads of the nearest-centroid search (0 = all cores)
+  /// Nearest-centroid search (approximate either way): false, FLANN's randomised kd-trees
+  /// (Debian's FLANN shuffles them from std::random_device, so the seed does not make runs
+  /// repeat); true, a hierarchical k-means tree over the centroids built from the seed, and
+  /// equal inputs and seed give equal results (the MPI precompute).
+  bool repeatableSearch = false;
 };
 
 struct ClusterOutcome {
@@ -54,5 +59,13 @@ struct ClusterOutcome {
 /// Clusters n vectors of `dim` floats (dim a multiple of 3: control points × ξ components).
 ClusterOutcome clusterDeviations(const std::vector<float>& data, int dim,
                                  const ClusterOptions& options);
+
+/// Assigns each of n vectors of `dim` floats to a near one of the K fixed `centroids` (the
+/// search of ClusterOptions::repeatableSearch with `seed`, so equal inputs give equal
+/// assignments on every run and process) and writes the error of every vector against its
+/// centroid (see above). Nothing is updated.
+void assignToCentroids(const std::vector<float>& data, int dim, const std::vector<float>& centroids,
+                       int threads, unsigned seed, std::vector<uint32_t>& assignment,
+                       std::vector<float>& error);
 
 }  // namespace xiray

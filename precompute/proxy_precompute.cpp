@@ -2,6 +2,7 @@
 
 #include <cstdio>
 
+#include <algorithm>
 #include <chrono>
 #include <ctime>
 
@@ -20,8 +21,7 @@ std::string isoTimestampUtc() {
   return text;
 }
 
-Result<ProxyTable> precomputeProxyTable(const Model& model, const ProxyPrecomputeOptions& options,
-                                        ProxyPrecomputeReport* report) {
+Status checkProxyPrecomputeOptions(const Model& model, const ProxyPrecomputeOptions& options) {
   const ProxyTraceOptions& to = options.trace;
   if (to.facePoints < 2 || to.facePoints > 64)
     return Error{"face points: expected 2..64, found " + std::to_string(to.facePoints)};
@@ -36,97 +36,145 @@ Result<ProxyTable> precomputeProxyTable(const Model& model, const ProxyPrecomput
   if (options.cluster.mode == ClusterMode::Fixed && options.cluster.clusters < 1)
     return Error{"clusters: expected at least 1"};
   if (model.elements.empty()) return Error{"model '" + model.name + "' has no elements"};
+  return Ok{};
+}
 
-  const int e = static_cast<int>(model.elements.size());
-  const int k = to.facePoints, c = to.controlPoints, interior = c - 2, dim = interior * 3;
-  const size_t points = 6 * k * k, pairs = points * points;
-
+ProxyTable makeProxyTableHeader(const Model& model, const ProxyPrecomputeOptions& options,
+                                int rows) {
+  const ProxyTraceOptions& to = options.trace;
+  const size_t points = 6 * to.facePoints * to.facePoints, pairs = points * points;
   ProxyTable table;
   table.modelHash = modelGeometryHashString(model);
   table.generator = options.generator;
   table.created = isoTimestampUtc();
-  table.facePoints = k;
-  table.controlPoints = c;
+  table.facePoints = to.facePoints;
+  table.controlPoints = to.controlPoints;
   table.steps = to.steps;
   table.tolerance = to.tolerance;
-  table.elementCount = e;
-  table.degenerate.assign(static_cast<size_t>(e) * 6, 0);
-  table.affine.assign(e, 0);
-  table.cluster.assign(static_cast<size_t>(e) * pairs, kInvalidProxy);
-  table.stats.assign(e, {});
+  table.elementCount = rows;
+  table.degenerate.assign(static_cast<size_t>(rows) * 6, 0);
+  table.affine.assign(rows, 0);
+  table.baseline.assign(rows, 0);
+  table.baselineMatrix.assign(static_cast<size_t>(rows) * 9, 0.0);
+  table.cluster.assign(static_cast<size_t>(rows) * pairs, kInvalidProxy);
+  table.stats.assign(rows, {});
+  return table;
+}
 
-  // Tracing.
-  const auto t0 = std::chrono::steady_clock::now();
-  std::vector<ElementProxies> traced(e);
-  {
-    ProgressBar bar("tracing " + std::to_string(static_cast<size_t>(e) * pairs) + " proxies",
-                    e, options.progress);
-    parallelFor(e, options.threads, [&](size_t i) {
-      traced[i] = traceElementProxies(model.elements[i], to);
-      bar.advance();
-    });
-    bar.finish();
-  }
-  const auto t1 = std::chrono::steady_clock::now();
+std::vector<ElementProxies> traceProxyElements(const Model& model, int first, int count,
+                                               const ProxyPrecomputeOptions& options) {
+  XIRAY_CHECK(first >= 0 && count >= 0 &&
+              static_cast<size_t>(first) + count <= model.elements.size());
+  const int k = options.trace.facePoints;
+  const size_t points = 6 * k * k, pairs = points * points;
+  std::vector<ElementProxies> traced(count);
+  ProgressBar bar("tracing " + std::to_string(static_cast<size_t>(count) * pairs) + " proxies",
+                  count, options.progress);
+  parallelFor(count, options.threads, [&](size_t i) {
+    traced[i] = traceElementProxies(model.elements[first + i], options.trace);
+    bar.advance();
+  });
+  bar.finish();
+  return traced;
+}
 
-  // Gather the vectors of non-affine elements.
-  std::vector<float> data;
-  std::vector<size_t> owner;  // proxy index (e·P² + pair) of each vector
-  ProxyPrecomputeReport r;
-  r.proxies = static_cast<size_t>(e) * pairs;
-  for (int i = 0; i < e; ++i) {
+DeviationVectors collectDeviationVectors(const std::vector<ElementProxies>& traced,
+                                         ProxyTable& table, ProxyPrecomputeReport& r) {
+  const int rows = static_cast<int>(traced.size());
+  XIRAY_CHECK(rows == table.elementCount);
+  const size_t pairs = static_cast<size_t>(table.pointsPerElement()) * table.pointsPerElement();
+  const size_t dim = static_cast<size_t>(table.interiorControlPoints()) * 3;
+  DeviationVectors out;
+  r.proxies = static_cast<size_t>(rows) * pairs;
+  for (int i = 0; i < rows; ++i) {
     const ElementProxies& ep = traced[i];
     for (int f = 0; f < 6; ++f) table.degenerate[i * 6 + f] = (ep.degenerateMask >> f) & 1u;
     table.affine[i] = ep.affine ? 1 : 0;
+    table.baseline[i] = static_cast<uint8_t>(ep.baseline);
+    for (int row = 0; row < 3; ++row)
+      for (int col = 0; col < 3; ++col)
+        table.baselineMatrix[i * 9 + row * 3 + col] = ep.baselineMatrix(row, col);
     table.stats[i] = ep.stats;
     r.affineElements += ep.affine ? 1 : 0;
+    r.extendedProxies += ep.extended;
+    r.rejectedProxies += ep.rejected;
     r.maxFitError = std::max(r.maxFitError, ep.stats.fitError);
     for (size_t q = 0; q < pairs; ++q) {
       if (!ep.valid[q]) continue;
       ++r.validProxies;
       if (ep.affine) continue;
-      data.insert(data.end(), ep.control.begin() + q * dim, ep.control.begin() + (q + 1) * dim);
-      owner.push_back(static_cast<size_t>(i) * pairs + q);
+      out.data.insert(out.data.end(), ep.control.begin() + q * dim,
+                      ep.control.begin() + (q + 1) * dim);
+      out.owner.push_back(static_cast<size_t>(i) * pairs + q);
     }
   }
-  r.clusteredVectors = owner.size();
+  r.clusteredVectors = out.owner.size();
+  return out;
+}
+
+void applyClusterAssignment(const DeviationVectors& vectors,
+                            const std::vector<uint32_t>& assignment,
+                            const std::vector<float>& error, uint32_t offset, ProxyTable& table) {
+  XIRAY_CHECK(assignment.size() == vectors.owner.size() && error.size() == assignment.size());
+  const size_t pairs = static_cast<size_t>(table.pointsPerElement()) * table.pointsPerElement();
+  for (size_t v = 0; v < vectors.owner.size(); ++v) {
+    table.cluster[vectors.owner[v]] = assignment[v] + offset;
+    auto& st = table.stats[vectors.owner[v] / pairs];
+    st.clusterError = std::max(st.clusterError, static_cast<double>(error[v]));
+  }
+}
+
+bool assignAffineProxies(const std::vector<ElementProxies>& traced, uint32_t zeroCentroid,
+                         ProxyTable& table) {
+  const size_t pairs = static_cast<size_t>(table.pointsPerElement()) * table.pointsPerElement();
+  bool used = false;
+  for (size_t i = 0; i < traced.size(); ++i) {
+    if (!traced[i].affine) continue;
+    for (size_t q = 0; q < pairs; ++q)
+      if (traced[i].valid[q]) {
+        table.cluster[i * pairs + q] = zeroCentroid;
+        used = true;
+      }
+    table.stats[i].clusterError = traced[i].maxDeviation;
+  }
+  return used;
+}
+
+Result<ProxyTable> precomputeProxyTable(const Model& model, const ProxyPrecomputeOptions& options,
+                                        ProxyPrecomputeReport* report) {
+  if (auto s = checkProxyPrecomputeOptions(model, options); !s) return Error{s.error()};
+  const ProxyTraceOptions& to = options.trace;
+  const int e = static_cast<int>(model.elements.size());
+  const int dim = (to.controlPoints - 2) * 3;
+
+  ProxyTable table = makeProxyTableHeader(model, options, e);
+  const auto t0 = std::chrono::steady_clock::now();
+  const std::vector<ElementProxies> traced = traceProxyElements(model, 0, e, options);
+  const auto t1 = std::chrono::steady_clock::now();
+
+  ProxyPrecomputeReport r;
+  const DeviationVectors vectors = collectDeviationVectors(traced, table, r);
 
   ClusterOptions co = options.cluster;
   co.tolerance = to.tolerance;
   co.threads = options.threads;
   ClusterOutcome clustered;
   {
-    ProgressBar bar("clustering " + std::to_string(owner.size()) + " curves", 1,
+    ProgressBar bar("clustering " + std::to_string(vectors.owner.size()) + " curves", 1,
                     options.progress);
-    clustered = clusterDeviations(data, dim, co);
+    clustered = clusterDeviations(vectors.data, dim, co);
     bar.advance();
     bar.finish();
   }
   const auto t2 = std::chrono::steady_clock::now();
 
   table.centroids = std::move(clustered.centroids);
-  for (size_t v = 0; v < owner.size(); ++v) {
-    table.cluster[owner[v]] = clustered.assignment[v];
-    auto& st = table.stats[owner[v] / pairs];
-    st.clusterError = std::max(st.clusterError, static_cast<double>(clustered.error[v]));
-  }
+  applyClusterAssignment(vectors, clustered.assignment, clustered.error, 0, table);
   // Valid proxies of affine elements index an all-zero centroid (the runtime reads the affine
   // flag first; a reader that does not still gets δ ≡ 0).
-  if (r.affineElements > 0) {
-    const uint32_t zero = static_cast<uint32_t>(table.centroids.size() / dim);
-    bool used = false;
-    for (int i = 0; i < e; ++i) {
-      if (!traced[i].affine) continue;
-      for (size_t q = 0; q < pairs; ++q)
-        if (traced[i].valid[q]) {
-          table.cluster[static_cast<size_t>(i) * pairs + q] = zero;
-          used = true;
-        }
-      // Reconstruction error of an affine element: its deviation, which the chord drops.
-      table.stats[i].clusterError = traced[i].maxDeviation;
-    }
-    if (used) table.centroids.insert(table.centroids.end(), dim, 0.0f);
-  }
+  if (r.affineElements > 0 &&
+      assignAffineProxies(traced, static_cast<uint32_t>(table.centroids.size() / dim), table))
+    table.centroids.insert(table.centroids.end(), dim, 0.0f);
   r.clusters = table.clusterCount();
   r.treeClusters = clustered.treeClusters;
   r.exactClusters = clustered.exactClusters;
@@ -143,8 +191,8 @@ Result<ProxyTable> precomputeProxyTable(const Model& model, const ProxyPrecomput
 std::string formatProxyElementTable(const ProxyTable& t) {
   std::string out;
   char line[256];
-  std::snprintf(line, sizeof line, "%8s %6s %10s %10s %9s %9s %s\n", "element", "affine",
-                "fit err", "clust err", "invalid", "seconds", "degenerate faces");
+  std::snprintf(line, sizeof line, "%8s %6s %11s %10s %10s %9s %9s %s\n", "element", "affine",
+                "baseline", "fit err", "clust err", "invalid", "seconds", "degenerate faces");
   out += line;
   for (int e = 0; e < t.elementCount; ++e) {
     std::string faces;
@@ -154,8 +202,9 @@ std::string formatProxyElementTable(const ProxyTable& t) {
         faces += std::to_string(f);
       }
     const auto& s = t.stats[e];
-    std::snprintf(line, sizeof line, "%8d %6s %10.3g %10.3g %8.2f%% %9.3f %s\n", e,
-                  t.affine[e] ? "yes" : "no", s.fitError, s.clusterError,
+    std::snprintf(line, sizeof line, "%8d %6s %11s %10.3g %10.3g %8.2f%% %9.3f %s\n", e,
+                  t.affine[e] ? "yes" : "no", toString(t.baselineOf(e)), s.fitError,
+                  s.clusterError,
                   100.0 * s.invalidFraction, s.seconds, faces.empty() ? "-" : faces.c_str());
     out += line;
   }

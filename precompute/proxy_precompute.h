@@ -3,7 +3,10 @@
 /// parallel, core/parallel.h), clustering of all valid deviation vectors of non-affine
 /// elements, and assembly of the ProxyTable that formats/proxy_cache.h writes.
 
+#include <cstddef>
+#include <cstdint>
 #include <string>
+#include <vector>
 
 #include "core/model.h"
 #include "core/proxy.h"
@@ -25,6 +28,8 @@ struct ProxyPrecomputeOptions {
 struct ProxyPrecomputeReport {
   size_t proxies = 0;          ///< E·P²
   size_t validProxies = 0;
+  size_t extendedProxies = 0;  ///< valid proxies traced through the map's continuation
+  size_t rejectedProxies = 0;  ///< traced, then invalid by ProxyTraceOptions::maxFitError
   size_t clusteredVectors = 0; ///< valid proxies of non-affine elements
   size_t clusters = 0;         ///< K (including the zero centroid of affine elements)
   size_t treeClusters = 0, exactClusters = 0;
@@ -32,6 +37,50 @@ struct ProxyPrecomputeReport {
   double maxFitError = 0.0, maxClusterError = 0.0, meanClusterError = 0.0, rmsClusterError = 0.0;
   double traceSeconds = 0.0, clusterSeconds = 0.0;
 };
+
+// ---- The steps of precomputeProxyTable, shared with the distributed precompute
+// (precompute/mpi_precompute.h), which runs them on a range of elements per rank. ----
+
+/// Checks the options and that the model has elements (the messages precomputeProxyTable
+/// returns).
+Status checkProxyPrecomputeOptions(const Model& model, const ProxyPrecomputeOptions& options);
+
+/// A table with the header (model hash, generator, created now) and parameters of a precompute
+/// of `model`, and `rows` element rows: nothing degenerate or affine, every proxy invalid, zero
+/// statistics, no centroids.
+ProxyTable makeProxyTableHeader(const Model& model, const ProxyPrecomputeOptions& options,
+                                int rows);
+
+/// Traces elements [first, first + count) of the model on options.threads threads, with the
+/// progress bar when options.progress is set. Element i of the result is model element
+/// first + i.
+std::vector<ElementProxies> traceProxyElements(const Model& model, int first, int count,
+                                               const ProxyPrecomputeOptions& options);
+
+/// The deviation vectors to cluster: the interior control points of the valid proxies of the
+/// non-affine elements, element by element, pair by pair.
+struct DeviationVectors {
+  std::vector<float> data;   ///< [n·dim]
+  std::vector<size_t> owner; ///< [n] row-local proxy index (row·P² + pair) of each vector
+};
+
+/// Copies the per-element results of `traced` (row i = traced[i]) into the table's degenerate,
+/// affine and stats rows, counts proxies, valid proxies, affine elements and the largest fit
+/// error into `report`, and returns the vectors to cluster.
+DeviationVectors collectDeviationVectors(const std::vector<ElementProxies>& traced,
+                                         ProxyTable& table, ProxyPrecomputeReport& report);
+
+/// The assignment step: vector v of `vectors` takes centroid assignment[v] + offset and raises
+/// its element's cluster error to error[v].
+void applyClusterAssignment(const DeviationVectors& vectors,
+                            const std::vector<uint32_t>& assignment,
+                            const std::vector<float>& error, uint32_t offset, ProxyTable& table);
+
+/// Valid proxies of affine rows take centroid `zeroCentroid` (all zeros, appended by the caller
+/// when this returns true); an affine row's cluster error is its deviation, which the chord
+/// drops.
+bool assignAffineProxies(const std::vector<ElementProxies>& traced, uint32_t zeroCentroid,
+                         ProxyTable& table);
 
 /// Runs the precompute. Fails (with a message) on options out of range.
 Result<ProxyTable> precomputeProxyTable(const Model& model, const ProxyPrecomputeOptions& options,

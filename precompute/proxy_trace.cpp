@@ -25,7 +25,7 @@ std::vector<double> traceStations(int steps, int controlPoints) {
 
 bool traceChord(const Element& element, const Eigen::Vector3d& xiIn,
                 const Eigen::Vector3d& xiOut, std::span<const double> stations,
-                std::span<Eigen::Vector3d> xiAt, double endTolerance) {
+                std::span<Eigen::Vector3d> xiAt, double endTolerance, double xiSlack) {
   XIRAY_CHECK(stations.size() >= 2 && xiAt.size() >= stations.size());
   const Eigen::Vector3d xIn = element.worldFromXi(xiIn);
   const Eigen::Vector3d xOut = element.worldFromXi(xiOut);
@@ -33,6 +33,7 @@ bool traceChord(const Element& element, const Eigen::Vector3d& xiIn,
   NewtonOptions given;
   given.initialGuess = InitialGuess::Given;
   given.polishIterations = 1;
+  given.xiSlack = xiSlack;
   NewtonOptions grid = given;
   grid.initialGuess = InitialGuess::BestOfGrid;
 
@@ -77,12 +78,32 @@ ElementProxies traceElementProxies(const Element& element, const ProxyTraceOptio
       if (std::abs(stations[n] - t) < std::abs(stations[best] - t)) best = n;
     controlStation[i] = best;
   }
-  std::vector<Eigen::Vector3d> xiAt(s), controlValues(c);
-  std::vector<Eigen::Vector3d> pointXi(points);
-  for (int p = 0; p < points; ++p) pointXi[p] = proxyPointXi(p, k);
+  std::vector<Eigen::Vector3d> xiAt(s), delta(s), controlValues(c);
+  std::vector<Eigen::Vector3d> pointXi(points), pointX(points);
+  for (int p = 0; p < points; ++p) {
+    pointXi[p] = proxyPointXi(p, k);
+    pointX[p] = element.worldFromXi(pointXi[p]);
+  }
+
+  // Baselines to try: the ξ-chord, and for curvilinear elements the coordinate baseline too,
+  // unless a face is collapsed: there the element touches the coordinates' own singular set
+  // (the prolate axis μ = 0, the cylinder axis r = 0), where θ of a world point is undefined
+  // and float and double would disagree on it.
+  const bool curvilinear =
+      element.coordinates().type != CoordinateSystemType::RectangularCartesian &&
+      out.degenerateMask == 0;
+  const int baselines = curvilinear ? 2 : 1;
+  const Eigen::Matrix3d matrix =
+      curvilinear ? proxyBaselineMatrix(element) : Eigen::Matrix3d::Zero().eval();
+  std::vector<float> coordinateControl;
+  // Spline fit error of every proxy under each baseline (for the rejection below).
+  std::vector<float> proxyFit[2];
+  for (int base = 0; base < baselines; ++base) proxyFit[base].assign(pairs, 0.0f);
+  if (curvilinear) coordinateControl.assign(pairs * interior * 3, 0.0f);
+  double sumSquares[2] = {0.0, 0.0}, maxDeviation[2] = {0.0, 0.0};
+  size_t stationCount = 0;
 
   size_t invalid = 0;
-  double fitError = 0.0, maxDeviation = 0.0;
   for (int pIn = 0; pIn < points; ++pIn) {
     const bool inDegenerate = out.degenerateMask & (1u << (pIn / (k * k)));
     for (int pOut = pIn; pOut < points; ++pOut) {
@@ -101,31 +122,74 @@ ElementProxies traceElementProxies(const Element& element, const ProxyTraceOptio
       const Eigen::Vector3d& a = pointXi[pIn];
       const Eigen::Vector3d& b = pointXi[pOut];
       if (!traceChord(element, a, b, stations, xiAt, options.endTolerance)) {
-        invalid += copies;
-        continue;
-      }
-      for (size_t n = 0; n < s; ++n) xiAt[n] -= a + stations[n] * (b - a);  // now δ(t)
-      for (int i = 0; i < c; ++i) controlValues[i] = xiAt[controlStation[i]];
-      controlValues[0].setZero();
-      controlValues[c - 1].setZero();
-      for (size_t n = 0; n < s; ++n) {
-        maxDeviation = std::max(maxDeviation, xiAt[n].norm());
-        const Eigen::Vector3d fit = catmullRom(controlValues.data(), c, stations[n]);
-        fitError = std::max(fitError, (fit - xiAt[n]).norm());
+        if (options.extensionSlack <= 0.0 ||
+            !traceChord(element, a, b, stations, xiAt, options.endTolerance,
+                        options.extensionSlack)) {
+          invalid += copies;
+          continue;
+        }
+        out.extended += copies;
       }
       out.valid[forward] = out.valid[backward] = 1;
-      float* fw = &out.control[forward * interior * 3];
-      float* bw = &out.control[backward * interior * 3];
-      for (int i = 0; i < interior; ++i)
-        for (int d = 0; d < 3; ++d) {
-          const float v = static_cast<float>(controlValues[i + 1][d]);
-          fw[i * 3 + d] = v;
-          bw[(interior - 1 - i) * 3 + d] = v;
+      stationCount += copies * s;
+      for (int base = 0; base < baselines; ++base) {
+        const ProxySegmentBaseline line = proxySegmentBaseline(
+            static_cast<ProxyBaseline>(base), matrix, element, a, b, pointX[pIn], pointX[pOut]);
+        for (size_t n = 0; n < s; ++n) {
+          const Eigen::Vector3d x = pointX[pIn] + stations[n] * (pointX[pOut] - pointX[pIn]);
+          delta[n] = xiAt[n] - proxyBaselineXi(line, stations[n], x);
         }
+        for (int i = 0; i < c; ++i) controlValues[i] = delta[controlStation[i]];
+        controlValues[0].setZero();
+        controlValues[c - 1].setZero();
+        double proxyFitError = 0.0;
+        for (size_t n = 0; n < s; ++n) {
+          const double d = delta[n].norm();
+          maxDeviation[base] = std::max(maxDeviation[base], d);
+          sumSquares[base] += copies * d * d;
+          const Eigen::Vector3d fit = catmullRom(controlValues.data(), c, stations[n]);
+          proxyFitError = std::max(proxyFitError, (fit - delta[n]).norm());
+        }
+        proxyFit[base][forward] = proxyFit[base][backward] = static_cast<float>(proxyFitError);
+        float* control = base == 0 ? out.control.data() : coordinateControl.data();
+        float* fw = &control[forward * interior * 3];
+        float* bw = &control[backward * interior * 3];
+        for (int i = 0; i < interior; ++i)
+          for (int d = 0; d < 3; ++d) {
+            const float v = static_cast<float>(controlValues[i + 1][d]);
+            fw[i * 3 + d] = v;
+            bw[(interior - 1 - i) * 3 + d] = v;
+          }
+      }
     }
   }
-  out.maxDeviation = maxDeviation;
-  out.affine = maxDeviation < options.tolerance;
+  const double count = static_cast<double>(std::max<size_t>(stationCount, 1));
+  out.rmsDeviationXiChord = std::sqrt(sumSquares[0] / count);
+  out.rmsDeviationCoordinates =
+      curvilinear ? std::sqrt(sumSquares[1] / count) : out.rmsDeviationXiChord;
+  int chosen = 0;
+  if (curvilinear && sumSquares[1] < sumSquares[0]) {
+    chosen = 1;
+    out.baseline = ProxyBaseline::Coordinates;
+    out.baselineMatrix = matrix;
+    out.control = std::move(coordinateControl);
+  }
+  // A proxy whose spline misses its own traced curve by more than maxFitError (a chord that
+  // sweeps round a collapsed edge, where ξ changes by O(1) over a short stretch) would put that
+  // error into every blend it joins: it is invalid, and the segments it would serve fall back.
+  double fitError = 0.0;
+  for (size_t q = 0; q < pairs; ++q) {
+    if (!out.valid[q]) continue;
+    if (options.maxFitError > 0.0 && proxyFit[chosen][q] > options.maxFitError) {
+      out.valid[q] = 0;
+      ++out.rejected;
+      ++invalid;
+      continue;
+    }
+    fitError = std::max(fitError, static_cast<double>(proxyFit[chosen][q]));
+  }
+  out.maxDeviation = maxDeviation[chosen];
+  out.affine = maxDeviation[chosen] < options.tolerance;
   out.stats.fitError = fitError;
   out.stats.invalidFraction = static_cast<double>(invalid) / static_cast<double>(pairs);
   out.stats.seconds =

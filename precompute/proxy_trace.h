@@ -1,7 +1,10 @@
 #pragma once
 /// Proxy-ray shooting and fitting for one element (DESIGN.md §7): every ordered pair of face
 /// grid points is a chord, straight in world space, traced in ξ by Newton continuation in
-/// double; its deviation from the ξ-chord is sampled at C uniform control points.
+/// double; its deviation from the element's baseline (core/proxy.h ProxyBaseline) is sampled
+/// at C uniform control points. Elements in curvilinear coordinates without a collapsed face
+/// are traced against both baselines and keep the one with the smaller root-mean-square
+/// deviation.
 
 #include <cstdint>
 #include <span>
@@ -23,6 +26,15 @@ struct ProxyTraceOptions {
   /// A traced chord must end within this distance (ξ, max norm) of its exit point's ξ;
   /// otherwise Newton followed another preimage (collapsed edges) and the proxy is invalid.
   double endTolerance = 1e-6;
+  /// A chord that leaves the element is traced again through the analytic continuation of
+  /// the element's map, in the box [−s, 1 + s]³ with s = extensionSlack, and kept as an
+  /// *extended* proxy: never a segment of its own, but a smooth neighbour in the blend of the
+  /// segments next to it (without it, every segment near a concave face renormalises onto
+  /// far neighbours or falls back). 0 = chords that leave the element are invalid.
+  double extensionSlack = 0.5;
+  /// A proxy whose spline misses its traced curve by more than this (ξ) is invalid; 0 = keep
+  /// every traced proxy.
+  double maxFitError = 0.01;
 };
 
 /// The stations t at which a chord is traced: the M+1 uniform steps m/M and the C control
@@ -33,19 +45,28 @@ std::vector<double> traceStations(int steps, int controlPoints);
 /// Newton continuation: predictor ξ + J⁺Δx from the previous station, then Newton to
 /// |X(ξ) − x(t)| ≤ 1e-10·diameter, retried from the best of a 3³ grid if that fails.
 /// Writes ξ(t) into xiAt[0..stations.size()). Returns false (invalid proxy) if any station is
-/// not Inside the slackened box or the chord does not end at xiOut. No allocation.
+/// not Inside the box [−xiSlack, 1 + xiSlack]³ or the chord does not end at xiOut. No
+/// allocation.
 bool traceChord(const Element& element, const Eigen::Vector3d& xiIn,
                 const Eigen::Vector3d& xiOut, std::span<const double> stations,
-                std::span<Eigen::Vector3d> xiAt, double endTolerance = 1e-6);
+                std::span<Eigen::Vector3d> xiAt, double endTolerance = 1e-6,
+                double xiSlack = 1e-6);
 
 /// All proxies of one element.
 struct ElementProxies {
   uint8_t degenerateMask = 0;  ///< bit f: face f degenerate
   bool affine = false;
-  /// Max |δ(t)| over valid proxies and stations (ξ units).
+  ProxyBaseline baseline = ProxyBaseline::XiChord;
+  Eigen::Matrix3d baselineMatrix = Eigen::Matrix3d::Zero();  ///< M (Coordinates only)
+  /// Max |δ(t)| over valid proxies and stations (ξ units), for the chosen baseline.
   double maxDeviation = 0.0;
-  /// [P·P] 1 = valid, index p_in·P + p_out.
+  /// RMS of |δ(t)| over valid proxies and stations under the ξ-chord and under the
+  /// coordinate baseline (equal for rectangular cartesian elements, which trace only one).
+  double rmsDeviationXiChord = 0.0, rmsDeviationCoordinates = 0.0;
+  /// [P·P] 1 = valid (inside, or extended), index p_in·P + p_out.
   std::vector<uint8_t> valid;
+  size_t rejected = 0;  ///< traced proxies made invalid by ProxyTraceOptions::maxFitError
+  size_t extended = 0;  ///< valid proxies that leave the element (ProxyTraceOptions::extensionSlack)
   /// [P·P·(C−2)·3] interior control points δ(t_c), c = 1..C−2 (zero for invalid proxies).
   std::vector<float> control;
   ProxyElementStats stats;  ///< fitError, invalidFraction, seconds (clusterError later)

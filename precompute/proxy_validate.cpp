@@ -53,11 +53,14 @@ void compare(const Element& element, const ProxyTable& table, int e, int faceIn,
   }
   const Eigen::Vector3d xiIn = traced.front(), xiOut = traced.back();
   const Eigen::Vector3d xIn = element.worldFromXi(xiIn), xOut = element.worldFromXi(xiOut);
+  const ProxySegmentBaseline baseline =
+      proxySegmentBaseline(table, e, element, xiIn, xiOut, xIn, xOut);
   double sumXi = 0.0, sumWorld = 0.0, segmentMax = 0.0, worldMax = 0.0;
   for (size_t s = 0; s < stations.size(); ++s) {
-    const Eigen::Vector3d xi = proxyXi(curve, xiIn, xiOut, stations[s]);
+    const Eigen::Vector3d x = xIn + stations[s] * (xOut - xIn);
+    const Eigen::Vector3d xi = proxyXi(curve, baseline, stations[s], x);
     const double dXi = (xi - traced[s]).norm();
-    const double dWorld = (element.worldFromXi(xi) - (xIn + stations[s] * (xOut - xIn))).norm();
+    const double dWorld = (element.worldFromXi(xi) - x).norm();
     sumXi += dXi;
     sumWorld += dWorld;
     segmentMax = std::max(segmentMax, dXi);

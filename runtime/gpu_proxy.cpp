@@ -14,6 +14,8 @@ namespace xiray {
 static_assert(gpu::kProxyInvalid == kInvalidProxy);
 static_assert(gpu::kProxyMaxControlPoints <= kMaxControlPoints);
 static_assert(gpu::kProxyLookupBlend == 0u && gpu::kProxyLookupNearest == 1u);
+static_assert(gpu::kProxyBaselineXiChord == uint32_t(ProxyBaseline::XiChord) &&
+              gpu::kProxyBaselineCoordinates == uint32_t(ProxyBaseline::Coordinates));
 static_assert(gpu::kProxyCounterCount > gpu::kCounterFallbackSegments &&
               gpu::kCounterSegments >= gpu::kCounterCount);
 
@@ -37,8 +39,18 @@ Result<GpuProxyTable> GpuProxyTable::upload(const VulkanContext& ctx, const Prox
   Result<GpuBuffer> a = GpuBuffer::fromSpan(ctx, std::span<const uint32_t>(affine));
   Result<GpuBuffer> c = GpuBuffer::fromSpan(ctx, std::span<const uint32_t>(table.cluster));
   Result<GpuBuffer> m = GpuBuffer::fromSpan(ctx, std::span<const float>(table.centroids));
-  for (const Result<GpuBuffer>* b : {&a, &c, &m})
+  // Baseline rows: M row r in xyz, row 0's w = the baseline kind.
+  std::vector<float> rows(static_cast<size_t>(table.elementCount) * 12, 0.0f);
+  for (int e = 0; e < table.elementCount; ++e) {
+    const Eigen::Matrix3d matrix = table.baselineMatrixOf(e);
+    for (int r = 0; r < 3; ++r)
+      for (int col = 0; col < 3; ++col) rows[e * 12 + r * 4 + col] = float(matrix(r, col));
+    rows[e * 12 + 3] = float(table.baseline[e]);
+  }
+  Result<GpuBuffer> l = GpuBuffer::fromSpan(ctx, std::span<const float>(rows));
+  for (const Result<GpuBuffer>* b : {&a, &c, &m, &l})
     if (!*b) return Error{"proxy table: " + b->error()};
+  g.baselines = std::move(*l);
   g.affine = std::move(*a);
   g.clusters = std::move(*c);
   g.centroids = std::move(*m);
@@ -53,6 +65,7 @@ void GpuProxyTable::bindTo(const PipelineResources& resources) const {
   resources.setBuffer(gpu::kBindingProxyAffine, affine);
   resources.setBuffer(gpu::kBindingProxyClusters, clusters);
   resources.setBuffer(gpu::kBindingProxyCentroids, centroids);
+  resources.setBuffer(gpu::kBindingProxyBaseline, baselines);
 }
 
 namespace {

@@ -36,7 +36,7 @@ namespace xiray {
 /// flag, per proxy its centroid index (or invalid), the centroids [K][C−2][3] as float, and
 /// the parameters k and C (for the push constants).
 struct GpuProxyTable {
-  GpuBuffer affine, clusters, centroids;
+  GpuBuffer affine, clusters, centroids, baselines;
   int facePoints = 0;
   int controlPoints = 0;
   int elementCount = 0;
@@ -46,12 +46,13 @@ struct GpuProxyTable {
   /// (16, shaders/shared/proxy.h), or a cluster index is neither < K nor kInvalidProxy (the
   /// message names which).
   static Result<GpuProxyTable> upload(const VulkanContext& ctx, const ProxyTable& table);
-  /// Points the kBindingProxy{Affine,Clusters,Centroids} bindings of `resources` here.
+  /// Points the kBindingProxy{Affine,Clusters,Centroids,Baseline} bindings of `resources` here.
   void bindTo(const PipelineResources& resources) const;
 };
 
-/// The three proxy-table bindings (storage buffers), for PipelineResources::create.
+/// The four proxy-table bindings (storage buffers), for PipelineResources::create.
 inline constexpr ResourceBinding kProxyTableBindings[] = {
+    {gpu::kBindingProxyBaseline, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER},
     {gpu::kBindingProxyAffine, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER},
     {gpu::kBindingProxyClusters, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER},
     {gpu::kBindingProxyCentroids, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER}};

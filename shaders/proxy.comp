@@ -33,12 +33,17 @@ void main() {
   ProxyCurve curve = lookupProxyCurve(item.ids.x, int(item.ids.y), item.uv.xy, int(item.ids.z),
                                       item.uv.zw, int(push.facePoints),
                                       int(push.controlPoints), item.ids.w);
+  ProxySegmentBaseline baseline =
+      proxySegmentBaseline(item.ids.x, int(item.xOut.w), item.xIn.w, item.xiIn.xyz,
+                           item.xiOut.xyz, item.xIn.xyz, item.xOut.xyz);
   ProxyLookupResult result;
   result.info = vec4(float(curve.kind), curve.validWeight, 0.0, 0.0);
-  for (int i = 0; i < 4; ++i)
+  for (int i = 0; i < 4; ++i) {
+    vec3 x = item.xIn.xyz + item.t[i] * (item.xOut.xyz - item.xIn.xyz);
     result.xi[i] = curve.kind == kProxyFallback
                        ? vec4(0.0)
-                       : vec4(proxyXi(curve, item.xiIn.xyz, item.xiOut.xyz, item.t[i]), 0.0);
+                       : vec4(proxyXi(curve, baseline, item.t[i], x), 0.0);
+  }
   results[n] = result;
 }
 
@@ -81,7 +86,8 @@ vec2 faceUv(uint face, vec3 xi) {
 }
 
 // Integrates element e's segment from (faceIn, ξ_in, s_in) to (faceOut, ξ_out, s_out) of the
-// ray o + s·d.
+// ray o + s·d. The baseline is set up from the ray's points o + s·d at s_in and s_out, so
+// that x(t) = o + s·d at every sample.
 void integrateSegment(uint e, vec3 o, vec3 d, uint faceIn, vec3 xiIn, float sIn, uint faceOut,
                       vec3 xiOut, float sOut, inout vec4 accumulated) {
   uint samples = 0u, failures = 0u;
@@ -100,11 +106,14 @@ void integrateSegment(uint e, vec3 o, vec3 d, uint faceIn, vec3 xiIn, float sIn,
     atomicAdd(counters[kCounterFallbackSegments], 1u);
   } else {
     float span = sOut - sIn;
+    ProxySegmentBaseline baseline =
+        proxySegmentBaseline(e, int(elements[e].degrees.w), float(elementScalars[e].x), xiIn,
+                             xiOut, o + sIn * d, o + sOut * d);
     for (int k = firstSampleIndex(sIn, push.step);; ++k) {
       float s = float(k) * push.step;
       if (s >= sOut) break;
       float t = span > 0.0 ? (s - sIn) / span : 0.0;
-      vec3 xi = proxyXi(curve, xiIn, xiOut, t);
+      vec3 xi = proxyXi(curve, baseline, t, o + s * d);
       float value;
       if (!fieldValue(e, xi, value)) continue;
       compositeSample(accumulated, transferLookup(value, push.transferPointCount),

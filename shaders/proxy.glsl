@@ -21,6 +21,63 @@ layout(std430, set = 0, binding = kBindingProxyClusters) readonly buffer ProxyCl
 layout(std430, set = 0, binding = kBindingProxyCentroids) readonly buffer ProxyCentroids {
   float proxyCentroids[];
 };
+layout(std430, set = 0, binding = kBindingProxyBaseline) readonly buffer ProxyBaselines {
+  vec4 proxyBaselines[];
+};
+
+// The twin of xiray::ProxySegmentBaseline.
+struct ProxySegmentBaseline {
+  uint kind;  // kProxyBaseline*
+  int coordinates;
+  float focus;
+  mat3 matrix;
+  vec3 xiIn;
+  vec3 qIn;
+  vec3 rest;
+};
+
+// The component of q that is an angle (unwrapped), or -1 (angleComponent in core/proxy.cpp).
+int proxyAngleComponent(int coordinates) {
+  return coordinates == XR_COORDINATES_CYLINDRICAL ? 1
+                                                   : coordinates == XR_COORDINATES_PROLATE ? 2 : -1;
+}
+
+// q(x), θ unwrapped to within π of thetaRef (coordinatesOf in core/proxy.cpp).
+vec3 proxyCoordinatesOf(int coordinates, float focus, vec3 x, float thetaRef) {
+  vec3 q;
+  coordinatesFromWorld(coordinates, focus, x.x, x.y, x.z, thetaRef, q.x, q.y, q.z);
+  return q;
+}
+
+// xiray::proxySegmentBaseline with the table's baseline of element e, in coordinate system
+// `coordinates` (XR_COORDINATES_*) with focus `focus`.
+ProxySegmentBaseline proxySegmentBaseline(uint e, int coordinates, float focus, vec3 xiIn,
+                                          vec3 xiOut, vec3 xIn, vec3 xOut) {
+  ProxySegmentBaseline b;
+  vec4 r0 = proxyBaselines[e * 3u], r1 = proxyBaselines[e * 3u + 1u],
+       r2 = proxyBaselines[e * 3u + 2u];
+  b.kind = uint(r0.w);
+  b.coordinates = coordinates;
+  b.focus = focus;
+  b.matrix = transpose(mat3(r0.xyz, r1.xyz, r2.xyz));  // GLSL matrices are column-major
+  b.xiIn = xiIn;
+  b.qIn = vec3(0.0);
+  b.rest = xiOut - xiIn;
+  if (b.kind == kProxyBaselineXiChord) return b;
+  b.qIn = proxyCoordinatesOf(coordinates, focus, xIn, 0.0);
+  int a = proxyAngleComponent(coordinates);
+  vec3 qOut = proxyCoordinatesOf(coordinates, focus, xOut, a >= 0 ? b.qIn[a] : 0.0);
+  b.rest -= b.matrix * (qOut - b.qIn);
+  return b;
+}
+
+// xiray::proxyBaselineXi: b(t) at the world point x = x(t).
+vec3 proxyBaselineXi(ProxySegmentBaseline b, float t, vec3 x) {
+  if (b.kind == kProxyBaselineXiChord) return b.xiIn + t * b.rest;
+  int a = proxyAngleComponent(b.coordinates);
+  vec3 q = proxyCoordinatesOf(b.coordinates, b.focus, x, a >= 0 ? b.qIn[a] : 0.0);
+  return b.xiIn + b.matrix * (q - b.qIn) + t * b.rest;
+}
 
 // The twin of xiray::ProxyCurve: the full control polygon (C points, zero ends).
 struct ProxyCurve {
@@ -135,9 +192,9 @@ vec3 proxyDeviation(ProxyCurve curve, float t) {
   return proxyCatmullRom(curve, t);
 }
 
-// xiray::proxyXi: ξ(t) = (1 − t)ξ_in + t ξ_out + δ(t).
-vec3 proxyXi(ProxyCurve curve, vec3 xiIn, vec3 xiOut, float t) {
-  return (1.0 - t) * xiIn + t * xiOut + proxyDeviation(curve, t);
+// xiray::proxyXi: ξ(t) = b(t) + δ(t) at x = x(t).
+vec3 proxyXi(ProxyCurve curve, ProxySegmentBaseline baseline, float t, vec3 x) {
+  return proxyBaselineXi(baseline, t, x) + proxyDeviation(curve, t);
 }
 
 #endif

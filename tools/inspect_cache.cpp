@@ -69,10 +69,11 @@ Status exportRays(const std::filesystem::path& path, const Model& model, const P
           lookupProxyCurve(t, e, fa, {ua, va}, fb, {ub, vb}, ProxyLookupMode::Nearest);
       const Eigen::Vector3d xiA = faceXi(fa, ua, va), xiB = faceXi(fb, ub, vb);
       const Eigen::Vector3d xA = element.worldFromXi(xiA), xB = element.worldFromXi(xiB);
+      const ProxySegmentBaseline line = proxySegmentBaseline(t, e, element, xiA, xiB, xA, xB);
       for (int s = 0; s < samples; ++s) {
         const double tt = static_cast<double>(s) / (samples - 1);
         points.push_back(xA + tt * (xB - xA));
-        xis.push_back(proxyXi(c, xiA, xiB, tt));
+        xis.push_back(proxyXi(c, line, tt, points.back()));
         deviation.push_back(proxyDeviation(c, tt).norm());
       }
       pairIn.push_back(a);
@@ -229,7 +230,8 @@ int inspectCacheMain(int argc, char** argv) {
     for (int f = 0; f < 6; ++f)
       if (t.degenerate[e * 6 + f]) faces.push_back(f);
     const auto& s = t.stats[e];
-    per.push_back({{"element", e}, {"affine", t.affine[e] != 0}, {"degenerate_faces", faces},
+    per.push_back({{"element", e}, {"affine", t.affine[e] != 0},
+                   {"baseline", toString(t.baselineOf(e))}, {"degenerate_faces", faces},
                    {"fit_error", s.fitError}, {"cluster_error", s.clusterError},
                    {"invalid_fraction", s.invalidFraction}, {"seconds", s.seconds}});
   }

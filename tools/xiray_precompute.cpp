@@ -11,6 +11,13 @@
 #include "formats/proxy_cache.h"
 #include "precompute/proxy_precompute.h"
 #include "precompute/resample_grid.h"
+#ifdef XIRAY_MPI
+#include <sstream>
+
+#include <mpi.h>
+
+#include "precompute/mpi_precompute.h"
+#endif
 
 namespace {
 
@@ -25,10 +32,62 @@ std::string formatBytes(double bytes) {
   return text;
 }
 
+/// The summary table; `t` needs its header, parameters and element count only.
+void printSummary(const xiray::Model& model, const xiray::ProxyTable& t,
+                  const xiray::ProxyPrecomputeReport& report, const std::string& clusters,
+                  const std::string& criterion, const std::string& out, double bytes) {
+  std::printf("model          %s (%d elements, %s)\n", model.name.c_str(), t.elementCount,
+              t.modelHash.c_str());
+  std::printf("parameters     k = %d, C = %d, M = %d, tolerance = %g, clusters = %s (%s)\n",
+              t.facePoints, t.controlPoints, t.steps, t.tolerance, clusters.c_str(),
+              criterion.c_str());
+  std::printf("proxies        %zu (%d per element)\n", report.proxies,
+              t.pointsPerElement() * t.pointsPerElement());
+  std::printf("valid          %zu (%.2f %%), of which %zu (%.2f %%) extended beyond the element\n",
+              report.validProxies,
+              100.0 * report.validProxies / std::max<size_t>(report.proxies, 1),
+              report.extendedProxies,
+              100.0 * report.extendedProxies / std::max<size_t>(report.proxies, 1));
+  std::printf("rejected       %zu (spline fit error above --max-fit-error)\n",
+              report.rejectedProxies);
+  std::printf("affine         %d elements\n", report.affineElements);
+  std::printf("fit error      %.3g (max, ξ)\n", report.maxFitError);
+  std::printf("cluster error  %.3g (max, ξ), %.3g (rms), %.3g (mean)\n", report.maxClusterError,
+              report.rmsClusterError, report.meanClusterError);
+  std::printf("K              %zu (%zu k-means + %zu exact; %zu curves clustered)\n",
+              report.clusters, report.treeClusters, report.exactClusters,
+              report.clusteredVectors);
+  std::printf("cache          %s (%s)\n", out.c_str(), formatBytes(bytes).c_str());
+  std::printf("seconds        %.2f tracing + %.2f clustering\n", report.traceSeconds,
+              report.clusterSeconds);
+}
+
+#ifdef XIRAY_MPI
+/// MPI_Init_thread … MPI_Finalize around main (tracing threads make no MPI calls).
+struct MpiSession {
+  int rank = 0, ranks = 1;
+  MpiSession(int* argc, char*** argv) {
+    int provided = 0;
+    MPI_Init_thread(argc, argv, MPI_THREAD_FUNNELED, &provided);
+    MPI_Comm_rank(MPI_COMM_WORLD, &rank);
+    MPI_Comm_size(MPI_COMM_WORLD, &ranks);
+  }
+  ~MpiSession() { MPI_Finalize(); }
+  MpiSession(const MpiSession&) = delete;
+  MpiSession& operator=(const MpiSession&) = delete;
+};
+#endif
+
 }  // namespace
 
 int main(int argc, char** argv) {
   using namespace xiray;
+#ifdef XIRAY_MPI
+  // Every rank parses the same arguments and loads the same model; rank 0 alone prints.
+  MpiSession mpi(&argc, &argv);
+  const bool printing = mpi.rank == 0;
+  size_t candidateLimit = MpiPrecomputeOptions{}.candidateLimit;
+#endif
   CLI::App app{
       "xiray-precompute: traces proxy rays between face grid points of every element, fits "
       "their ξ-deviation with Catmull-Rom splines, clusters them (FLANN hierarchical k-means) "
@@ -58,6 +117,16 @@ int main(int argc, char** argv) {
   app.add_option("--steps", options.trace.steps, "M: Newton continuation steps per chord")
       ->check(CLI::Range(1, 100000))
       ->capture_default_str();
+  app.add_option("--extension", options.trace.extensionSlack,
+                 "chords that leave the element are traced on through the continuation of its "
+                 "map within [-s, 1+s]^3 and kept as blend neighbours (0 = invalid)")
+      ->check(CLI::Range(0.0, 2.0))
+      ->capture_default_str();
+  app.add_option("--max-fit-error", options.trace.maxFitError,
+                 "a proxy whose spline misses its traced curve by more than this (ξ) is invalid, "
+                 "so segments near it fall back to Newton (0 = keep all)")
+      ->check(CLI::NonNegativeNumber)
+      ->capture_default_str();
   app.add_option("--tolerance", options.trace.tolerance,
                  "ξ tolerance of the clustering (max error per control point) and of the "
                  "affine-element flag")
@@ -79,6 +148,13 @@ int main(int argc, char** argv) {
       ->capture_default_str();
   app.add_flag("--per-element", perElement, "print the per-element statistics table");
   app.add_flag("--quiet,-q", quiet, "no progress bar");
+#ifdef XIRAY_MPI
+  app.add_option("--candidate-limit", candidateLimit,
+                 "MPI: most curves clustered on rank 0 (every s-th curve beyond it; "
+                 "docs/distributed.md)")
+      ->check(CLI::PositiveNumber)
+      ->capture_default_str();
+#endif
   try {
     app.parse(argc, argv);
     if (out.empty() && resampleSamples == 0)
@@ -105,6 +181,13 @@ int main(int argc, char** argv) {
       options.cluster.clusters = static_cast<size_t>(k);
     }
   } catch (const CLI::ParseError& e) {
+#ifdef XIRAY_MPI
+    if (!printing) {
+      std::ostringstream quietOut, quietErr;
+      const int code = app.exit(e, quietOut, quietErr);
+      return code == 0 ? 0 : 2;
+    }
+#endif
     const int code = app.exit(e);
     return code == 0 ? 0 : 2;
   }
@@ -114,6 +197,75 @@ int main(int argc, char** argv) {
   options.generator = "xiray-precompute " XIRAY_VERSION;
 
   auto model = loadModel(modelSpec);
+#ifdef XIRAY_MPI
+  if (!model) {
+    if (printing) std::fprintf(stderr, "xiray-precompute: %s\n", model.error().c_str());
+    return 1;
+  }
+  options.progress = !quiet && printing;
+  // The resample grid is one serial file: rank 0 builds it while the others wait.
+  if (resampleSamples > 0) {
+    int failed = 0;
+    if (printing) {
+      ResampleOptions resample;
+      resample.samples = resampleSamples;
+      resample.threads = options.threads;
+      resample.progress = !quiet;
+      resample.generator = options.generator;
+      auto summary = precomputeResampleGrid(*model, resampleField, resampleOut, resample);
+      if (!summary) {
+        std::fprintf(stderr, "xiray-precompute: %s\n", summary.error().c_str());
+        failed = 1;
+      } else {
+        std::printf("%s\n", summary->c_str());
+      }
+    }
+    MPI_Bcast(&failed, 1, MPI_INT, 0, MPI_COMM_WORLD);
+    if (failed) return 1;
+    if (out.empty()) return 0;
+  }
+  MpiPrecomputeOptions distributed;
+  distributed.precompute = options;
+  distributed.candidateLimit = candidateLimit;
+  MpiPrecomputeReport report;
+  if (auto s = precomputeProxyCacheMpi(MPI_COMM_WORLD, *model, out, distributed, &report); !s) {
+    if (printing) std::fprintf(stderr, "xiray-precompute: %s\n", s.error().c_str());
+    return 1;
+  }
+  if (!printing) return 0;
+  if (perElement) {
+    auto written = readProxyCache(out);
+    if (!written) {
+      std::fprintf(stderr, "xiray-precompute: %s\n", written.error().c_str());
+      return 1;
+    }
+    std::fputs(formatProxyElementTable(*written).c_str(), stdout);
+  }
+  {
+    std::error_code ec;
+    const auto bytes = std::filesystem::file_size(out, ec);
+    ProxyTable header = makeProxyTableHeader(*model, options, 0);
+    header.elementCount = static_cast<int>(model->elements.size());
+    printSummary(*model, header, report.totals, clusters, criterion, out,
+                 static_cast<double>(bytes));
+    double slowest = 0.0, fastest = report.rankSeconds.empty() ? 0.0 : report.rankSeconds[0];
+    int fewest = static_cast<int>(model->elements.size()), most = 0;
+    for (int r = 0; r < report.ranks; ++r) {
+      slowest = std::max(slowest, report.rankSeconds[r]);
+      fastest = std::min(fastest, report.rankSeconds[r]);
+      const int n = report.firstElement[r + 1] - report.firstElement[r];
+      fewest = std::min(fewest, n);
+      most = std::max(most, n);
+    }
+    std::printf("ranks          %d (%d..%d elements each, tracing %.2f..%.2f s)\n", report.ranks,
+                fewest, most, fastest, slowest);
+    std::printf("candidates     %zu curves clustered on rank 0 (K %zu), %zu made exact for the "
+                "whole model\n",
+                report.candidates, report.candidateClusters, report.modelExact);
+    std::printf("writing        %.2f s (parallel HDF5)\n", report.writeSeconds);
+  }
+  return 0;
+#else
   if (!model) {
     std::fprintf(stderr, "xiray-precompute: %s\n", model.error().c_str());
     return 1;
@@ -149,24 +301,7 @@ int main(int argc, char** argv) {
   if (perElement) {
     std::fputs(formatProxyElementTable(t).c_str(), stdout);
   }
-  std::printf("model          %s (%d elements, %s)\n", model->name.c_str(), t.elementCount,
-              t.modelHash.c_str());
-  std::printf("parameters     k = %d, C = %d, M = %d, tolerance = %g, clusters = %s (%s)\n",
-              t.facePoints, t.controlPoints, t.steps, t.tolerance, clusters.c_str(),
-              criterion.c_str());
-  std::printf("proxies        %zu (%d per element)\n", report.proxies,
-              t.pointsPerElement() * t.pointsPerElement());
-  std::printf("valid          %zu (%.2f %%)\n", report.validProxies,
-              100.0 * report.validProxies / std::max<size_t>(report.proxies, 1));
-  std::printf("affine         %d elements\n", report.affineElements);
-  std::printf("fit error      %.3g (max, ξ)\n", report.maxFitError);
-  std::printf("cluster error  %.3g (max, ξ), %.3g (rms), %.3g (mean)\n", report.maxClusterError,
-              report.rmsClusterError, report.meanClusterError);
-  std::printf("K              %zu (%zu k-means + %zu exact; %zu curves clustered)\n",
-              report.clusters, report.treeClusters, report.exactClusters,
-              report.clusteredVectors);
-  std::printf("cache          %s (%s)\n", out.c_str(), formatBytes(static_cast<double>(bytes)).c_str());
-  std::printf("seconds        %.2f tracing + %.2f clustering\n", report.traceSeconds,
-              report.clusterSeconds);
+  printSummary(*model, t, report, clusters, criterion, out, static_cast<double>(bytes));
   return 0;
+#endif
 }

@@ -8,7 +8,9 @@
 /// - kBindingProxyAffine:    uint[E], 1 = affine element (the ξ-chord alone);
 /// - kBindingProxyClusters:  uint[E·P·P], centroid index of proxy (e, p_in, p_out) at
 ///                           (e·P + p_in)·P + p_out, or kProxyInvalid (P = 6k²);
-/// - kBindingProxyCentroids: float[K·(C−2)·3], the interior control points of the centroids.
+/// - kBindingProxyCentroids: float[K·(C−2)·3], the interior control points of the centroids;
+/// - kBindingProxyBaseline:  vec4[E·3], the rows of the element's baseline matrix M in xyz,
+///                           row 0's w = its ProxyBaseline (kProxyBaseline*).
 /// k and C travel in ProxyPush. The pixel state is shaders/shared/direct.h's DirectPixelState
 /// with entry.z = the entry face; the transfer function is direct's GpuTransferPoint buffer.
 
@@ -23,13 +25,18 @@ XIRAY_CONST(uint, kBindingProxyCentroids, 16u);
 /// The lookup test kernel (proxy.comp with XIRAY_PROXY_LOOKUP_TEST): items in, results out.
 XIRAY_CONST(uint, kBindingProxyLookupItems, 17u);
 XIRAY_CONST(uint, kBindingProxyLookupResults, 18u);
+XIRAY_CONST(uint, kBindingProxyBaseline, 19u);
+
+/// ProxyBaseline::XiChord / Coordinates.
+XIRAY_CONST(uint, kProxyBaselineXiChord, 0u);
+XIRAY_CONST(uint, kProxyBaselineCoordinates, 1u);
 
 /// core/proxy.h kInvalidProxy (static_assert in runtime/gpu_proxy.cpp).
 XIRAY_CONST(uint, kProxyInvalid, 0xffffffffu);
-/// Largest C the shader takes (core/proxy.h allows 32): its per-segment control polygon is a
+/// Largest C the shader takes (core/proxy.h allows 32; the default is 8): its per-segment control polygon is a
 /// local array of this size, kept small for the shader's registers and compile time. Larger
 /// tables are refused at upload (runtime/gpu_proxy.cpp).
-XIRAY_CONST(int, kProxyMaxControlPoints, 16);
+XIRAY_CONST(int, kProxyMaxControlPoints, 10);
 
 /// ProxyLookupMode::Blend / Nearest.
 XIRAY_CONST(uint, kProxyLookupBlend, 0u);
@@ -62,13 +69,17 @@ struct ProxyPush {
 };
 
 /// One segment of the lookup test: ids = (element, faceIn, faceOut, lookup mode),
-/// uv = (u_in, v_in, u_out, v_out), t = four curve parameters.
+/// uv = (u_in, v_in, u_out, v_out), t = four curve parameters; the segment's world end points
+/// in xIn.xyz, xOut.xyz, with xIn.w = the focus and xOut.w = the coordinate system code
+/// (core/proxy_math.h XR_COORDINATES_*) as a float.
 struct ProxyLookupItem {
   uvec4 ids;
   vec4 uv;
   vec4 xiIn;
   vec4 xiOut;
   vec4 t;
+  vec4 xIn;
+  vec4 xOut;
 };
 
 /// Its result: info = (kind, valid weight); xi[i] = ξ(t_i) (proxyXi), undefined for Fallback.
@@ -83,7 +94,7 @@ XIRAY_GPU_END
 static_assert(sizeof(xiray::gpu::ProxyPush) == 128);
 static_assert(offsetof(xiray::gpu::ProxyPush, step) == 80);
 static_assert(offsetof(xiray::gpu::ProxyPush, residualTolerance) == 112);
-static_assert(sizeof(xiray::gpu::ProxyLookupItem) == 80);
+static_assert(sizeof(xiray::gpu::ProxyLookupItem) == 112);
 static_assert(sizeof(xiray::gpu::ProxyLookupResult) == 80);
 #endif
 

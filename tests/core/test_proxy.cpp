@@ -21,6 +21,8 @@ ProxyTable makeTable(int k, int c, Fill fill) {
   t.elementCount = 1;
   t.degenerate.assign(6, 0);
   t.affine.assign(1, 0);
+  t.baseline.assign(1, 0);
+  t.baselineMatrix.assign(9, 0.0);
   t.stats.assign(1, {});
   const int p = t.pointsPerElement();
   t.cluster.resize(static_cast<size_t>(p) * p);

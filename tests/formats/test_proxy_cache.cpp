@@ -37,6 +37,8 @@ ProxyTable randomTable(size_t clusters, unsigned seed) {
   for (int e = 0; e < 3; ++e) {
     for (int f = 0; f < 6; ++f) t.degenerate.push_back((e + f) % 5 == 0);
     t.affine.push_back(e == 1);
+    t.baseline.push_back(e == 2 ? 1 : 0);
+    for (int i = 0; i < 9; ++i) t.baselineMatrix.push_back(e == 2 ? u(rng) : 0.0);
     t.stats.push_back({u(rng), u(rng), u(rng), u(rng) + 2.0});
   }
   for (size_t i = 0; i < 3 * p * p; ++i)
@@ -57,6 +59,8 @@ void requireSame(const ProxyTable& a, const ProxyTable& b) {
   CHECK(a.elementCount == b.elementCount);
   CHECK(a.degenerate == b.degenerate);
   CHECK(a.affine == b.affine);
+  CHECK(a.baseline == b.baseline);
+  CHECK(a.baselineMatrix == b.baselineMatrix);
   CHECK(a.cluster == b.cluster);
   REQUIRE(a.centroids.size() == b.centroids.size());
   CHECK(std::memcmp(a.centroids.data(), b.centroids.data(), a.centroids.size() * 4) == 0);
@@ -115,13 +119,36 @@ TEST_CASE("Proxy cache reader refuses wrong version, hash, truncation and indice
   SECTION("wrong version") {
     const fs::path p = scratch("version.h5");
     fs::copy_file(good, p, fs::copy_options::overwrite_existing);
-    setIntAttribute(p, "/", "version", 2);
+    setIntAttribute(p, "/", "version", 3);
     auto r = readProxyCache(p);
     REQUIRE_FALSE(r.ok());
     CAPTURE(r.error());
     CHECK(r.error().find(p.string()) != std::string::npos);
     CHECK(r.error().find("version") != std::string::npos);
-    CHECK(r.error().find("expected 1, found 2") != std::string::npos);
+    CHECK(r.error().find("expected 1 or 2, found 3") != std::string::npos);
+  }
+  SECTION("version 1 (no baselines) reads as all ξ-chord") {
+    const fs::path p = scratch("version1.h5");
+    fs::copy_file(good, p, fs::copy_options::overwrite_existing);
+    setIntAttribute(p, "/", "version", 1);
+    auto r = readProxyCache(p);
+    REQUIRE(r.ok());
+    REQUIRE(t.baseline[2] == 1);  // the written table has a coordinate baseline
+    CHECK(r->baseline == std::vector<uint8_t>(3, 0));
+    CHECK(r->baselineMatrix == std::vector<double>(27, 0.0));
+    CHECK(r->cluster == t.cluster);
+  }
+  SECTION("unknown baseline") {
+    ProxyTable bad = t;
+    bad.baseline[1] = 7;
+    const fs::path p = scratch("baseline.h5");
+    REQUIRE(writeProxyCache(p, bad).ok());
+    auto r = readProxyCache(p);
+    REQUIRE_FALSE(r.ok());
+    CAPTURE(r.error());
+    CHECK(r.error().find(p.string()) != std::string::npos);
+    CHECK(r.error().find("/elements/baseline: expected 0 (xi-chord) or 1 (coordinates) at [1], "
+                         "found 7") != std::string::npos);
   }
   SECTION("wrong model hash") {
     auto r = readProxyCache(good, "fnv1a64:ffffffffffffffff");

@@ -2,6 +2,7 @@
 // degenerate faces and clustering.
 #include <catch2/catch.hpp>
 
+#include <numbers>
 #include <random>
 
 #include "core/faces.h"
@@ -10,6 +11,8 @@
 #include "precompute/proxy_precompute.h"
 #include "precompute/proxy_trace.h"
 #include "precompute/proxy_validate.h"
+#include "core/builtin.h"
+#include "tests/core/geometry_models.h"
 #include "tests/core/test_elements.h"
 
 using namespace xiray;
@@ -138,7 +141,8 @@ TEST_CASE("Reversed pairs give the reversed curve", "[precompute]") {
                 ep.control[(ba * interior + interior - 1 - i) * 3 + d]);
       // Traced independently in the other direction: δ_ba(t) = δ_ab(1 − t).
       const Eigen::Vector3d xa = proxyPointXi(a, o.facePoints), xb = proxyPointXi(b, o.facePoints);
-      REQUIRE(traceChord(e, xb, xa, stations, xi));
+      // (Extended proxies leave the element: trace them in the same continued box.)
+      REQUIRE(traceChord(e, xb, xa, stations, xi, o.endTolerance, o.extensionSlack));
       for (int c = 1; c <= interior; ++c) {
         const double t = static_cast<double>(c) / (o.controlPoints - 1);
         size_t s = 0;
@@ -287,4 +291,102 @@ TEST_CASE("Blend lookup error falls with the face grid and beats nearest", "[pre
   CAPTURE(blendMax[0], blendMax[1], blendMean[0], blendMean[1], nearestMean[0], nearestMean[1]);
   CHECK(blendMean[1] < 0.5 * blendMean[0]);
   CHECK(blendMax[1] < 5e-3);
+}
+
+TEST_CASE("The coordinate baseline is exact on an element trilinear in its coordinates",
+          "[precompute]") {
+  // A quarter of a cylindrical shell: (r, θ, z) trilinear in ξ, so every world chord is a
+  // curve in ξ (deviation from the ξ-chord of order 0.1) that the coordinate baseline
+  // reproduces exactly.
+  const Model shell = test::cylindricalShell(4, 1);
+  const Element& e = shell.elements[0];
+  ProxyTraceOptions o = smallOptions();
+  o.extensionSlack = 0.0;
+  const ElementProxies ep = traceElementProxies(e, o);
+  CAPTURE(ep.rmsDeviationXiChord, ep.rmsDeviationCoordinates, ep.maxDeviation);
+  CHECK(ep.baseline == ProxyBaseline::Coordinates);
+  CHECK(ep.rmsDeviationXiChord > 0.02);
+  CHECK(ep.rmsDeviationCoordinates < 1e-9);
+  CHECK(ep.maxDeviation < 1e-8);
+  CHECK(ep.affine);
+  // M is the exact inverse of the coordinate map's linear part: ξ1 = r − 1, ξ2 = θ/(π/2), ξ3 = z/2.
+  CHECK(std::abs(ep.baselineMatrix(0, 0) - 1.0) < 1e-12);
+  CHECK(std::abs(ep.baselineMatrix(1, 1) - 2.0 / std::numbers::pi) < 1e-12);
+  CHECK(std::abs(ep.baselineMatrix(2, 2) - 0.5) < 1e-12);
+  // The runtime baseline alone then gives ξ(t) on a chord that is not a proxy.
+  const Eigen::Vector3d a{0.2, 0.1, 0.0}, b{0.7, 0.95, 1.0};
+  const Eigen::Vector3d xa = e.worldFromXi(a), xb = e.worldFromXi(b);
+  const std::vector<double> stations = traceStations(32, 8);
+  std::vector<Eigen::Vector3d> xi(stations.size());
+  REQUIRE(traceChord(e, a, b, stations, xi));
+  const ProxySegmentBaseline line =
+      proxySegmentBaseline(ProxyBaseline::Coordinates, ep.baselineMatrix, e, a, b, xa, xb);
+  double worst = 0.0, chordWorst = 0.0;
+  for (size_t n = 0; n < stations.size(); ++n) {
+    const Eigen::Vector3d x = xa + stations[n] * (xb - xa);
+    worst = std::max(worst, (proxyBaselineXi(line, stations[n], x) - xi[n]).norm());
+    chordWorst = std::max(chordWorst, (a + stations[n] * (b - a) - xi[n]).norm());
+  }
+  CAPTURE(worst, chordWorst);
+  CHECK(worst < 1e-9);
+  CHECK(chordWorst > 0.05);
+}
+
+TEST_CASE("On the heart the coordinate baseline takes most of the curvature out of δ",
+          "[precompute]") {
+  const Model heart = makeBuiltinModel("heart").value();
+  ProxyTraceOptions o = smallOptions();
+  const ElementProxies ep = traceElementProxies(heart.elements[6], o);  // away from the apex
+  CAPTURE(ep.rmsDeviationXiChord, ep.rmsDeviationCoordinates);
+  CHECK(ep.baseline == ProxyBaseline::Coordinates);
+  CHECK(ep.rmsDeviationCoordinates < 0.1 * ep.rmsDeviationXiChord);
+}
+
+TEST_CASE("Extended proxies cut fallbacks next to concave faces; bad fits are rejected",
+          "[precompute]") {
+  // One heart element (its endocardial face is concave: chords between its points cross the
+  // cavity and leave the element), validated with and without extension.
+  const Model heart = makeBuiltinModel("heart").value();
+  Model m;
+  m.name = "heart element 6";
+  m.elements.push_back(heart.elements[6]);
+  double fallback[2], mean[2];
+  size_t extended[2];
+  for (int run = 0; run < 2; ++run) {
+    ProxyPrecomputeOptions po;
+    po.trace = smallOptions();
+    po.trace.facePoints = 4;
+    po.trace.extensionSlack = run == 0 ? 0.0 : 0.5;
+    po.cluster.mode = ClusterMode::None;
+    po.progress = false;
+    ProxyPrecomputeReport report;
+    auto t = precomputeProxyTable(m, po, &report);
+    REQUIRE(t.ok());
+    extended[run] = report.extendedProxies;
+    ValidationOptions vo;
+    vo.pairsPerElement = 400;
+    vo.progress = false;
+    const ValidationReport v = validateProxyTable(m, *t, vo);
+    fallback[run] = v.blend.fallbackRate();
+    mean[run] = v.blend.meanXi;
+  }
+  CAPTURE(fallback[0], fallback[1], mean[0], mean[1], extended[0], extended[1]);
+  CHECK(extended[0] == 0);
+  CHECK(extended[1] > 1000);
+  CHECK(fallback[0] > 0.02);
+  CHECK(fallback[1] < 0.5 * fallback[0]);
+  CHECK(mean[1] < 2.0 * mean[0]);  // the segments it takes on are harder, but still served
+
+  // Fit rejection: an apex element has chords that sweep round the collapsed edge; with the
+  // rejection every kept proxy fits within the bound, without it some do not.
+  ProxyTraceOptions keep = smallOptions(), reject = smallOptions();
+  keep.maxFitError = 0.0;
+  reject.maxFitError = 0.01;
+  const ElementProxies all = traceElementProxies(heart.elements[1], keep);
+  const ElementProxies kept = traceElementProxies(heart.elements[1], reject);
+  CAPTURE(all.stats.fitError, kept.stats.fitError, kept.rejected);
+  CHECK(all.stats.fitError > 0.05);
+  CHECK(all.rejected == 0);
+  CHECK(kept.rejected > 0);
+  CHECK(kept.stats.fitError <= 0.01);
 }

@@ -199,6 +199,11 @@ TEST_CASE("Proxy lookup: GLSL blend and nearest equal core/proxy.cpp on seeded s
     it.xiIn = {float(in[0]), float(in[1]), float(in[2]), 0};
     it.xiOut = {float(out[0]), float(out[1]), float(out[2]), 0};
     it.t = {0.0f, float(unit(rng)), float(unit(rng)), 1.0f};
+    const Element& el = heart.elements[it.ids.x];
+    const Eigen::Vector3d xIn = el.worldFromXi(in), xOut = el.worldFromXi(out);
+    it.xIn = {float(xIn[0]), float(xIn[1]), float(xIn[2]), float(el.coordinates().focus)};
+    it.xOut = {float(xOut[0]), float(xOut[1]), float(xOut[2]),
+               float(static_cast<int>(el.coordinates().type))};
   }
 
   std::vector<ResourceBinding> bindings(std::begin(kProxyTableBindings),
@@ -226,7 +231,7 @@ TEST_CASE("Proxy lookup: GLSL blend and nearest equal core/proxy.cpp on seeded s
   if (!ran) FAIL(ran.error());
   const std::vector<gpu::ProxyLookupResult> results = out->read<gpu::ProxyLookupResult>();
 
-  int kinds[3] = {0, 0, 0}, nearestCurves = 0;
+  int kinds[3] = {0, 0, 0}, nearestCurves = 0, coordinateBaselines = 0;
   double worstXi = 0.0;
   for (int n = 0; n < count; ++n) {
     const gpu::ProxyLookupItem& it = items[n];
@@ -247,24 +252,33 @@ TEST_CASE("Proxy lookup: GLSL blend and nearest equal core/proxy.cpp on seeded s
     if (mode == ProxyLookupMode::Nearest && curve.kind == ProxyCurveKind::Curve) ++nearestCurves;
     const Eigen::Vector3d xiIn(it.xiIn.x, it.xiIn.y, it.xiIn.z);
     const Eigen::Vector3d xiOut(it.xiOut.x, it.xiOut.y, it.xiOut.z);
+    const Eigen::Vector3d xIn(it.xIn.x, it.xIn.y, it.xIn.z), xOut(it.xOut.x, it.xOut.y, it.xOut.z);
+    const ProxySegmentBaseline baseline = proxySegmentBaseline(
+        table, int(it.ids.x), heart.elements[it.ids.x], xiIn, xiOut, xIn, xOut);
+    const bool coordinates = baseline.kind == ProxyBaseline::Coordinates;
+    coordinateBaselines += coordinates;
     const float ts[4] = {it.t.x, it.t.y, it.t.z, it.t.w};
     for (int i = 0; i < 4; ++i) {
-      const Eigen::Vector3d expected = proxyXi(curve, xiIn, xiOut, ts[i]);
+      const Eigen::Vector3d x = xIn + double(ts[i]) * (xOut - xIn);
+      const Eigen::Vector3d expected = proxyXi(curve, baseline, ts[i], x);
       const Eigen::Vector3d got(r.xi[i].x, r.xi[i].y, r.xi[i].z);
-      CAPTURE(i, ts[i], expected.transpose(), got.transpose());
+      CAPTURE(i, ts[i], coordinates, expected.transpose(), got.transpose());
       // Float: centroids are float already; the blend of ≤ 16 curves and the spline add
-      // rounding of a few 1e-7 on |ξ| ≤ ~2.
-      REQUIRE((got - expected).cwiseAbs().maxCoeff() <= 2e-6);
+      // rounding of a few 1e-7 on |ξ| ≤ ~2. The coordinate baseline adds float coordinates
+      // (λ, μ, θ to ~2e-7 each) times M (entries up to ~6 ξ per unit λ on the heart).
+      REQUIRE((got - expected).cwiseAbs().maxCoeff() <= (coordinates ? 1e-5 : 2e-6));
       worstXi = std::max(worstXi, (got - expected).cwiseAbs().maxCoeff());
     }
   }
-  std::printf("proxy lookup: %d curves, %d affine, %d fallbacks; worst |Δξ| %.2e\n", kinds[0],
-              kinds[1], kinds[2], worstXi);
+  std::printf("proxy lookup: %d curves, %d affine, %d fallbacks, %d with the coordinate "
+              "baseline; worst |Δξ| %.2e\n",
+              kinds[0], kinds[1], kinds[2], coordinateBaselines, worstXi);
   // The seeds must reach every branch.
   CHECK(kinds[0] > 200);
   CHECK(kinds[1] > 10);
   CHECK(kinds[2] > 200);
   CHECK(nearestCurves > 100);
+  CHECK(coordinateBaselines > 1000);
   test::requireNoValidationErrors(ctx);
 }
 
