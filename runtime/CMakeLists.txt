@@ -10,8 +10,10 @@ add_library(xiray_runtime STATIC
   gpu_resample.cpp
   gpu_proxy.cpp
   reference_renderer.cpp
+  render_session.cpp
 )
-target_link_libraries(xiray_runtime PUBLIC xiray_core xiray_formats Vulkan::Vulkan)
+target_link_libraries(xiray_runtime PUBLIC xiray_core xiray_formats xiray_precompute Vulkan::Vulkan
+  nlohmann_json::nlohmann_json)
 
 # SPIR-V compiled at build time and embedded (cmake/EmbedSpirv.cmake): file|name[|DEFINE].
 include(${CMAKE_SOURCE_DIR}/cmake/EmbedSpirv.cmake)
@@ -25,6 +27,7 @@ xiray_embed_spirv(TARGET xiray_runtime
     peel_advance.comp|peel_advance
     peel_record.comp|peel_record
     direct.comp|direct
+    direct.comp|direct_d|XIRAY_DOUBLE
     resample.comp|resample
     proxy.comp|proxy
     proxy.comp|proxy_lookup|XIRAY_PROXY_LOOKUP_TEST

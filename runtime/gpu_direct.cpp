@@ -112,15 +112,33 @@ Result<std::unique_ptr<DirectRenderer>> DirectRenderer::create(const VulkanConte
   if (!k) return Error{"direct mode: " + k.error()};
   r->kernel_ = std::move(*k);
   r->peeler_->modelBuffers().bindTo(r->kernel_.resources());
+  if (ctx.hasShaderFloat64()) {
+    // The double variant reads the element buffers in double (shaders/real.glsl).
+    Result<GpuModelData> data = packModel(model, &field);
+    if (!data) return Error{"direct mode: " + data.error()};
+    Result<GpuModelBuffers> buffers = GpuModelBuffers::upload(ctx, *data, true);
+    if (!buffers) return Error{"direct mode (double): " + buffers.error()};
+    Result<ComputeKernel> kd =
+        ComputeKernel::create(ctx, "direct_d", bindings, sizeof(gpu::DirectPush));
+    if (!kd) return Error{"direct mode (double): " + kd.error()};
+    r->doubleBuffers_ = std::move(*buffers);
+    r->kernelDouble_ = std::move(*kd);
+    r->doubleBuffers_.bindTo(r->kernelDouble_.resources());
+    r->hasDouble_ = true;
+  }
   return r;
 }
 
 Result<Image> DirectRenderer::render(const Camera& camera, int width, int height,
                                      const TransferFunction& transferFunction,
                                      const DirectOptions& options, DirectStatistics* statistics) {
+  if (options.doublePrecision && !hasDouble_)
+    return Error{"direct mode: double precision needs shaderFloat64, which the device '" +
+                 ctx_.deviceName() + "' does not have (use float, or --mode reference)"};
+  const ComputeKernel& kernel = options.doublePrecision ? kernelDouble_ : kernel_;
   Result<PeeledFrame> frame = preparePeeledFrame(ctx_, model_, field_, transferFunction,
                                                  options.integral, width, height,
-                                                 gpu::kCounterCount, kernel_, "direct mode");
+                                                 gpu::kCounterCount, kernel, "direct mode");
   if (!frame) return Error{frame.error()};
 
   gpu::DirectPush push{};
@@ -128,10 +146,12 @@ Result<Image> DirectRenderer::render(const Camera& camera, int width, int height
   push.step = float(frame->steps.step);
   push.stepRatio = float(frame->steps.stepRatio);
   push.transferPointCount = gpu::uint(frame->transferFunction.points.size());
-  push.maxIterations = gpu::uint(options.maxIterations);
-  push.residualTolerance = float(options.residualTolerance);
+  push.maxIterations = gpu::uint(options.doublePrecision ? options.doubleMaxIterations
+                                                         : options.maxIterations);
+  push.residualTolerance = float(options.doublePrecision ? options.doubleResidualTolerance
+                                                         : options.residualTolerance);
   push.xiSlack = float(options.xiSlack);
-  DirectConsumer consumer(kernel_, push, frame->counters);
+  DirectConsumer consumer(kernel, push, frame->counters);
   Result<PeelStatistics> peel = peeler_->peel(camera, width, height, consumer);
   if (!peel) return Error{"direct mode: " + peel.error()};
 

@@ -30,6 +30,12 @@ struct DirectOptions {
   int maxIterations = 8;
   double residualTolerance = 1e-5;
   double xiSlack = 1e-6;
+  /// Double-precision shaders (element buffers, face refinement, sample positions, Newton and
+  /// the field in double); needs shaderFloat64. Newton then runs to DESIGN.md §4's double
+  /// defaults below instead of the float ones above.
+  bool doublePrecision = false;
+  int doubleMaxIterations = 16;
+  double doubleResidualTolerance = 1e-10;
 };
 
 struct DirectStatistics {
@@ -73,10 +79,14 @@ class DirectRenderer {
                                                         const DepthPeelingOptions& peeling = {});
 
   /// Renders width × height; a transfer function with rescale = true is stretched onto the
-  /// field's range first (as the reference renderer does).
+  /// field's range first (as the reference renderer does). DirectOptions::doublePrecision
+  /// fails with a message on a device without shaderFloat64.
   Result<Image> render(const Camera& camera, int width, int height,
                        const TransferFunction& transferFunction, const DirectOptions& options,
                        DirectStatistics* statistics = nullptr);
+
+  /// Whether double precision is available (the device has shaderFloat64).
+  bool hasDoublePrecision() const { return hasDouble_; }
 
  private:
   DirectRenderer(const VulkanContext& ctx, const Model& model) : ctx_(ctx), model_(model) {}
@@ -85,6 +95,9 @@ class DirectRenderer {
   ScalarFieldRef field_;
   std::unique_ptr<DepthPeeler> peeler_;
   ComputeKernel kernel_;
+  GpuModelBuffers doubleBuffers_;  ///< the element buffers in double (hasDouble_)
+  ComputeKernel kernelDouble_;
+  bool hasDouble_ = false;
 };
 
 }  // namespace xiray

@@ -1,7 +1,9 @@
 #version 450
 // The `direct` mode's layer consumer (shaders/shared/direct.h): entries wait in the pixel
-// state; at the matching exit the segment is integrated with Newton per sample (float), as
-// runtime/reference_renderer.cpp does in double.
+// state; at the matching exit the segment is integrated with Newton per sample, as
+// runtime/reference_renderer.cpp does in double: in float, or with XIRAY_DOUBLE in double
+// (element buffers, face refinement, sample positions, Newton and the field; the entry waits
+// in the pixel state in float and only seeds Newton).
 #extension GL_GOOGLE_include_directive : require
 #include "element_buffers.glsl"
 #include "shared/direct.h"
@@ -33,7 +35,7 @@ layout(push_constant) uniform Push {
 
 // Integrates the samples of element e's segment [sIn, sOut) of the ray o + s·d
 // (shaders/newton_segment.glsl, shared with the proxy mode's fallback).
-void integrateSegment(uint e, vec3 o, vec3 d, vec3 xiIn, float sIn, float sOut,
+void integrateSegment(uint e, VEC3 o, VEC3 d, VEC3 xiIn, REAL sIn, REAL sOut,
                       inout vec4 accumulated) {
   GpuNewtonOptions given;
   given.initialGuess = kGuessGiven;
@@ -42,7 +44,7 @@ void integrateSegment(uint e, vec3 o, vec3 d, vec3 xiIn, float sIn, float sOut,
   given.residualTolerance = push.residualTolerance;
   given.xiSlack = push.xiSlack;
   uint samples = 0u, failures = 0u;
-  integrateSegmentNewton(e, o, d, xiIn, sIn, sOut, push.step, push.stepRatio,
+  integrateSegmentNewton(e, o, d, xiIn, sIn, sOut, REAL(push.step), push.stepRatio,
                          push.transferPointCount, given, accumulated, samples, failures);
   atomicAdd(counters[kCounterSamples], samples);
   atomicAdd(counters[kCounterFailures], failures);
@@ -58,16 +60,18 @@ void main() {
   if (state.entry.y != 0u) return;
   uint e = ids.x - 1u, face = ids.y & 7u;
   vec4 xiS = imageLoad(layerXiS, ivec2(pixel));
-  vec3 o, d;
-  cameraRayAt(push.camera, float(pixel.x) + 0.5, float(pixel.y) + 0.5, o, d);
-  vec3 xi = xiS.xyz;
-  float s = xiS.w;
+  vec3 of, df;
+  cameraRayAt(push.camera, float(pixel.x) + 0.5, float(pixel.y) + 0.5, of, df);
+  VEC3 o = VEC3(of), d = VEC3(df);
+  VEC3 xi = VEC3(xiS.xyz);
+  REAL s = REAL(xiS.w);
   refineFaceHit(e, face, o, d, xi, s, 4);
   if ((ids.y & kPeelEntryBit) != 0u) {
     state.entry.x = e + 1u;
-    state.entryXiS = vec4(xi, s);
+    state.entryXiS = vec4(vec3(xi), float(s));
   } else if (state.entry.x == e + 1u) {
-    integrateSegment(e, o, d, state.entryXiS.xyz, state.entryXiS.w, s, state.accumulated);
+    integrateSegment(e, o, d, VEC3(state.entryXiS.xyz), REAL(state.entryXiS.w), s,
+                     state.accumulated);
     state.entry.x = 0u;
     if (rayTerminated(state.accumulated)) {
       state.entry.y = 1u;

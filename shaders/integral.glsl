@@ -1,7 +1,10 @@
 // The rendering integral (DESIGN.md §6): line-parallel twins of correctedOpacity,
-// compositeSample, rayTerminated and firstSampleIndex in core/integral.h (float).
+// compositeSample, rayTerminated and firstSampleIndex in core/integral.h (colours in float;
+// sample positions in REAL: float, or double with XIRAY_DOUBLE).
 #ifndef XIRAY_INTEGRAL_GLSL
 #define XIRAY_INTEGRAL_GLSL
+
+#include "real.glsl"
 
 const float kTerminationOpacity = 0.995;
 
@@ -19,11 +22,11 @@ void compositeSample(inout vec4 accumulated, vec4 sampleRgba, float stepRatio) {
 bool rayTerminated(vec4 accumulated) { return accumulated.a >= kTerminationOpacity; }
 
 // Index of the first sample s_k = k·Δ with s_k >= max(sIn, 0).
-int firstSampleIndex(float sIn, float step) {
-  if (sIn <= 0.0) return 0;
+int firstSampleIndex(REAL sIn, REAL step) {
+  if (sIn <= REAL(0)) return 0;
   int k = int(ceil(sIn / step));
-  while (k > 0 && float(k - 1) * step >= sIn) --k;
-  while (float(k) * step < sIn) ++k;
+  while (k > 0 && REAL(k - 1) * step >= sIn) --k;
+  while (REAL(k) * step < sIn) ++k;
   return k;
 }
 

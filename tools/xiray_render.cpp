@@ -3,12 +3,9 @@
 //
 // Exit codes: 0 success, 1 runtime failure (a file that cannot be read, a render that fails),
 // 2 usage error (bad or missing options, a mode this tool does not offer).
-#include <chrono>
 #include <cmath>
 #include <cstdio>
-#include <functional>
 #include <memory>
-#include <map>
 #include <sstream>
 #include <string>
 #include <vector>
@@ -17,20 +14,11 @@
 #include <nlohmann/json.hpp>
 
 #include "core/camera.h"
-#include "core/model_hash.h"
-#include "core/parallel.h"
 #include "core/transfer_function.h"
 #include "formats/image_io.h"
 #include "formats/json_io.h"
 #include "formats/model_io.h"
-#include "formats/proxy_cache.h"
-#include "formats/resample_grid_io.h"
-#include "precompute/resample_grid.h"
-#include "runtime/gpu_direct.h"
-#include "runtime/gpu_proxy.h"
-#include "runtime/gpu_resample.h"
-#include "runtime/reference_renderer.h"
-#include "runtime/vulkan_context.h"
+#include "runtime/render_session.h"
 
 namespace {
 
@@ -69,18 +57,9 @@ struct RenderRequest {
   std::string device;         ///< Vulkan device name (substring)
 };
 
-/// What a mode produces: the image, its wall time, GPU pass times and the mode's counters
-/// (in the order they are printed).
-struct RenderOutcome {
-  Image image;
-  double seconds = 0.0;
-  std::string device;  ///< the Vulkan device (GPU modes)
-  std::vector<PassTiming> passes;
-  std::vector<std::pair<std::string, nlohmann::json>> counters;
-};
-
 /// A prepared render: model, field, transfer function and camera resolved.
 struct RenderJob {
+  RenderMode mode = RenderMode::Reference;
   const Model* model = nullptr;
   ScalarFieldRef field;
   TransferFunction tf;
@@ -90,7 +69,6 @@ struct RenderJob {
   int threads = 0;
   Eigen::Vector3d background{0, 0, 0};
   bool progress = true;
-  const RenderRequest* request = nullptr;
 };
 
 /// A usage problem (exit 2) or a runtime failure (exit 1).
@@ -98,185 +76,6 @@ struct Failure {
   int code;
   std::string message;
 };
-
-double secondsSince(std::chrono::steady_clock::time_point start) {
-  return std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-}
-
-Result<RenderOutcome> renderReference(const RenderJob& job) {
-  ReferenceRenderer renderer(*job.model);
-  ReferenceOptions options;
-  options.integral.step = job.step;
-  options.background = job.background;
-  options.threads = job.threads;
-  options.progress = job.progress;
-  RenderOutcome out;
-  RenderStatistics st;
-  auto image = renderer.render(job.camera, job.width, job.height, job.field, job.tf, options, &st);
-  if (!image) return Error{image.error()};
-  out.image = std::move(*image);
-  out.seconds = st.seconds;
-  out.counters = {{"rays", st.rays},
-                  {"raysHit", st.raysHit},
-                  {"segments", st.segments},
-                  {"samples", st.samples},
-                  {"newtonIterations", st.newtonIterations},
-                  {"newtonIterationsPerSample", st.newtonIterationsPerSample()},
-                  {"newtonRetries", st.newtonRetries},
-                  {"newtonFailures", st.newtonFailures},
-                  {"terminatedEarly", st.terminatedEarly},
-                  {"step", st.step},
-                  {"referenceStep", st.referenceStep},
-                  {"threads", resolveThreadCount(job.threads)}};
-  return out;
-}
-
-/// The Vulkan context of a GPU mode: --device (or XIRAY_VULKAN_DEVICE) picks the device.
-Result<std::unique_ptr<VulkanContext>> gpuContext(const RenderJob& job) {
-  VulkanContextBuilder builder;
-  builder.setApplicationName("xiray-render").fromEnvironment();
-  if (!job.request->device.empty()) builder.setDeviceName(job.request->device);
-  return builder.build();
-}
-
-double sum(const std::vector<double>& v) {
-  double s = 0.0;
-  for (double x : v) s += x;
-  return s;
-}
-
-Result<RenderOutcome> renderDirect(const RenderJob& job) {
-  auto ctx = gpuContext(job);
-  if (!ctx) return Error{ctx.error()};
-  auto renderer = DirectRenderer::create(**ctx, *job.model, job.field);
-  if (!renderer) return Error{renderer.error()};
-  DirectOptions options;
-  options.integral.step = job.step;
-  options.background = job.background;
-  DirectStatistics st;
-  const auto start = std::chrono::steady_clock::now();
-  auto image = (*renderer)->render(job.camera, job.width, job.height, job.tf, options, &st);
-  if (!image) return Error{image.error()};
-  RenderOutcome out;
-  out.seconds = secondsSince(start);
-  out.image = std::move(*image);
-  out.device = (*ctx)->describe();
-  out.passes = {{"peel", sum(st.peel.nearestMs) + sum(st.peel.selectMs)},
-                {"integrate", sum(st.peel.consumeMs)}};
-  out.counters = {{"layers", st.peel.layers},
-                  {"samples", st.samples},
-                  {"newtonFailures", st.newtonFailures}};
-  return out;
-}
-
-Result<RenderOutcome> renderProxy(const RenderJob& job) {
-  const RenderRequest& r = *job.request;
-  auto table = readProxyCache(r.cache, modelGeometryHashString(*job.model));
-  if (!table) return Error{table.error()};
-  auto ctx = gpuContext(job);
-  if (!ctx) return Error{ctx.error()};
-  auto renderer = ProxyRenderer::create(**ctx, *job.model, job.field, *table);
-  if (!renderer) return Error{renderer.error()};
-  ProxyOptions options;
-  options.integral.step = job.step;
-  options.background = job.background;
-  options.lookup = r.proxyLookup == "nearest" ? ProxyLookupMode::Nearest : ProxyLookupMode::Blend;
-  ProxyStatistics st;
-  const auto start = std::chrono::steady_clock::now();
-  auto image = (*renderer)->render(job.camera, job.width, job.height, job.tf, options, &st);
-  if (!image) return Error{image.error()};
-  RenderOutcome out;
-  out.seconds = secondsSince(start);
-  out.image = std::move(*image);
-  out.device = (*ctx)->describe();
-  out.passes = {{"peel", st.peelMs}, {"integrate", st.integrateMs}};
-  out.counters = {{"lookup", toString(options.lookup)},
-                  {"layers", st.peel.layers},
-                  {"segments", st.segments},
-                  {"samples", st.samples},
-                  {"fallbackSegments", st.fallbackSegments},
-                  {"fallbackFraction", st.fallbackFraction()},
-                  {"newtonFailures", st.newtonFailures}};
-  return out;
-}
-
-Result<RenderOutcome> renderResample(const RenderJob& job) {
-  const RenderRequest& r = *job.request;
-  const std::string hash = modelGeometryHashString(*job.model);
-  ResampleGrid grid;
-  double buildSeconds = 0.0;
-  if (!r.grid.empty()) {
-    auto read = readResampleGrid(r.grid, hash);
-    if (!read) return Error{read.error()};
-    grid = std::move(*read);
-    if (!r.field.empty() && grid.field != job.field.label)
-      return Error{"resample grid '" + r.grid + "' holds field '" + grid.field +
-                   "', but --field asks for '" + job.field.label + "'"};
-  } else {
-    ResampleOptions options;
-    options.samples = r.resampleSamples;
-    options.threads = job.threads;
-    options.progress = job.progress;
-    ResampleReport report;
-    auto built = buildResampleGrid(*job.model, job.field, options, &report);
-    if (!built) return Error{built.error()};
-    grid = std::move(*built);
-    buildSeconds = report.seconds;
-  }
-  auto ctx = gpuContext(job);
-  if (!ctx) return Error{ctx.error()};
-  auto renderer = ResampleRenderer::create(**ctx, grid, job.model->bounds());
-  if (!renderer) return Error{renderer.error()};
-  // Rescale onto the field's own range, as the other modes do (the grid's range is the
-  // sampled one, slightly narrower).
-  TransferFunction tf = job.tf;
-  if (tf.rescale) {
-    auto range = scalarFieldRange(*job.model, job.field);
-    if (!range) return Error{range.error()};
-    tf = tf.rescaledTo(range->first, range->second);
-  }
-  ResampleRenderOptions options;
-  options.integral.step = job.step;
-  options.background = job.background;
-  ResampleStatistics st;
-  const auto start = std::chrono::steady_clock::now();
-  auto image = (*renderer)->render(job.camera, job.width, job.height, tf, options, &st);
-  if (!image) return Error{image.error()};
-  RenderOutcome out;
-  out.seconds = secondsSince(start);
-  out.image = std::move(*image);
-  out.device = (*ctx)->describe();
-  out.passes = st.passes;
-  out.counters = {{"grid", std::to_string(grid.size[0]) + "x" + std::to_string(grid.size[1]) +
-                               "x" + std::to_string(grid.size[2])},
-                  {"texture", (*renderer)->textureFormat() == VK_FORMAT_R32G32_SFLOAT ? "RG32F"
-                                                                                      : "RG16F"},
-                  {"samples", st.samples},
-                  {"tested", st.tested},
-                  {"raysHit", st.raysHit}};
-  if (r.grid.empty()) out.counters.push_back({"gridBuildSeconds", buildSeconds});
-  return out;
-}
-
-/// The modes this tool renders (DESIGN.md §9).
-const std::map<std::string, std::function<Result<RenderOutcome>(const RenderJob&)>>& modes() {
-  static const std::map<std::string, std::function<Result<RenderOutcome>(const RenderJob&)>> m = {
-      {"reference", renderReference},
-      {"direct", renderDirect},
-      {"proxy", renderProxy},
-      {"resample", renderResample},
-  };
-  return m;
-}
-
-/// Every mode name of DESIGN.md §9.
-const std::vector<std::string> kDesignModes = {"reference", "direct", "proxy", "resample"};
-
-std::string availableModes() {
-  std::string s;
-  for (const auto& [name, fn] : modes()) s += (s.empty() ? "" : ", ") + name;
-  return s;
-}
 
 bool parseNumbers(const std::string& text, char separator, size_t count,
                   std::vector<double>& out) {
@@ -297,15 +96,9 @@ bool parseNumbers(const std::string& text, char separator, size_t count,
 }
 
 std::optional<Failure> prepare(const RenderRequest& r, Model& model, RenderJob& job) {
-  bool known = false;
-  for (const auto& m : kDesignModes) known |= m == r.mode;
-  if (!known)
-    return Failure{kExitUsage, "unknown mode '" + r.mode + "'; expected one of: reference, "
-                               "direct, proxy, resample"};
-  if (!modes().count(r.mode))
-    return Failure{kExitUsage, "mode '" + r.mode +
-                                   "' is not offered by this xiray-render (it needs the GPU "
-                                   "runtime); available modes: " + availableModes()};
+  auto mode = parseRenderMode(r.mode);
+  if (!mode) return Failure{kExitUsage, mode.error()};
+  job.mode = *mode;
   if (r.mode == "proxy" && r.cache.empty())
     return Failure{kExitUsage, "--mode proxy needs --cache CACHE (written by xiray-precompute "
                                "MODEL --out CACHE)"};
@@ -322,10 +115,9 @@ std::optional<Failure> prepare(const RenderRequest& r, Model& model, RenderJob& 
                                    std::to_string(r.resampleSamples)};
   if (r.mode == "reference" && r.precision == "float")
     return Failure{kExitUsage, "--precision float: the reference mode is double precision only"};
-  if (r.mode != "reference" && r.precision == "double")
-    return Failure{kExitFailure, "--precision double: the " + r.mode + " mode has float shaders "
-                                 "only; double-precision GPU rendering is not available (use "
-                                 "--mode reference for a double-precision image)"};
+  if ((r.mode == "proxy" || r.mode == "resample") && r.precision == "double")
+    return Failure{kExitUsage, "--precision double: the " + r.mode + " mode has float shaders "
+                               "only (double is offered by --mode direct and --mode reference)"};
   std::vector<double> v;
   int w = 0, h = 0;
   {
@@ -393,7 +185,6 @@ std::optional<Failure> prepare(const RenderRequest& r, Model& model, RenderJob& 
   job.height = h;
   job.step = r.step;
   job.threads = r.threads;
-  job.request = &r;
   return std::nullopt;
 }
 
@@ -411,7 +202,25 @@ int runRender(const RenderRequest& r) {
       return kExitFailure;
     }
   }
-  auto outcome = modes().at(r.mode)(job);
+  RenderSessionOptions so;
+  so.cachePath = r.cache;
+  so.gridPath = r.grid;
+  so.resampleSamples = r.resampleSamples;
+  so.deviceName = r.device;
+  so.applicationName = "xiray-render";
+  so.threads = r.threads;
+  so.progress = job.progress;
+  RenderSession session(*job.model, job.field, so);
+  FrameSettings fs;
+  fs.camera = job.camera;
+  fs.width = job.width;
+  fs.height = job.height;
+  fs.transferFunction = job.tf;
+  fs.step = job.step;
+  fs.background = job.background;
+  fs.lookup = r.proxyLookup == "nearest" ? ProxyLookupMode::Nearest : ProxyLookupMode::Blend;
+  fs.doublePrecision = r.mode == "direct" && r.precision == "double";
+  auto outcome = session.render(job.mode, fs);
   if (!outcome) {
     std::fprintf(stderr, "xiray-render: %s\n", outcome.error().c_str());
     return kExitFailure;
@@ -431,7 +240,7 @@ int runRender(const RenderRequest& r) {
       std::fprintf(stderr, "xiray-render: %s\n", s.error().c_str());
       return kExitFailure;
     }
-  const RenderOutcome& o = *outcome;
+  const FrameOutcome& o = *outcome;
   if (r.json) {
     nlohmann::json j;
     j["mode"] = r.mode;
@@ -440,7 +249,7 @@ int runRender(const RenderRequest& r) {
     j["transferFunction"] = job.tf.name;
     j["width"] = job.width;
     j["height"] = job.height;
-    j["precision"] = r.mode == "reference" ? "double" : "float";
+    j["precision"] = r.mode == "reference" || fs.doublePrecision ? "double" : "float";
     j["seconds"] = o.seconds;
     if (!o.device.empty()) j["device"] = o.device;
     for (const auto& [name, value] : o.counters) j[name] = value;
@@ -590,8 +399,10 @@ int main(int argc, char** argv) {
                                                   "nearest (the seed's; shows seams)")
       ->check(CLI::IsMember({"blend", "nearest"}))
       ->capture_default_str();
-  app.add_option("--precision", r.precision, "float (GPU modes) or double (reference); default: "
-                                             "the mode's own")
+  app.add_option("--precision", r.precision, "float or double: direct has both (double needs a "
+                                             "device with shaderFloat64), reference is double, "
+                                             "proxy and resample are float; default: the mode's "
+                                             "own")
       ->check(CLI::IsMember({"float", "double"}));
   app.add_option("--device", r.device, "Vulkan device: a substring of its name (default: "
                                        "discrete, else integrated GPU, else lavapipe)");

@@ -1,6 +1,8 @@
 // The `direct` mode on the Vulkan device (lavapipe here) against the CPU reference renderer
 // (runtime/reference_renderer.h) on builtin:heart: same camera, field, transfer function and
 // sample positions; the difference is the float Newton and the peeling's silhouettes.
+#include <algorithm>
+#include <cmath>
 #include <cstdio>
 
 #include <catch2/catch.hpp>
@@ -85,5 +87,78 @@ TEST_CASE("Direct mode: 128² tongue fibre fields match the CPU reference", "[gp
   // One component of a nodal tricubic vector field, and the magnitude of another.
   checkDirectAgainstReference(ctx, *tongue, camera, "fibre_longitudinal[2]", "cool-warm", 128);
   checkDirectAgainstReference(ctx, *tongue, camera, "fibre_transverse:magnitude", "viridis", 128);
+  test::requireNoValidationErrors(ctx);
+}
+
+TEST_CASE("Direct mode in double precision matches the reference", "[gpu]") {
+  VulkanContext& ctx = test::gpuTestContext();
+  // Lavapipe has shaderFloat64; a device without it must say so, never draw in float.
+  Result<Model> heart = makeBuiltinModel("heart");
+  REQUIRE(heart.ok());
+  const Camera camera = testCamera(*heart);
+  Result<ScalarFieldRef> field = resolveScalarField(*heart, "radial_strain");
+  REQUIRE(field.ok());
+  Result<TransferFunction> tf = transferFunctionPreset("three-band");
+  REQUIRE(tf.ok());
+  const int size = 96;
+  ReferenceRenderer reference(*heart);
+  Result<Image> expected = reference.render(camera, size, size, *field, *tf, ReferenceOptions{});
+  REQUIRE(expected.ok());
+  Result<std::unique_ptr<DirectRenderer>> direct = DirectRenderer::create(ctx, *heart, *field);
+  if (!direct) FAIL(direct.error());
+  DirectOptions options;
+  if (!ctx.hasShaderFloat64()) {
+    REQUIRE_FALSE((*direct)->hasDoublePrecision());
+    options.doublePrecision = true;
+    Result<Image> refused = (*direct)->render(camera, size, size, *tf, options);
+    REQUIRE_FALSE(refused.ok());
+    CHECK(refused.error().find("shaderFloat64") != std::string::npos);
+    FAIL("the test device " << ctx.deviceName() << " has no shaderFloat64 (lavapipe has it)");
+  }
+  REQUIRE((*direct)->hasDoublePrecision());
+  DirectStatistics fs, ds;
+  Result<Image> single = (*direct)->render(camera, size, size, *tf, options, &fs);
+  options.doublePrecision = true;
+  Result<Image> dbl = (*direct)->render(camera, size, size, *tf, options, &ds);
+  if (!single) FAIL(single.error());
+  if (!dbl) FAIL(dbl.error());
+  const ImageDifference f = compareImages(*single, *expected, 0.05, true);
+  const ImageDifference d = compareImages(*dbl, *expected, 0.05, true);
+  // The RMSE of both is dominated by the same few silhouette pixels (the peeling's flat
+  // triangles), so compare the interior: the mean channel error over the pixels where both
+  // are within 0.01 of the reference (float Newton stops at |F| <= 1e-5·diameter, double at
+  // 1e-10).
+  double sumF = 0.0, sumD = 0.0;
+  int interior = 0;
+  for (int y = 0; y < size; ++y)
+    for (int x = 0; x < size; ++x) {
+      const Rgba r = expected->at(x, y), a = single->at(x, y), b = dbl->at(x, y);
+      const double ea = std::max({std::abs(a.r - r.r), std::abs(a.g - r.g), std::abs(a.b - r.b),
+                                  std::abs(a.a - r.a)});
+      const double eb = std::max({std::abs(b.r - r.r), std::abs(b.g - r.g), std::abs(b.b - r.b),
+                                  std::abs(b.a - r.a)});
+      if (ea > 0.01 || eb > 0.01 || r.a == 0.0f) continue;
+      sumF += ea;
+      sumD += eb;
+      ++interior;
+    }
+  const double meanF = sumF / std::max(interior, 1), meanD = sumD / std::max(interior, 1);
+  CAPTURE(f.rmse, d.rmse, meanF, meanD, interior, fs.newtonFailures, ds.newtonFailures,
+          fs.samples, ds.samples);
+  std::printf("direct vs reference, %dx%d heart: float RMSE %.5f, interior mean %.3g, %lld "
+              "Newton failures; double RMSE %.5f, interior mean %.3g, %lld failures "
+              "(%d interior pixels)\n",
+              size, size, f.rmse, meanF, (long long)fs.newtonFailures, d.rmse, meanD,
+              (long long)ds.newtonFailures, interior);
+  // Stated: on the heart float Newton is already at the image's float rounding in the
+  // interior (measured 1.7e-8 for both), so double must match that, be no worse over the whole
+  // image, take the same samples (within 0.01 %: silhouette samples whose entry waits in
+  // float) and fail Newton only there.
+  CHECK(interior > 1000);
+  CHECK(meanD <= 1e-6);
+  CHECK(d.rmse <= f.rmse + 1e-4);
+  CHECK(ds.samples > 10000);
+  CHECK(std::abs(double(ds.samples - fs.samples)) <= 1e-4 * double(fs.samples));
+  CHECK(ds.newtonFailures <= ds.samples / 10000);
   test::requireNoValidationErrors(ctx);
 }

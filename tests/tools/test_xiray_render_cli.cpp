@@ -5,6 +5,8 @@
 
 #include <cstdlib>
 #include <filesystem>
+#include <fstream>
+#include <iterator>
 #include <string>
 
 #include "formats/image_io.h"
@@ -41,12 +43,20 @@ TEST_CASE("xiray-render: direct and reference modes write a 32² PNG", "[gpu]") 
   }
 }
 
-TEST_CASE("xiray-render: usage errors exit 2, unavailable double precision exits 1", "[gpu]") {
+TEST_CASE("xiray-render: usage errors exit 2, failures exit 1, double precision in direct",
+          "[gpu]") {
   const std::string base = renderTool().string() + " builtin:heart --size 8x8 --out " +
                            (std::filesystem::temp_directory_path() / "xiray_cli_x.png").string();
   CHECK(run(base + " --mode proxy 2> /dev/null") == 2);           // no --cache
   CHECK(run(base + " --mode resample 2> /dev/null") == 2);        // no --grid / --resample
   CHECK(run(base + " --mode nonsense 2> /dev/null") == 2);
-  CHECK(run(base + " --mode direct --precision double 2> /dev/null") == 1);
+  CHECK(run(base + " --mode proxy --cache x.h5 --precision double 2> /dev/null") == 2);
+  // lavapipe has shaderFloat64: direct renders in double (a device without it exits 1).
+  const std::string json = (std::filesystem::temp_directory_path() / "xiray_cli_d.json").string();
+  REQUIRE(run(base + " --mode direct --precision double --json > " + json) == 0);
+  std::ifstream in(json);
+  const std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  CAPTURE(text);
+  CHECK(text.find("\"precision\":\"double\"") != std::string::npos);
   CHECK(run(base + " --mode resample --grid /nonexistent.h5 2> /dev/null") == 1);
 }

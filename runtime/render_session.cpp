@@ -1,0 +1,296 @@
+#include "runtime/render_session.h"
+
+#include <chrono>
+
+#include "core/model_hash.h"
+#include "core/parallel.h"
+#include "formats/proxy_cache.h"
+#include "formats/resample_grid_io.h"
+#include "precompute/resample_grid.h"
+#include "runtime/gpu_direct.h"
+#include "runtime/gpu_proxy.h"
+#include "runtime/gpu_resample.h"
+#include "runtime/reference_renderer.h"
+
+namespace xiray {
+
+namespace {
+
+double secondsSince(std::chrono::steady_clock::time_point start) {
+  return std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+}
+
+double sum(const std::vector<double>& v) {
+  double s = 0.0;
+  for (double x : v) s += x;
+  return s;
+}
+
+}  // namespace
+
+const char* toString(RenderMode mode) {
+  switch (mode) {
+    case RenderMode::Reference: return "reference";
+    case RenderMode::Direct: return "direct";
+    case RenderMode::Proxy: return "proxy";
+    case RenderMode::Resample: return "resample";
+  }
+  return "?";
+}
+
+const std::vector<RenderMode>& allRenderModes() {
+  static const std::vector<RenderMode> modes = {RenderMode::Reference, RenderMode::Direct,
+                                                RenderMode::Proxy, RenderMode::Resample};
+  return modes;
+}
+
+Result<RenderMode> parseRenderMode(const std::string& name) {
+  for (RenderMode m : allRenderModes())
+    if (name == toString(m)) return m;
+  return Error{"unknown mode '" + name + "'; expected one of: reference, direct, proxy, resample"};
+}
+
+struct RenderSession::Renderers {
+  std::unique_ptr<ReferenceRenderer> reference;
+  std::unique_ptr<DirectRenderer> direct;
+  std::unique_ptr<ProxyRenderer> proxy;
+  std::unique_ptr<ResampleRenderer> resample;
+  std::string resampleField;  ///< field label of the grid behind `resample`
+  std::string resampleGrid;   ///< "NxNxN"
+  bool resampleHalf = false;  ///< RG16F texture
+};
+
+RenderSession::RenderSession(const Model& model, ScalarFieldRef field,
+                             RenderSessionOptions options)
+    : model_(model),
+      field_(std::move(field)),
+      options_(std::move(options)),
+      renderers_(std::make_unique<Renderers>()) {}
+
+RenderSession::~RenderSession() {
+  // Renderers hold device objects: release them before a context the session owns.
+  renderers_.reset();
+  ownContext_.reset();
+}
+
+void RenderSession::setField(ScalarFieldRef field) {
+  field_ = std::move(field);
+  renderers_->direct.reset();
+  renderers_->proxy.reset();
+  // A grid file holds one field; a built grid is rebuilt for the new one.
+  renderers_->resample.reset();
+  setupSeconds_.erase(RenderMode::Direct);
+  setupSeconds_.erase(RenderMode::Proxy);
+  setupSeconds_.erase(RenderMode::Resample);
+}
+
+Status RenderSession::ensureContext() {
+  if (context_) return Ok{};
+  if (options_.context) {
+    context_ = options_.context;
+    return Ok{};
+  }
+  VulkanContextBuilder builder;
+  builder.setApplicationName(options_.applicationName).fromEnvironment();
+  if (!options_.deviceName.empty()) builder.setDeviceName(options_.deviceName);
+  auto ctx = builder.build();
+  if (!ctx) return Error{ctx.error()};
+  ownContext_ = std::move(*ctx);
+  context_ = ownContext_.get();
+  return Ok{};
+}
+
+double RenderSession::setupSeconds(RenderMode mode) const {
+  auto it = setupSeconds_.find(mode);
+  return it == setupSeconds_.end() ? 0.0 : it->second;
+}
+
+Status RenderSession::prepare(RenderMode mode) {
+  const auto start = std::chrono::steady_clock::now();
+  Renderers& r = *renderers_;
+  switch (mode) {
+    case RenderMode::Reference:
+      if (!r.reference) r.reference = std::make_unique<ReferenceRenderer>(model_);
+      break;
+    case RenderMode::Direct:
+      if (!r.direct) {
+        if (auto s = ensureContext(); !s) return s;
+        auto d = DirectRenderer::create(*context_, model_, field_);
+        if (!d) return Error{d.error()};
+        r.direct = std::move(*d);
+      }
+      break;
+    case RenderMode::Proxy:
+      if (!r.proxy) {
+        if (options_.cachePath.empty())
+          return Error{"proxy mode needs a proxy cache (xiray-precompute MODEL --out CACHE)"};
+        if (!proxyTable_) {
+          auto table = readProxyCache(options_.cachePath, modelGeometryHashString(model_));
+          if (!table) return Error{table.error()};
+          proxyTable_ = std::move(*table);
+        }
+        if (auto s = ensureContext(); !s) return s;
+        auto p = ProxyRenderer::create(*context_, model_, field_, *proxyTable_);
+        if (!p) return Error{p.error()};
+        r.proxy = std::move(*p);
+      }
+      break;
+    case RenderMode::Resample:
+      if (!r.resample) {
+        ResampleGrid grid;
+        if (!options_.gridPath.empty()) {
+          auto read = readResampleGrid(options_.gridPath, modelGeometryHashString(model_));
+          if (!read) return Error{read.error()};
+          grid = std::move(*read);
+          if (grid.field != field_.label)
+            return Error{"resample grid '" + options_.gridPath + "' holds field '" + grid.field +
+                         "', but the session renders '" + field_.label + "'"};
+        } else {
+          ResampleOptions ro;
+          ro.samples = options_.resampleSamples;
+          ro.threads = options_.threads;
+          ro.progress = options_.progress;
+          ResampleReport report;
+          auto built = buildResampleGrid(model_, field_, ro, &report);
+          if (!built) return Error{built.error()};
+          grid = std::move(*built);
+          gridBuildSeconds_ = report.seconds;
+        }
+        if (auto s = ensureContext(); !s) return s;
+        auto rr = ResampleRenderer::create(*context_, grid, model_.bounds());
+        if (!rr) return Error{rr.error()};
+        r.resample = std::move(*rr);
+        r.resampleField = grid.field;
+        r.resampleGrid = std::to_string(grid.size[0]) + "x" + std::to_string(grid.size[1]) + "x" +
+                         std::to_string(grid.size[2]);
+        r.resampleHalf = r.resample->textureFormat() != VK_FORMAT_R32G32_SFLOAT;
+      }
+      break;
+  }
+  setupSeconds_[mode] += secondsSince(start);
+  return Ok{};
+}
+
+Result<FrameOutcome> RenderSession::render(RenderMode mode, const FrameSettings& settings) {
+  if (settings.doublePrecision && mode != RenderMode::Direct && mode != RenderMode::Reference)
+    return Error{std::string("double precision: the ") + toString(mode) +
+                 " mode has float shaders only (double is offered by direct and reference)"};
+  if (auto s = prepare(mode); !s) return Error{s.error()};
+  Result<FrameOutcome> out = Error{"unreachable"};
+  switch (mode) {
+    case RenderMode::Reference: out = renderReference(settings); break;
+    case RenderMode::Direct: out = renderDirect(settings); break;
+    case RenderMode::Proxy: out = renderProxy(settings); break;
+    case RenderMode::Resample: out = renderResample(settings); break;
+  }
+  if (out) out->mode = mode;
+  return out;
+}
+
+Result<FrameOutcome> RenderSession::renderReference(const FrameSettings& s) {
+  ReferenceOptions options;
+  options.integral.step = s.step;
+  options.background = s.background;
+  options.threads = options_.threads;
+  options.progress = options_.progress;
+  RenderStatistics st;
+  auto image = renderers_->reference->render(s.camera, s.width, s.height, field_,
+                                             s.transferFunction, options, &st);
+  if (!image) return Error{image.error()};
+  FrameOutcome out;
+  out.image = std::move(*image);
+  out.seconds = st.seconds;
+  out.counters = {{"rays", st.rays},
+                  {"raysHit", st.raysHit},
+                  {"segments", st.segments},
+                  {"samples", st.samples},
+                  {"newtonIterations", st.newtonIterations},
+                  {"newtonIterationsPerSample", st.newtonIterationsPerSample()},
+                  {"newtonRetries", st.newtonRetries},
+                  {"newtonFailures", st.newtonFailures},
+                  {"terminatedEarly", st.terminatedEarly},
+                  {"step", st.step},
+                  {"referenceStep", st.referenceStep},
+                  {"threads", resolveThreadCount(options_.threads)}};
+  return out;
+}
+
+Result<FrameOutcome> RenderSession::renderDirect(const FrameSettings& s) {
+  DirectOptions options;
+  options.integral.step = s.step;
+  options.background = s.background;
+  options.doublePrecision = s.doublePrecision;
+  DirectStatistics st;
+  const auto start = std::chrono::steady_clock::now();
+  auto image = renderers_->direct->render(s.camera, s.width, s.height, s.transferFunction,
+                                          options, &st);
+  if (!image) return Error{image.error()};
+  FrameOutcome out;
+  out.seconds = secondsSince(start);
+  out.image = std::move(*image);
+  out.device = context_->describe();
+  out.passes = {{"peel", sum(st.peel.nearestMs) + sum(st.peel.selectMs)},
+                {"integrate", sum(st.peel.consumeMs)}};
+  out.counters = {{"precision", s.doublePrecision ? "double" : "float"},
+                  {"layers", st.peel.layers},
+                  {"samples", st.samples},
+                  {"newtonFailures", st.newtonFailures}};
+  return out;
+}
+
+Result<FrameOutcome> RenderSession::renderProxy(const FrameSettings& s) {
+  ProxyOptions options;
+  options.integral.step = s.step;
+  options.background = s.background;
+  options.lookup = s.lookup;
+  ProxyStatistics st;
+  const auto start = std::chrono::steady_clock::now();
+  auto image = renderers_->proxy->render(s.camera, s.width, s.height, s.transferFunction,
+                                         options, &st);
+  if (!image) return Error{image.error()};
+  FrameOutcome out;
+  out.seconds = secondsSince(start);
+  out.image = std::move(*image);
+  out.device = context_->describe();
+  out.passes = {{"peel", st.peelMs}, {"integrate", st.integrateMs}};
+  out.counters = {{"lookup", toString(options.lookup)},
+                  {"layers", st.peel.layers},
+                  {"segments", st.segments},
+                  {"samples", st.samples},
+                  {"fallbackSegments", st.fallbackSegments},
+                  {"fallbackFraction", st.fallbackFraction()},
+                  {"newtonFailures", st.newtonFailures}};
+  return out;
+}
+
+Result<FrameOutcome> RenderSession::renderResample(const FrameSettings& s) {
+  // Rescale onto the field's own range, as the other modes do (the grid's range is the
+  // sampled one, slightly narrower).
+  TransferFunction tf = s.transferFunction;
+  if (tf.rescale) {
+    auto range = scalarFieldRange(model_, field_);
+    if (!range) return Error{range.error()};
+    tf = tf.rescaledTo(range->first, range->second);
+  }
+  ResampleRenderOptions options;
+  options.integral.step = s.step;
+  options.background = s.background;
+  ResampleStatistics st;
+  const auto start = std::chrono::steady_clock::now();
+  auto image = renderers_->resample->render(s.camera, s.width, s.height, tf, options, &st);
+  if (!image) return Error{image.error()};
+  FrameOutcome out;
+  out.seconds = secondsSince(start);
+  out.image = std::move(*image);
+  out.device = context_->describe();
+  out.passes = st.passes;
+  out.counters = {{"grid", renderers_->resampleGrid},
+                  {"texture", renderers_->resampleHalf ? "RG16F" : "RG32F"},
+                  {"samples", st.samples},
+                  {"tested", st.tested},
+                  {"raysHit", st.raysHit}};
+  if (options_.gridPath.empty()) out.counters.push_back({"gridBuildSeconds", gridBuildSeconds_});
+  return out;
+}
+
+}  // namespace xiray
