@@ -15,3 +15,7 @@ target_link_libraries(xiray_formats PUBLIC xiray_core)
 target_link_libraries(xiray_formats PRIVATE PNG::PNG nlohmann_json::nlohmann_json)
 target_link_libraries(xiray_formats PRIVATE tinyxml2::tinyxml2 ZLIB::ZLIB)
 target_link_libraries(xiray_formats PRIVATE hdf5::hdf5)
+if(XIRAY_MPI)
+  # proxy_cache_mpi.h: the parallel cache writer (its code is in proxy_cache.cpp).
+  target_link_libraries(xiray_formats PUBLIC MPI::MPI_C)
+endif()

@@ -10,6 +10,7 @@ packages=(
   libvulkan-dev mesa-vulkan-drivers glslang-tools vulkan-tools vulkan-validationlayers
   catch2 libpng-dev libcli11-dev nlohmann-json3-dev libtinyxml2-dev
   libglfw3-dev libimgui-dev xvfb xauth
+  openmpi-bin libopenmpi-dev libhdf5-openmpi-dev
 )
 
 missing=()

@@ -82,3 +82,14 @@ xiray_test_executable(xiray_tests_resample
     tools/test_xiray_render_cli.cpp
   LIBS xiray_precompute xiray_formats xiray_core hdf5::hdf5)
 add_dependencies(xiray_tests_resample xiray-render)
+
+# The distributed precompute (-DXIRAY_MPI=ON only): runs mpirun -np 1 and 2 of xiray-precompute.
+if(XIRAY_MPI)
+  xiray_test_executable(xiray_tests_mpi
+    SOURCES
+      precompute/test_mpi_precompute.cpp
+    LIBS xiray_precompute xiray_formats xiray_core)
+  target_compile_definitions(xiray_tests_mpi PRIVATE
+    XIRAY_PRECOMPUTE_EXE="$<TARGET_FILE:xiray-precompute>")
+  add_dependencies(xiray_tests_mpi xiray-precompute)
+endif()
