@@ -46,7 +46,8 @@ bool layerAvailable(const char* name) {
 }
 
 Result<VkInstance> createInstance(const std::string& applicationName, bool validation,
-                                  const VkDebugUtilsMessengerCreateInfoEXT* messengerInfo) {
+                                  const VkDebugUtilsMessengerCreateInfoEXT* messengerInfo,
+                                  const std::vector<std::string>& extraExtensions = {}) {
   uint32_t loaderVersion = VK_API_VERSION_1_0;
   if (vkEnumerateInstanceVersion(&loaderVersion) != VK_SUCCESS ||
       loaderVersion < VK_API_VERSION_1_2)
@@ -66,6 +67,27 @@ Result<VkInstance> createInstance(const std::string& applicationName, bool valid
     info.enabledExtensionCount = 1;
     info.ppEnabledExtensionNames = extensions;
     info.pNext = messengerInfo;
+  }
+  // Extra extensions (presentation): checked against the loader's list first.
+  std::vector<const char*> allExtensions;
+  if (!extraExtensions.empty()) {
+    uint32_t count = 0;
+    vkEnumerateInstanceExtensionProperties(nullptr, &count, nullptr);
+    std::vector<VkExtensionProperties> offered(count);
+    vkEnumerateInstanceExtensionProperties(nullptr, &count, offered.data());
+    for (const std::string& name : extraExtensions) {
+      bool found = false;
+      for (const VkExtensionProperties& e : offered)
+        if (name == e.extensionName) found = true;
+      if (!found)
+        return Error{"vkCreateInstance: expected instance extension " + name +
+                     ", found it missing from the loader's " + std::to_string(count) +
+                     " extensions"};
+      allExtensions.push_back(name.c_str());
+    }
+    if (validation) allExtensions.push_back(VK_EXT_DEBUG_UTILS_EXTENSION_NAME);
+    info.enabledExtensionCount = static_cast<uint32_t>(allExtensions.size());
+    info.ppEnabledExtensionNames = allExtensions.data();
   }
   VkInstance instance = VK_NULL_HANDLE;
   const VkResult result = vkCreateInstance(&info, nullptr, &instance);
@@ -104,6 +126,38 @@ int graphicsComputeFamily(VkPhysicalDevice device) {
     if ((families[i].queueFlags & need) == need) return static_cast<int>(i);
   }
   return -1;
+}
+
+// The first family of graphicsComputeFamily's kind that can also present to `surface`, or -1.
+int presentingFamily(VkPhysicalDevice device, VkSurfaceKHR surface) {
+  uint32_t count = 0;
+  vkGetPhysicalDeviceQueueFamilyProperties(device, &count, nullptr);
+  std::vector<VkQueueFamilyProperties> families(count);
+  vkGetPhysicalDeviceQueueFamilyProperties(device, &count, families.data());
+  for (uint32_t i = 0; i < count; ++i) {
+    const VkQueueFlags need = VK_QUEUE_GRAPHICS_BIT | VK_QUEUE_COMPUTE_BIT;
+    VkBool32 present = VK_FALSE;
+    if ((families[i].queueFlags & need) == need &&
+        vkGetPhysicalDeviceSurfaceSupportKHR(device, i, surface, &present) == VK_SUCCESS &&
+        present == VK_TRUE)
+      return static_cast<int>(i);
+  }
+  return -1;
+}
+
+// The first of `names` the device does not offer, or empty.
+std::string missingDeviceExtension(VkPhysicalDevice device, const std::vector<std::string>& names) {
+  uint32_t count = 0;
+  vkEnumerateDeviceExtensionProperties(device, nullptr, &count, nullptr);
+  std::vector<VkExtensionProperties> offered(count);
+  vkEnumerateDeviceExtensionProperties(device, nullptr, &count, offered.data());
+  for (const std::string& name : names) {
+    bool found = false;
+    for (const VkExtensionProperties& e : offered)
+      if (name == e.extensionName) found = true;
+    if (!found) return name;
+  }
+  return {};
 }
 
 std::string listNames(const std::vector<VkPhysicalDevice>& devices) {
@@ -189,6 +243,18 @@ VulkanContextBuilder& VulkanContextBuilder::requireShaderFloat64(bool require) {
   requireFloat64_ = require;
   return *this;
 }
+VulkanContextBuilder& VulkanContextBuilder::addInstanceExtensions(std::vector<std::string> names) {
+  for (std::string& n : names) instanceExtensions_.push_back(std::move(n));
+  return *this;
+}
+VulkanContextBuilder& VulkanContextBuilder::addDeviceExtension(std::string name) {
+  deviceExtensions_.push_back(std::move(name));
+  return *this;
+}
+VulkanContextBuilder& VulkanContextBuilder::requirePresentation(SurfaceFactory createSurface) {
+  surfaceFactory_ = std::move(createSurface);
+  return *this;
+}
 VulkanContextBuilder& VulkanContextBuilder::fromEnvironment() {
   if (const char* name = std::getenv("XIRAY_VULKAN_DEVICE"); name && *name) deviceName_ = name;
   if (const char* v = std::getenv("XIRAY_VULKAN_VALIDATION"); v && std::strcmp(v, "1") == 0)
@@ -214,9 +280,17 @@ Result<std::unique_ptr<VulkanContext>> VulkanContextBuilder::build() const {
   messengerInfo.pfnUserCallback = &VulkanContext::debugCallback;
   messengerInfo.pUserData = ctx.get();
 
-  Result<VkInstance> instance = createInstance(applicationName_, ctx->validation_, &messengerInfo);
+  Result<VkInstance> instance =
+      createInstance(applicationName_, ctx->validation_, &messengerInfo, instanceExtensions_);
   if (!instance) return Error{instance.error()};
   ctx->instance_ = *instance;
+  std::vector<std::string> deviceExtensions = deviceExtensions_;
+  if (surfaceFactory_) {
+    Result<VkSurfaceKHR> surface = surfaceFactory_(ctx->instance_);
+    if (!surface) return Error{surface.error()};
+    ctx->surface_ = *surface;
+    deviceExtensions.push_back(VK_KHR_SWAPCHAIN_EXTENSION_NAME);
+  }
   if (ctx->validation_) {
     auto create = reinterpret_cast<PFN_vkCreateDebugUtilsMessengerEXT>(
         vkGetInstanceProcAddr(ctx->instance_, "vkCreateDebugUtilsMessengerEXT"));
@@ -242,6 +316,11 @@ Result<std::unique_ptr<VulkanContext>> VulkanContextBuilder::build() const {
       why = "no queue family with graphics and compute";
     else if (requireFloat64_ && !info.shaderFloat64)
       why = "shaderFloat64 was required and is missing";
+    else if (const std::string missing = missingDeviceExtension(d, deviceExtensions);
+             !missing.empty())
+      why = "device extension " + missing + " is missing";
+    else if (ctx->surface_ && presentingFamily(d, ctx->surface_) < 0)
+      why = "no queue family with graphics and compute presents to the window surface";
     if (!why.empty()) {
       rejected += (rejected.empty() ? "" : "; ") + ("'" + info.name + "': " + why);
       continue;
@@ -260,7 +339,8 @@ Result<std::unique_ptr<VulkanContext>> VulkanContextBuilder::build() const {
   ctx->physicalDevice_ = chosen;
   vkGetPhysicalDeviceProperties(chosen, &ctx->properties_);
   ctx->deviceName_ = ctx->properties_.deviceName;
-  ctx->queueFamily_ = static_cast<uint32_t>(graphicsComputeFamily(chosen));
+  ctx->queueFamily_ = static_cast<uint32_t>(ctx->surface_ ? presentingFamily(chosen, ctx->surface_)
+                                                           : graphicsComputeFamily(chosen));
   {
     uint32_t count = 0;
     vkGetPhysicalDeviceQueueFamilyProperties(chosen, &count, nullptr);
@@ -288,6 +368,10 @@ Result<std::unique_ptr<VulkanContext>> VulkanContextBuilder::build() const {
   deviceInfoCreate.queueCreateInfoCount = 1;
   deviceInfoCreate.pQueueCreateInfos = &queueInfo;
   deviceInfoCreate.pEnabledFeatures = &enabled;
+  std::vector<const char*> extensionNames;
+  for (const std::string& e : deviceExtensions) extensionNames.push_back(e.c_str());
+  deviceInfoCreate.enabledExtensionCount = static_cast<uint32_t>(extensionNames.size());
+  deviceInfoCreate.ppEnabledExtensionNames = extensionNames.empty() ? nullptr : extensionNames.data();
   if (Status s = vkCheck(vkCreateDevice(chosen, &deviceInfoCreate, nullptr, &ctx->device_),
                          "vkCreateDevice on '" + ctx->deviceName_ + "'");
       !s)
@@ -310,6 +394,7 @@ VulkanContext::~VulkanContext() {
     if (commandPool_) vkDestroyCommandPool(device_, commandPool_, nullptr);
     vkDestroyDevice(device_, nullptr);
   }
+  if (surface_) vkDestroySurfaceKHR(instance_, surface_, nullptr);
   if (messenger_) {
     auto destroy = reinterpret_cast<PFN_vkDestroyDebugUtilsMessengerEXT>(
         vkGetInstanceProcAddr(instance_, "vkDestroyDebugUtilsMessengerEXT"));

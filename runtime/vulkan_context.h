@@ -67,6 +67,17 @@ class VulkanContextBuilder {
   VulkanContextBuilder& requireShaderFloat64(bool require = true);
   /// Reads XIRAY_VULKAN_DEVICE (device name) and XIRAY_VULKAN_VALIDATION (1 = request).
   VulkanContextBuilder& fromEnvironment();
+  /// Enables these instance extensions too (e.g. glfwGetRequiredInstanceExtensions for a
+  /// window); build() fails naming an extension the loader does not offer.
+  VulkanContextBuilder& addInstanceExtensions(std::vector<std::string> names);
+  /// Enables this device extension; devices without it are rejected (with the reason).
+  VulkanContextBuilder& addDeviceExtension(std::string name);
+  /// Makes a surface for a window once the instance exists; the context owns it.
+  using SurfaceFactory = std::function<Result<VkSurfaceKHR>(VkInstance)>;
+  /// Presentation (the viewer): build() calls `createSurface` after creating the instance,
+  /// requires the queue to present to that surface as well and enables VK_KHR_swapchain.
+  /// The surface's instance extensions must be added with addInstanceExtensions.
+  VulkanContextBuilder& requirePresentation(SurfaceFactory createSurface);
 
   Result<std::unique_ptr<VulkanContext>> build() const;
 
@@ -76,6 +87,9 @@ class VulkanContextBuilder {
   bool requestValidation_ = false;
   bool requireValidation_ = false;
   bool requireFloat64_ = false;
+  std::vector<std::string> instanceExtensions_;
+  std::vector<std::string> deviceExtensions_;
+  SurfaceFactory surfaceFactory_;
 };
 
 /// Owns every Vulkan object it creates; not copyable or movable (hold it by unique_ptr).
@@ -105,6 +119,8 @@ class VulkanContext {
   int validationErrorCount() const { return validationErrors_; }
   /// The last validation error message, for test failure reports.
   const std::string& lastValidationError() const { return lastValidationError_; }
+  /// The presentation surface (requirePresentation), or VK_NULL_HANDLE when headless.
+  VkSurfaceKHR surface() const { return surface_; }
   /// "llvmpipe (LLVM 15.0.6, 256 bits) (CPU, Vulkan 1.3.230)".
   std::string describe() const;
 
@@ -129,6 +145,7 @@ class VulkanContext {
   VkQueue queue_ = VK_NULL_HANDLE;
   uint32_t queueFamily_ = 0;
   VkCommandPool commandPool_ = VK_NULL_HANDLE;
+  VkSurfaceKHR surface_ = VK_NULL_HANDLE;
   VkPhysicalDeviceProperties properties_{};
   std::string deviceName_;
   uint32_t timestampValidBits_ = 0;
