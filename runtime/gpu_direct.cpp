@@ -27,12 +27,13 @@ class DirectConsumer : public LayerConsumer {
     auto* c = static_cast<uint32_t*>(counters_.mapped());
     samples_ += c[gpu::kCounterSamples];
     failures_ += c[gpu::kCounterFailures];
+    iterations_ += c[gpu::kCounterNewtonIterations];
     const bool active = c[gpu::kCounterActive] > 0;
     std::fill(c, c + gpu::kCounterCount, 0u);  // the GPU is idle between layers
     return active;
   }
 
-  int64_t samples_ = 0, failures_ = 0;
+  int64_t samples_ = 0, failures_ = 0, iterations_ = 0;
 
  private:
   const ComputeKernel& kernel_;
@@ -160,6 +161,7 @@ Result<Image> DirectRenderer::render(const Camera& camera, int width, int height
     statistics->peel = *peel;
     statistics->samples = consumer.samples_;
     statistics->newtonFailures = consumer.failures_;
+    statistics->newtonIterations = consumer.iterations_;
   }
   return image;
 }

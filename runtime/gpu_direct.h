@@ -42,6 +42,7 @@ struct DirectStatistics {
   PeelStatistics peel;
   int64_t samples = 0;         ///< samples composited
   int64_t newtonFailures = 0;  ///< samples skipped: Newton not Inside after the seeded retry
+  int64_t newtonIterations = 0;  ///< Newton iterations, every attempt of every sample
 };
 
 /// The transfer function's points in the GPU layout (shaders/shared/direct.h GpuTransferPoint),

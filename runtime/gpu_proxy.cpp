@@ -88,6 +88,7 @@ class ProxyConsumer : public LayerConsumer {
     auto* c = static_cast<uint32_t*>(counters_.mapped());
     samples_ += c[gpu::kCounterSamples];
     failures_ += c[gpu::kCounterFailures];
+    iterations_ += c[gpu::kCounterNewtonIterations];
     segments_ += c[gpu::kCounterSegments];
     fallbacks_ += c[gpu::kCounterFallbackSegments];
     const bool active = c[gpu::kCounterActive] > 0;
@@ -95,7 +96,7 @@ class ProxyConsumer : public LayerConsumer {
     return active;
   }
 
-  int64_t samples_ = 0, failures_ = 0, segments_ = 0, fallbacks_ = 0;
+  int64_t samples_ = 0, failures_ = 0, segments_ = 0, fallbacks_ = 0, iterations_ = 0;
 
  private:
   const ComputeKernel& kernel_;
@@ -174,6 +175,7 @@ Result<Image> ProxyRenderer::render(const Camera& camera, int width, int height,
     statistics->segments = consumer.segments_;
     statistics->fallbackSegments = consumer.fallbacks_;
     statistics->newtonFailures = consumer.failures_;
+    statistics->newtonIterations = consumer.iterations_;
     statistics->peelMs = 0.0;
     statistics->integrateMs = 0.0;
     for (size_t i = 0; i < peel->nearestMs.size(); ++i) {

@@ -75,6 +75,7 @@ struct ProxyStatistics {
   int64_t segments = 0;          ///< entry/exit pairs integrated
   int64_t fallbackSegments = 0;  ///< segments integrated by Newton (valid weight < ½)
   int64_t newtonFailures = 0;    ///< fallback samples skipped: Newton not Inside after retry
+  int64_t newtonIterations = 0;  ///< Newton iterations of the fallback samples
   /// GPU time of the peeling passes (nearest + select) and of the integration (the consumer),
   /// summed over the layers, milliseconds (timestamp queries).
   double peelMs = 0.0, integrateMs = 0.0;

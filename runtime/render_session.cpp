@@ -234,6 +234,9 @@ Result<FrameOutcome> RenderSession::renderDirect(const FrameSettings& s) {
   out.counters = {{"precision", s.doublePrecision ? "double" : "float"},
                   {"layers", st.peel.layers},
                   {"samples", st.samples},
+                  {"newtonIterations", st.newtonIterations},
+                  {"newtonIterationsPerSample",
+                   st.samples > 0 ? double(st.newtonIterations) / double(st.samples) : 0.0},
                   {"newtonFailures", st.newtonFailures}};
   return out;
 }
@@ -259,6 +262,7 @@ Result<FrameOutcome> RenderSession::renderProxy(const FrameSettings& s) {
                   {"samples", st.samples},
                   {"fallbackSegments", st.fallbackSegments},
                   {"fallbackFraction", st.fallbackFraction()},
+                  {"newtonIterations", st.newtonIterations},
                   {"newtonFailures", st.newtonFailures}};
   return out;
 }

@@ -43,11 +43,13 @@ void integrateSegment(uint e, VEC3 o, VEC3 d, VEC3 xiIn, REAL sIn, REAL sOut,
   given.polishIterations = 0u;
   given.residualTolerance = push.residualTolerance;
   given.xiSlack = push.xiSlack;
-  uint samples = 0u, failures = 0u;
+  uint samples = 0u, failures = 0u, iterations = 0u;
   integrateSegmentNewton(e, o, d, xiIn, sIn, sOut, REAL(push.step), push.stepRatio,
-                         push.transferPointCount, given, accumulated, samples, failures);
+                         push.transferPointCount, given, accumulated, samples, failures,
+                         iterations);
   atomicAdd(counters[kCounterSamples], samples);
   atomicAdd(counters[kCounterFailures], failures);
+  atomicAdd(counters[kCounterNewtonIterations], iterations);
 }
 
 void main() {

@@ -10,11 +10,11 @@
 // Integrates the samples s_k = k·Δ in [sIn, sOut) of element e's segment of the ray o + s·d
 // into `accumulated`: Newton from the previous ξ plus the predictor (options `given`,
 // kGuessGiven), retried from the best of the seed grid; a sample that still fails is skipped
-// and counted in `failures`, composited ones in `samples`.
+// and counted in `failures`, composited ones in `samples`, Newton iterations in `iterations`.
 void integrateSegmentNewton(uint e, VEC3 o, VEC3 d, VEC3 xiIn, REAL sIn, REAL sOut,
                             REAL step, float stepRatio, uint transferPointCount,
                             GpuNewtonOptions given, inout vec4 accumulated,
-                            inout uint samples, inout uint failures) {
+                            inout uint samples, inout uint failures, inout uint iterations) {
   GpuNewtonOptions seeded = given;
   seeded.initialGuess = kGuessBestOfGrid;
   VEC3 xi = xiIn;
@@ -24,7 +24,11 @@ void integrateSegmentNewton(uint e, VEC3 o, VEC3 d, VEC3 xiIn, REAL sIn, REAL sO
     if (s >= sOut) break;
     VEC3 x = o + s * d;
     InverseResult r = inverseMap(e, x, given, predictXi(e, xi, x - xPrev));
-    if (r.status != kStatusInside) r = inverseMap(e, x, seeded, xi);
+    iterations += uint(r.iterations);
+    if (r.status != kStatusInside) {
+      r = inverseMap(e, x, seeded, xi);
+      iterations += uint(r.iterations);
+    }
     if (r.status != kStatusInside) {
       ++failures;
       continue;

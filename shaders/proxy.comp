@@ -90,7 +90,7 @@ vec2 faceUv(uint face, vec3 xi) {
 // that x(t) = o + s·d at every sample.
 void integrateSegment(uint e, vec3 o, vec3 d, uint faceIn, vec3 xiIn, float sIn, uint faceOut,
                       vec3 xiOut, float sOut, inout vec4 accumulated) {
-  uint samples = 0u, failures = 0u;
+  uint samples = 0u, failures = 0u, iterations = 0u;
   ProxyCurve curve = lookupProxyCurve(e, int(faceIn), faceUv(faceIn, xiIn), int(faceOut),
                                       faceUv(faceOut, xiOut), int(push.facePoints),
                                       int(push.controlPoints), push.lookupMode);
@@ -102,8 +102,10 @@ void integrateSegment(uint e, vec3 o, vec3 d, uint faceIn, vec3 xiIn, float sIn,
     given.residualTolerance = push.residualTolerance;
     given.xiSlack = push.xiSlack;
     integrateSegmentNewton(e, o, d, xiIn, sIn, sOut, push.step, push.stepRatio,
-                           push.transferPointCount, given, accumulated, samples, failures);
+                           push.transferPointCount, given, accumulated, samples, failures,
+                           iterations);
     atomicAdd(counters[kCounterFallbackSegments], 1u);
+    atomicAdd(counters[kCounterNewtonIterations], iterations);
   } else {
     float span = sOut - sIn;
     ProxySegmentBaseline baseline =

@@ -16,10 +16,11 @@ XIRAY_CONST(uint, kBindingTransferFunction, 12u);
 XIRAY_CONST(uint, kBindingDirectCounters, 13u);
 
 /// Counters (uint each): pixels that took a layer and are not opaque, samples composited,
-/// samples whose Newton failed after the retry.
+/// samples whose Newton failed after the retry, Newton iterations (all attempts).
 XIRAY_CONST(uint, kCounterActive, 0u);
 XIRAY_CONST(uint, kCounterSamples, 1u);
 XIRAY_CONST(uint, kCounterFailures, 2u);
+XIRAY_CONST(uint, kCounterNewtonIterations, 3u);
 XIRAY_CONST(uint, kCounterCount, 4u);
 
 /// One pixel's ray state.

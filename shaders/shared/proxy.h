@@ -46,8 +46,9 @@ XIRAY_CONST(uint, kProxyCurve, 0u);
 XIRAY_CONST(uint, kProxyAffineCurve, 1u);
 XIRAY_CONST(uint, kProxyFallback, 2u);
 
-/// Counters (uint each). Indices 0..2 are direct's (kCounterActive, kCounterSamples,
-/// kCounterFailures = fallback samples whose Newton failed).
+/// Counters (uint each). Indices 0..3 are direct's (kCounterActive, kCounterSamples,
+/// kCounterFailures = fallback samples whose Newton failed, kCounterNewtonIterations = the
+/// fallbacks' Newton iterations).
 XIRAY_CONST(uint, kCounterSegments, 4u);
 XIRAY_CONST(uint, kCounterFallbackSegments, 5u);
 XIRAY_CONST(uint, kProxyCounterCount, 8u);

@@ -52,6 +52,10 @@ void checkDirectAgainstReference(VulkanContext& ctx, const Model& model, const C
   // the pixels off by more than 0.05 in some channel.
   REQUIRE(stats.samples > 10000);
   REQUIRE(stats.newtonFailures <= stats.samples / 1000);
+  // Newton from the ray-coherence predictor: about 1.4 iterations per sample on the CPU.
+  CAPTURE(stats.newtonIterations);
+  REQUIRE(stats.newtonIterations >= stats.samples / 2);
+  REQUIRE(stats.newtonIterations <= 8 * stats.samples);
   REQUIRE(diff.rmse <= 0.02);
   REQUIRE(diff.fractionAboveThreshold <= 0.01);
 }

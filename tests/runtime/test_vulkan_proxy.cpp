@@ -21,7 +21,9 @@
 #include "core/proxy.h"
 #include "precompute/proxy_precompute.h"
 #include "runtime/gpu_direct.h"
+#include "precompute/resample_grid.h"
 #include "runtime/gpu_proxy.h"
+#include "runtime/gpu_resample.h"
 #include "runtime/reference_renderer.h"
 #include "shaders/shared/proxy.h"
 #include "tests/runtime/gpu_test_context.h"
@@ -320,6 +322,47 @@ TEST_CASE("Proxy mode: 128² heart matches the CPU reference; blend beats neares
   REQUIRE(e.blendStats.fallbackFraction() < 0.15);
   // (c) the blend is closer to the reference than the seed's nearest proxy.
   REQUIRE(e.blend.rmse < e.nearest.rmse);
+  test::requireNoValidationErrors(ctx);
+}
+
+TEST_CASE("Proxy mode: the blend beats resample at 256³ on the 128² heart", "[gpu][slow]") {
+  // DESIGN.md §9 / issue 6: at the same camera, field and size, proxy (blend) must be closer to
+  // the reference than resample at 256³ (and than nearest).
+  VulkanContext& ctx = test::gpuTestContext();
+  const Model& heart = heartModel();
+  const int size = 128;
+  const ModeErrors e = renderAndCompare(heart, "circumferential_strain", "cool-warm", size);
+  OrbitParameters orbit;
+  orbit.azimuthDegrees = 35.0;
+  orbit.elevationDegrees = 25.0;
+  const Camera camera = orbitCamera(heart.bounds(), orbit);
+  Result<ScalarFieldRef> field = resolveScalarField(heart, "circumferential_strain");
+  REQUIRE(field.ok());
+  Result<TransferFunction> tf = transferFunctionPreset("cool-warm");
+  REQUIRE(tf.ok());
+  Result<std::pair<double, double>> range = scalarFieldRange(heart, *field);
+  REQUIRE(range.ok());
+  ReferenceRenderer reference(heart);
+  Result<Image> expected = reference.render(camera, size, size, *field, *tf, ReferenceOptions{});
+  REQUIRE(expected.ok());
+  ResampleOptions options;
+  options.samples = 256;
+  options.progress = false;
+  Result<ResampleGrid> grid = buildResampleGrid(heart, *field, options);
+  if (!grid) FAIL(grid.error());
+  Result<std::unique_ptr<ResampleRenderer>> renderer =
+      ResampleRenderer::create(ctx, *grid, heart.bounds());
+  if (!renderer) FAIL(renderer.error());
+  Result<Image> image = (*renderer)->render(camera, size, size,
+                                            tf->rescaledTo(range->first, range->second),
+                                            ResampleRenderOptions{});
+  if (!image) FAIL(image.error());
+  const ImageDifference resample = compareImages(*image, *expected, 0.05, true);
+  CAPTURE(e.blend.rmse, e.nearest.rmse, resample.rmse);
+  std::printf("128² heart RMSE vs reference: blend %.5f, nearest %.5f, resample 256³ %.5f\n",
+              e.blend.rmse, e.nearest.rmse, resample.rmse);
+  CHECK(e.blend.rmse < resample.rmse);
+  CHECK(e.blend.rmse < e.nearest.rmse);
   test::requireNoValidationErrors(ctx);
 }
 
