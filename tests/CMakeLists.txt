@@ -83,6 +83,13 @@ xiray_test_executable(xiray_tests_resample
   LIBS xiray_precompute xiray_formats xiray_core hdf5::hdf5)
 add_dependencies(xiray_tests_resample xiray-render)
 
+xiray_test_executable(xiray_tests_bench
+  SOURCES
+    tools/test_bench.cpp
+    ../tools/bench_plot.cpp
+  LIBS xiray_formats xiray_core nlohmann_json::nlohmann_json)
+add_dependencies(xiray_tests_bench xiray-bench)
+
 xiray_test_executable(xiray_tests_viewer
   SOURCES
     tools/test_viewer.cpp

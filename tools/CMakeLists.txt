@@ -9,6 +9,9 @@ target_link_libraries(xiray-render PRIVATE xiray_runtime xiray_formats CLI11::CL
 target_link_libraries(xiray-render PRIVATE xiray_precompute)
 add_executable(xiray-convert xiray_convert.cpp)
 target_link_libraries(xiray-convert PRIVATE xiray_formats CLI11::CLI11)
+add_executable(xiray-bench xiray_bench.cpp bench_plot.cpp)
+target_link_libraries(xiray-bench PRIVATE xiray_runtime xiray_precompute xiray_formats CLI11::CLI11 nlohmann_json::nlohmann_json)
+target_compile_definitions(xiray-bench PRIVATE XIRAY_VERSION="${PROJECT_VERSION}")
 # xiray-view (tools/xiray_view/): GLFW + Vulkan + Dear ImGui from Debian's libimgui-dev (core
 # from libimgui; its GLFW and Vulkan backends compiled from the sources the package ships).
 find_package(glfw3 3.3 REQUIRED)

@@ -1,7 +1,13 @@
 #pragma once
 /// What every xiray tool does with its command line: CLI11 parsing with one exit-code rule.
 
+#include <cmath>
+#include <cstddef>
+#include <exception>
 #include <optional>
+#include <sstream>
+#include <string>
+#include <vector>
 
 #include <CLI/CLI.hpp>
 
@@ -29,6 +35,27 @@ std::optional<int> parseCommandLine(CLI::App& app, int argc, char** argv, Valida
 
 inline std::optional<int> parseCommandLine(CLI::App& app, int argc, char** argv) {
   return parseCommandLine(app, argc, argv, [] {});
+}
+
+/// Parses exactly `count` finite numbers separated by `separator` ("30,20,0", "512x512" with
+/// 'x'); false on anything else (empty items, trailing text, too few or too many).
+inline bool parseNumbers(const std::string& text, char separator, size_t count,
+                         std::vector<double>& out) {
+  out.clear();
+  if (text.empty() || text.back() == separator) return false;
+  std::stringstream ss(text);
+  std::string item;
+  while (std::getline(ss, item, separator)) {
+    try {
+      size_t used = 0;
+      const double v = std::stod(item, &used);
+      if (used != item.size() || !std::isfinite(v)) return false;
+      out.push_back(v);
+    } catch (const std::exception&) {
+      return false;
+    }
+  }
+  return out.size() == count;
 }
 
 }  // namespace xiray

@@ -19,14 +19,12 @@
 #include "formats/json_io.h"
 #include "formats/model_io.h"
 #include "runtime/render_session.h"
+#include "tools/cli_common.h"
 
 namespace {
 
 using namespace xiray;
 
-constexpr int kExitOk = 0;
-constexpr int kExitFailure = 1;
-constexpr int kExitUsage = 2;
 
 /// Everything the command line says about a render.
 struct RenderRequest {
@@ -76,24 +74,6 @@ struct Failure {
   int code;
   std::string message;
 };
-
-bool parseNumbers(const std::string& text, char separator, size_t count,
-                  std::vector<double>& out) {
-  out.clear();
-  std::stringstream ss(text);
-  std::string item;
-  while (std::getline(ss, item, separator)) {
-    try {
-      size_t used = 0;
-      const double v = std::stod(item, &used);
-      if (used != item.size() || !std::isfinite(v)) return false;
-      out.push_back(v);
-    } catch (const std::exception&) {
-      return false;
-    }
-  }
-  return out.size() == count;
-}
 
 std::optional<Failure> prepare(const RenderRequest& r, Model& model, RenderJob& job) {
   auto mode = parseRenderMode(r.mode);
