@@ -60,6 +60,8 @@ struct ProxyTable {
   std::string modelHash;  ///< core/model_hash.h text form
   std::string generator;  ///< e.g. "xiray-precompute 0.1.0"
   std::string created;    ///< ISO 8601 UTC
+  /// Cache format version the table was read from (formats/proxy_cache.h); 0 = built in memory.
+  int formatVersion = 0;
 
   // Parameters (/params).
   int facePoints = 5;     ///< k

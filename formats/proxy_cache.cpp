@@ -417,6 +417,7 @@ Result<ProxyTable> readProxyCache(const std::filesystem::path& path,
     if (auto s = rd.read(*set, "/elements/degenerate", H5T_NATIVE_UINT8, t.degenerate.data()); !s)
       return Error{s.error()};
   }
+  t.formatVersion = *version;
   t.baseline.assign(e, 0);
   t.baselineMatrix.assign(e * 9, 0.0);
   if (*version >= 2) {

@@ -1,11 +1,13 @@
 #pragma once
-/// The proxy cache file (DESIGN.md §8, version 1), HDF5:
+/// The proxy cache file (DESIGN.md §8; version 2, docs/formats.md), HDF5:
 ///
-///   /                     attrs format="xiray.proxycache", version=1, model_hash, generator,
+///   /                     attrs format="xiray.proxycache", version=2, model_hash, generator,
 ///                         created (ISO 8601)
 ///   /params               attrs face_points k, control_points C, clusters K, tolerance, steps M
 ///   /elements/degenerate  [E,6] uint8
 ///   /elements/affine      [E] uint8
+///   /elements/baseline    [E] uint8 (core/proxy.h ProxyBaseline; version 2)
+///   /elements/baseline_matrix  [E,3,3] float64 (M of the coordinate baseline; version 2)
 ///   /proxies/cluster      [E,P,P] uint16 (K ≤ 65535) or uint32; all ones = invalid; chunked
 ///                         one element per chunk, shuffle + deflate
 ///   /proxies/centroids    [K,C−2,3] float32

@@ -20,7 +20,10 @@ echo "== $model =="
 "$bin/xiray-inspect" "$model"
 
 cache="$out/heart.proxy.h5"
-if [ ! -f "$cache" ] || ! "$bin/xiray-inspect" "$cache" --model "$model" >/dev/null 2>&1; then
+# Stale: unreadable, for other geometry, or written by an older cache version (still readable,
+# but without what newer precomputes store, e.g. version 2's coordinate baselines).
+if [ ! -f "$cache" ] || ! "$bin/xiray-inspect" "$cache" --model "$model" >/dev/null 2>&1 ||
+   "$bin/xiray-inspect" "$cache" | grep -q "^format .*older than this build"; then
   echo "== precompute: proxy cache $cache =="
   "$bin/xiray-precompute" "$model" --out "$cache"
 fi

@@ -206,7 +206,7 @@ int inspectCacheMain(int argc, char** argv) {
 
   json j;
   j["cache"] = cachePath;
-  j["header"] = {{"format", kProxyCacheFormat}, {"version", kProxyCacheVersion},
+  j["header"] = {{"format", kProxyCacheFormat}, {"version", t.formatVersion},
                  {"model_hash", t.modelHash}, {"generator", t.generator},
                  {"created", t.created}};
   j["params"] = {{"face_points", t.facePoints}, {"control_points", t.controlPoints},
@@ -239,7 +239,10 @@ int inspectCacheMain(int argc, char** argv) {
 
   if (!jsonOut) {
     std::printf("proxy cache    %s\n", cachePath.c_str());
-    std::printf("format         %s version %d\n", kProxyCacheFormat, kProxyCacheVersion);
+    std::printf("format         %s version %d%s\n", kProxyCacheFormat, t.formatVersion,
+                t.formatVersion < kProxyCacheVersion
+                    ? " (older than this build's; xiray-precompute writes the current one)"
+                    : "");
     std::printf("model hash     %s%s\n", t.modelHash.c_str(),
                 expectedHash.empty() ? "" : " (matches the model)");
     std::printf("generator      %s, created %s\n", t.generator.c_str(), t.created.c_str());

@@ -134,6 +134,7 @@ TEST_CASE("Proxy cache reader refuses wrong version, hash, truncation and indice
     auto r = readProxyCache(p);
     REQUIRE(r.ok());
     REQUIRE(t.baseline[2] == 1);  // the written table has a coordinate baseline
+    CHECK(r->formatVersion == 1);
     CHECK(r->baseline == std::vector<uint8_t>(3, 0));
     CHECK(r->baselineMatrix == std::vector<double>(27, 0.0));
     CHECK(r->cluster == t.cluster);
