@@ -7,41 +7,30 @@
 
 namespace xiray {
 
-namespace {
+PeeledLayerConsumer::PeeledLayerConsumer(const ComputeKernel& kernel, const void* push,
+                                         int width, int height, GpuBuffer& counters,
+                                         size_t counterCount)
+    : kernel_(kernel),
+      push_(push),
+      width_(width),
+      height_(height),
+      counters_(counters),
+      totals_(counterCount, 0) {}
 
-// Consumes each peeled layer with shaders/direct.comp; stops once no pixel is active.
-class DirectConsumer : public LayerConsumer {
- public:
-  DirectConsumer(const ComputeKernel& kernel, const gpu::DirectPush& push, GpuBuffer& counters)
-      : kernel_(kernel), push_(push), counters_(counters) {}
+void PeeledLayerConsumer::record(VkCommandBuffer cmd, const PeelLayerImages& images, int) {
+  kernel_.resources().setStorageImage(gpu::kBindingLayerIds, images.ids);
+  kernel_.resources().setStorageImage(gpu::kBindingLayerXiS, images.xiS);
+  const uint32_t g = gpu::kPeelWorkgroupSize;
+  kernel_.record(cmd, push_, (uint32_t(width_) + g - 1) / g, (uint32_t(height_) + g - 1) / g);
+}
 
-  void record(VkCommandBuffer cmd, const PeelLayerImages& images, int) override {
-    kernel_.resources().setStorageImage(gpu::kBindingLayerIds, images.ids);
-    kernel_.resources().setStorageImage(gpu::kBindingLayerXiS, images.xiS);
-    const uint32_t g = gpu::kPeelWorkgroupSize;
-    kernel_.record(cmd, &push_, (push_.camera.size.x + g - 1) / g,
-                   (push_.camera.size.y + g - 1) / g);
-  }
-
-  bool wantsMore() override {
-    auto* c = static_cast<uint32_t*>(counters_.mapped());
-    samples_ += c[gpu::kCounterSamples];
-    failures_ += c[gpu::kCounterFailures];
-    iterations_ += c[gpu::kCounterNewtonIterations];
-    const bool active = c[gpu::kCounterActive] > 0;
-    std::fill(c, c + gpu::kCounterCount, 0u);  // the GPU is idle between layers
-    return active;
-  }
-
-  int64_t samples_ = 0, failures_ = 0, iterations_ = 0;
-
- private:
-  const ComputeKernel& kernel_;
-  const gpu::DirectPush& push_;
-  GpuBuffer& counters_;
-};
-
-}  // namespace
+bool PeeledLayerConsumer::wantsMore() {
+  auto* c = static_cast<uint32_t*>(counters_.mapped());
+  for (size_t i = 0; i < totals_.size(); ++i) totals_[i] += c[i];
+  const bool active = c[gpu::kCounterActive] > 0;
+  std::fill(c, c + totals_.size(), 0u);  // the GPU is idle between layers
+  return active;
+}
 
 Result<PeeledFrame> preparePeeledFrame(const VulkanContext& ctx, const Model& model,
                                        const ScalarFieldRef& field,
@@ -152,16 +141,17 @@ Result<Image> DirectRenderer::render(const Camera& camera, int width, int height
   push.residualTolerance = float(options.doublePrecision ? options.doubleResidualTolerance
                                                          : options.residualTolerance);
   push.xiSlack = float(options.xiSlack);
-  DirectConsumer consumer(kernel, push, frame->counters);
+  PeeledLayerConsumer consumer(kernel, &push, width, height, frame->counters,
+                               gpu::kCounterCount);
   Result<PeelStatistics> peel = peeler_->peel(camera, width, height, consumer);
   if (!peel) return Error{"direct mode: " + peel.error()};
 
   Image image = frame->readImage(width, height, options.background);
   if (statistics) {
     statistics->peel = *peel;
-    statistics->samples = consumer.samples_;
-    statistics->newtonFailures = consumer.failures_;
-    statistics->newtonIterations = consumer.iterations_;
+    statistics->samples = consumer.total(gpu::kCounterSamples);
+    statistics->newtonFailures = consumer.total(gpu::kCounterFailures);
+    statistics->newtonIterations = consumer.total(gpu::kCounterNewtonIterations);
   }
   return image;
 }

@@ -9,6 +9,7 @@
 
 #include <cstdint>
 #include <memory>
+#include <vector>
 
 #include <Eigen/Core>
 
@@ -70,6 +71,27 @@ Result<PeeledFrame> preparePeeledFrame(const VulkanContext& ctx, const Model& mo
                                        const IntegralOptions& integral, int width, int height,
                                        size_t counterCount, const ComputeKernel& kernel,
                                        const std::string& mode);
+
+/// The layer consumer of the peeled modes (direct, proxy): records `kernel` over width ×
+/// height pixels for each peeled layer, sums its `counterCount` uint32 counters (zeroed
+/// between layers) and stops the peeling once no pixel is active (counter kCounterActive).
+/// `push` must outlive the consumer.
+class PeeledLayerConsumer : public LayerConsumer {
+ public:
+  PeeledLayerConsumer(const ComputeKernel& kernel, const void* push, int width, int height,
+                      GpuBuffer& counters, size_t counterCount);
+  void record(VkCommandBuffer cmd, const PeelLayerImages& images, int layer) override;
+  bool wantsMore() override;
+  /// Counter `index` summed over the layers consumed so far.
+  int64_t total(uint32_t index) const { return totals_[index]; }
+
+ private:
+  const ComputeKernel& kernel_;
+  const void* push_;
+  int width_, height_;
+  GpuBuffer& counters_;
+  std::vector<int64_t> totals_;
+};
 
 class DirectRenderer {
  public:

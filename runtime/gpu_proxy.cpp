@@ -68,44 +68,6 @@ void GpuProxyTable::bindTo(const PipelineResources& resources) const {
   resources.setBuffer(gpu::kBindingProxyBaseline, baselines);
 }
 
-namespace {
-
-// Consumes each peeled layer with shaders/proxy.comp; stops once no pixel is active.
-class ProxyConsumer : public LayerConsumer {
- public:
-  ProxyConsumer(const ComputeKernel& kernel, const gpu::ProxyPush& push, GpuBuffer& counters)
-      : kernel_(kernel), push_(push), counters_(counters) {}
-
-  void record(VkCommandBuffer cmd, const PeelLayerImages& images, int) override {
-    kernel_.resources().setStorageImage(gpu::kBindingLayerIds, images.ids);
-    kernel_.resources().setStorageImage(gpu::kBindingLayerXiS, images.xiS);
-    const uint32_t g = gpu::kPeelWorkgroupSize;
-    kernel_.record(cmd, &push_, (push_.camera.size.x + g - 1) / g,
-                   (push_.camera.size.y + g - 1) / g);
-  }
-
-  bool wantsMore() override {
-    auto* c = static_cast<uint32_t*>(counters_.mapped());
-    samples_ += c[gpu::kCounterSamples];
-    failures_ += c[gpu::kCounterFailures];
-    iterations_ += c[gpu::kCounterNewtonIterations];
-    segments_ += c[gpu::kCounterSegments];
-    fallbacks_ += c[gpu::kCounterFallbackSegments];
-    const bool active = c[gpu::kCounterActive] > 0;
-    std::fill(c, c + gpu::kProxyCounterCount, 0u);  // the GPU is idle between layers
-    return active;
-  }
-
-  int64_t samples_ = 0, failures_ = 0, segments_ = 0, fallbacks_ = 0, iterations_ = 0;
-
- private:
-  const ComputeKernel& kernel_;
-  const gpu::ProxyPush& push_;
-  GpuBuffer& counters_;
-};
-
-}  // namespace
-
 Result<std::unique_ptr<ProxyRenderer>> ProxyRenderer::create(const VulkanContext& ctx,
                                                              const Model& model,
                                                              const ScalarFieldRef& field,
@@ -164,18 +126,19 @@ Result<Image> ProxyRenderer::render(const Camera& camera, int width, int height,
   push.maxIterations = gpu::uint(options.maxIterations);
   push.residualTolerance = float(options.residualTolerance);
   push.xiSlack = float(options.xiSlack);
-  ProxyConsumer consumer(kernel_, push, frame->counters);
+  PeeledLayerConsumer consumer(kernel_, &push, width, height, frame->counters,
+                               gpu::kProxyCounterCount);
   Result<PeelStatistics> peel = peeler_->peel(camera, width, height, consumer);
   if (!peel) return Error{"proxy mode: " + peel.error()};
 
   Image image = frame->readImage(width, height, options.background);
   if (statistics) {
     statistics->peel = *peel;
-    statistics->samples = consumer.samples_;
-    statistics->segments = consumer.segments_;
-    statistics->fallbackSegments = consumer.fallbacks_;
-    statistics->newtonFailures = consumer.failures_;
-    statistics->newtonIterations = consumer.iterations_;
+    statistics->samples = consumer.total(gpu::kCounterSamples);
+    statistics->segments = consumer.total(gpu::kCounterSegments);
+    statistics->fallbackSegments = consumer.total(gpu::kCounterFallbackSegments);
+    statistics->newtonFailures = consumer.total(gpu::kCounterFailures);
+    statistics->newtonIterations = consumer.total(gpu::kCounterNewtonIterations);
     statistics->peelMs = 0.0;
     statistics->integrateMs = 0.0;
     for (size_t i = 0; i < peel->nearestMs.size(); ++i) {
