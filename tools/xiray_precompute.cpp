@@ -197,6 +197,21 @@ int main(int argc, char** argv) {
   options.generator = "xiray-precompute " XIRAY_VERSION;
 
   auto model = loadModel(modelSpec);
+  // --resample: builds the grid, writes it and prints its summary; false after a message.
+  const auto writeResampleGrid = [&] {
+    ResampleOptions resample;
+    resample.samples = resampleSamples;
+    resample.threads = options.threads;
+    resample.progress = !quiet;
+    resample.generator = options.generator;
+    auto summary = precomputeResampleGrid(*model, resampleField, resampleOut, resample);
+    if (!summary) {
+      std::fprintf(stderr, "xiray-precompute: %s\n", summary.error().c_str());
+      return false;
+    }
+    std::printf("%s\n", summary->c_str());
+    return true;
+  };
 #ifdef XIRAY_MPI
   if (!model) {
     if (printing) std::fprintf(stderr, "xiray-precompute: %s\n", model.error().c_str());
@@ -206,20 +221,7 @@ int main(int argc, char** argv) {
   // The resample grid is one serial file: rank 0 builds it while the others wait.
   if (resampleSamples > 0) {
     int failed = 0;
-    if (printing) {
-      ResampleOptions resample;
-      resample.samples = resampleSamples;
-      resample.threads = options.threads;
-      resample.progress = !quiet;
-      resample.generator = options.generator;
-      auto summary = precomputeResampleGrid(*model, resampleField, resampleOut, resample);
-      if (!summary) {
-        std::fprintf(stderr, "xiray-precompute: %s\n", summary.error().c_str());
-        failed = 1;
-      } else {
-        std::printf("%s\n", summary->c_str());
-      }
-    }
+    if (printing) failed = writeResampleGrid() ? 0 : 1;
     MPI_Bcast(&failed, 1, MPI_INT, 0, MPI_COMM_WORLD);
     if (failed) return 1;
     if (out.empty()) return 0;
@@ -271,17 +273,7 @@ int main(int argc, char** argv) {
     return 1;
   }
   if (resampleSamples > 0) {
-    ResampleOptions resample;
-    resample.samples = resampleSamples;
-    resample.threads = options.threads;
-    resample.progress = !quiet;
-    resample.generator = options.generator;
-    auto summary = precomputeResampleGrid(*model, resampleField, resampleOut, resample);
-    if (!summary) {
-      std::fprintf(stderr, "xiray-precompute: %s\n", summary.error().c_str());
-      return 1;
-    }
-    std::printf("%s\n", summary->c_str());
+    if (!writeResampleGrid()) return 1;
     if (out.empty()) return 0;
   }
   ProxyPrecomputeReport report;
