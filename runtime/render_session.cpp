@@ -20,6 +20,20 @@ double secondsSince(std::chrono::steady_clock::time_point start) {
   return std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
 }
 
+/// Runs one GPU frame, `render()` returning Result<Image>, and fills the outcome's image, wall
+/// time and device; the caller adds the mode's passes and counters.
+template <typename Render>
+Result<FrameOutcome> timedGpuFrame(const VulkanContext& ctx, Render&& render) {
+  const auto start = std::chrono::steady_clock::now();
+  Result<Image> image = render();
+  if (!image) return Error{image.error()};
+  FrameOutcome out;
+  out.seconds = secondsSince(start);
+  out.image = std::move(*image);
+  out.device = ctx.describe();
+  return out;
+}
+
 double sum(const std::vector<double>& v) {
   double s = 0.0;
   for (double x : v) s += x;
@@ -221,14 +235,12 @@ Result<FrameOutcome> RenderSession::renderDirect(const FrameSettings& s) {
   options.background = s.background;
   options.doublePrecision = s.doublePrecision;
   DirectStatistics st;
-  const auto start = std::chrono::steady_clock::now();
-  auto image = renderers_->direct->render(s.camera, s.width, s.height, s.transferFunction,
-                                          options, &st);
-  if (!image) return Error{image.error()};
-  FrameOutcome out;
-  out.seconds = secondsSince(start);
-  out.image = std::move(*image);
-  out.device = context_->describe();
+  auto frame = timedGpuFrame(*context_, [&] {
+    return renderers_->direct->render(s.camera, s.width, s.height, s.transferFunction, options,
+                                      &st);
+  });
+  if (!frame) return frame;
+  FrameOutcome& out = *frame;
   out.passes = {{"peel", sum(st.peel.nearestMs) + sum(st.peel.selectMs)},
                 {"integrate", sum(st.peel.consumeMs)}};
   out.counters = {{"precision", s.doublePrecision ? "double" : "float"},
@@ -238,7 +250,7 @@ Result<FrameOutcome> RenderSession::renderDirect(const FrameSettings& s) {
                   {"newtonIterationsPerSample",
                    st.samples > 0 ? double(st.newtonIterations) / double(st.samples) : 0.0},
                   {"newtonFailures", st.newtonFailures}};
-  return out;
+  return frame;
 }
 
 Result<FrameOutcome> RenderSession::renderProxy(const FrameSettings& s) {
@@ -247,14 +259,12 @@ Result<FrameOutcome> RenderSession::renderProxy(const FrameSettings& s) {
   options.background = s.background;
   options.lookup = s.lookup;
   ProxyStatistics st;
-  const auto start = std::chrono::steady_clock::now();
-  auto image = renderers_->proxy->render(s.camera, s.width, s.height, s.transferFunction,
-                                         options, &st);
-  if (!image) return Error{image.error()};
-  FrameOutcome out;
-  out.seconds = secondsSince(start);
-  out.image = std::move(*image);
-  out.device = context_->describe();
+  auto frame = timedGpuFrame(*context_, [&] {
+    return renderers_->proxy->render(s.camera, s.width, s.height, s.transferFunction, options,
+                                     &st);
+  });
+  if (!frame) return frame;
+  FrameOutcome& out = *frame;
   out.passes = {{"peel", st.peelMs}, {"integrate", st.integrateMs}};
   out.counters = {{"lookup", toString(options.lookup)},
                   {"layers", st.peel.layers},
@@ -264,7 +274,7 @@ Result<FrameOutcome> RenderSession::renderProxy(const FrameSettings& s) {
                   {"fallbackFraction", st.fallbackFraction()},
                   {"newtonIterations", st.newtonIterations},
                   {"newtonFailures", st.newtonFailures}};
-  return out;
+  return frame;
 }
 
 Result<FrameOutcome> RenderSession::renderResample(const FrameSettings& s) {
@@ -280,13 +290,11 @@ Result<FrameOutcome> RenderSession::renderResample(const FrameSettings& s) {
   options.integral.step = s.step;
   options.background = s.background;
   ResampleStatistics st;
-  const auto start = std::chrono::steady_clock::now();
-  auto image = renderers_->resample->render(s.camera, s.width, s.height, tf, options, &st);
-  if (!image) return Error{image.error()};
-  FrameOutcome out;
-  out.seconds = secondsSince(start);
-  out.image = std::move(*image);
-  out.device = context_->describe();
+  auto frame = timedGpuFrame(*context_, [&] {
+    return renderers_->resample->render(s.camera, s.width, s.height, tf, options, &st);
+  });
+  if (!frame) return frame;
+  FrameOutcome& out = *frame;
   out.passes = st.passes;
   out.counters = {{"grid", renderers_->resampleGrid},
                   {"texture", renderers_->resampleHalf ? "RG16F" : "RG32F"},
@@ -294,7 +302,7 @@ Result<FrameOutcome> RenderSession::renderResample(const FrameSettings& s) {
                   {"tested", st.tested},
                   {"raysHit", st.raysHit}};
   if (options_.gridPath.empty()) out.counters.push_back({"gridBuildSeconds", gridBuildSeconds_});
-  return out;
+  return frame;
 }
 
 }  // namespace xiray
