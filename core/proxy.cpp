@@ -11,6 +11,14 @@ namespace xiray {
 bool ProxyTable::consistent() const {
   if (facePoints < 2 || controlPoints < 3 || controlPoints > kMaxControlPoints) return false;
   const size_t e = elementCount, p = pointsPerElement();
+  if (baselineDegree < 0 || baselineDegree > kProxyMaxBaselineDegree) return false;
+  const size_t terms = baselineDegree > 0 ? proxyPolynomialTerms(baselineDegree) : 0;
+  const size_t domainSize = baselineDegree > 0 ? e * 6 : 0;
+  if (baselineDomain.size() != domainSize || baselinePolynomial.size() != e * terms * 3)
+    return false;
+  if (baselineDegree == 0)
+    for (uint8_t b : baseline)
+      if (b == static_cast<uint8_t>(ProxyBaseline::Polynomial)) return false;
   return degenerate.size() == e * 6 && affine.size() == e && baseline.size() == e &&
          baselineMatrix.size() == e * 9 && cluster.size() == e * p * p &&
          centroids.size() % (3 * static_cast<size_t>(interiorControlPoints())) == 0 &&
@@ -37,8 +45,108 @@ const char* toString(ProxyBaseline baseline) {
   switch (baseline) {
     case ProxyBaseline::XiChord: return "xi-chord";
     case ProxyBaseline::Coordinates: return "coordinates";
+    case ProxyBaseline::Polynomial: return "polynomial";
   }
   return "?";
+}
+
+namespace {
+
+/// T_0(z) .. T_d(z), Chebyshev polynomials of the first kind.
+void chebyshev(double z, int degree, double* values) {
+  values[0] = 1.0;
+  if (degree >= 1) values[1] = z;
+  for (int n = 2; n <= degree; ++n) values[n] = 2.0 * z * values[n - 1] - values[n - 2];
+}
+
+/// The T(d) basis values at z, in ProxyBaselinePolynomial's term order.
+void polynomialBasis(const Eigen::Vector3d& z, int degree, double* basis) {
+  double t0[kProxyMaxBaselineDegree + 1], t1[kProxyMaxBaselineDegree + 1],
+      t2[kProxyMaxBaselineDegree + 1];
+  chebyshev(z[0], degree, t0);
+  chebyshev(z[1], degree, t1);
+  chebyshev(z[2], degree, t2);
+  int n = 0;
+  for (int a = 0; a <= degree; ++a)
+    for (int b = 0; a + b <= degree; ++b)
+      for (int c = 0; a + b + c <= degree; ++c) basis[n++] = t0[a] * t1[b] * t2[c];
+}
+
+}  // namespace
+
+Eigen::Vector3d ProxyBaselinePolynomial::evaluate(const Eigen::Vector3d& q) const {
+  const Eigen::Vector3d z = (q - centre).cwiseQuotient(halfWidth);
+  double basis[proxyPolynomialTerms(kProxyMaxBaselineDegree)];
+  polynomialBasis(z, degree, basis);
+  Eigen::Vector3d xi(0, 0, 0);
+  const int terms = proxyPolynomialTerms(degree);
+  for (int n = 0; n < terms; ++n)
+    xi += basis[n] * Eigen::Vector3d(coefficients[n * 3], coefficients[n * 3 + 1],
+                                     coefficients[n * 3 + 2]);
+  return xi;
+}
+
+ProxyBaselinePolynomial fitProxyBaselinePolynomial(const Element& element, int degree) {
+  XIRAY_CHECK(degree >= 1 && degree <= kProxyMaxBaselineDegree);
+  const int n = 2 * degree + 3, terms = proxyPolynomialTerms(degree);
+  std::vector<Eigen::Vector3d> xis, qs;
+  xis.reserve(n * n * n);
+  qs.reserve(n * n * n);
+  for (int i = 0; i < n; ++i)
+    for (int j = 0; j < n; ++j)
+      for (int k = 0; k < n; ++k) {
+        const Eigen::Vector3d xi(double(i) / (n - 1), double(j) / (n - 1), double(k) / (n - 1));
+        xis.push_back(xi);
+        qs.push_back(element.components(xi));
+      }
+  Eigen::Vector3d lo = qs[0], hi = qs[0];
+  for (const Eigen::Vector3d& q : qs) {
+    lo = lo.cwiseMin(q);
+    hi = hi.cwiseMax(q);
+  }
+  ProxyBaselinePolynomial g;
+  g.degree = degree;
+  g.centre = 0.5 * (lo + hi);
+  const double floor = 1e-12 * std::max(1.0, (hi - lo).maxCoeff());
+  g.halfWidth = (0.5 * (hi - lo)).cwiseMax(floor);
+  Eigen::MatrixXd a(static_cast<Eigen::Index>(qs.size()), terms);
+  Eigen::MatrixXd b(static_cast<Eigen::Index>(qs.size()), 3);
+  double basis[proxyPolynomialTerms(kProxyMaxBaselineDegree)];
+  for (size_t r = 0; r < qs.size(); ++r) {
+    polynomialBasis((qs[r] - g.centre).cwiseQuotient(g.halfWidth), degree, basis);
+    for (int t = 0; t < terms; ++t) a(static_cast<Eigen::Index>(r), t) = basis[t];
+    b.row(static_cast<Eigen::Index>(r)) = xis[r].transpose();
+  }
+  const Eigen::MatrixXd fit = a.colPivHouseholderQr().solve(b);
+  for (int t = 0; t < terms; ++t)
+    for (int d = 0; d < 3; ++d) g.coefficients[t * 3 + d] = fit(t, d);
+  return g;
+}
+
+double proxyBaselinePolynomialResidual(const Element& element,
+                                       const ProxyBaselinePolynomial& polynomial) {
+  const int n = 2 * polynomial.degree + 4;
+  double worst = 0.0;
+  for (int i = 0; i < n; ++i)
+    for (int j = 0; j < n; ++j)
+      for (int k = 0; k < n; ++k) {
+        const Eigen::Vector3d xi(double(i) / (n - 1), double(j) / (n - 1), double(k) / (n - 1));
+        worst = std::max(worst, (polynomial.evaluate(element.components(xi)) - xi).norm());
+      }
+  return worst;
+}
+
+ProxyBaselinePolynomial ProxyTable::baselinePolynomialOf(int element) const {
+  ProxyBaselinePolynomial g;
+  if (baselineDegree < 1) return g;
+  g.degree = baselineDegree;
+  const double* d = &baselineDomain[static_cast<size_t>(element) * 6];
+  g.centre = {d[0], d[1], d[2]};
+  g.halfWidth = {d[3], d[4], d[5]};
+  const size_t terms = proxyPolynomialTerms(baselineDegree);
+  const double* c = &baselinePolynomial[static_cast<size_t>(element) * terms * 3];
+  std::copy(c, c + terms * 3, g.coefficients.begin());
+  return g;
 }
 
 Eigen::Matrix3d ProxyTable::baselineMatrixOf(int element) const {
@@ -92,6 +200,7 @@ int angleComponent(int code) {
 }  // namespace
 
 ProxySegmentBaseline proxySegmentBaseline(ProxyBaseline baseline, const Eigen::Matrix3d& matrix,
+                                          const ProxyBaselinePolynomial& polynomial,
                                           const Element& element, const Eigen::Vector3d& xiIn,
                                           const Eigen::Vector3d& xiOut,
                                           const Eigen::Vector3d& xIn,
@@ -103,6 +212,22 @@ ProxySegmentBaseline proxySegmentBaseline(ProxyBaseline baseline, const Eigen::M
   if (baseline == ProxyBaseline::XiChord) return b;
   b.coordinates = proxyCoordinateCode(element);
   b.focus = element.coordinates().focus;
+  if (baseline == ProxyBaseline::Polynomial) {
+    XIRAY_CHECK(polynomial.degree >= 1);
+    b.polynomial = polynomial;
+    const int a = angleComponent(b.coordinates);
+    // The element's own coordinates at the ends: the world point's θ is undefined on the
+    // axis, where a collapsed face lies, but components(ξ) is not.
+    Eigen::Vector3d qIn = element.components(xiIn), qOut = element.components(xiOut);
+    if (a >= 0) {
+      qIn[a] = pm::unwrapAngle(qIn[a], polynomial.centre[a]);
+      qOut[a] = pm::unwrapAngle(qOut[a], polynomial.centre[a]);
+    }
+    b.qIn = qIn;
+    b.correctionIn = xiIn - polynomial.evaluate(qIn);
+    b.correctionOut = xiOut - polynomial.evaluate(qOut);
+    return b;
+  }
   b.matrix = matrix;
   b.qIn = coordinatesOf(b.coordinates, b.focus, xIn, 0.0);
   const int a = angleComponent(b.coordinates);
@@ -118,13 +243,22 @@ ProxySegmentBaseline proxySegmentBaseline(const ProxyTable& table, int element,
                                           const Eigen::Vector3d& xOut) {
   XIRAY_CHECK(element >= 0 && element < table.elementCount);
   return proxySegmentBaseline(table.baselineOf(element), table.baselineMatrixOf(element),
-                              geometry, xiIn, xiOut, xIn, xOut);
+                              table.baselinePolynomialOf(element), geometry, xiIn, xiOut, xIn,
+                              xOut);
 }
 
 Eigen::Vector3d proxyBaselineXi(const ProxySegmentBaseline& b, double t,
                                 const Eigen::Vector3d& x) {
   if (b.kind == ProxyBaseline::XiChord) return b.xiIn + t * b.rest;
   const int a = angleComponent(b.coordinates);
+  if (b.kind == ProxyBaseline::Polynomial) {
+    // The ends exactly, also where the world point lies on the coordinates' axis.
+    if (t <= 0.0) return b.xiIn;
+    if (t >= 1.0) return b.xiIn + b.rest;
+    const Eigen::Vector3d q =
+        coordinatesOf(b.coordinates, b.focus, x, a >= 0 ? b.polynomial.centre[a] : 0.0);
+    return b.polynomial.evaluate(q) + (1.0 - t) * b.correctionIn + t * b.correctionOut;
+  }
   const Eigen::Vector3d q = coordinatesOf(b.coordinates, b.focus, x, a >= 0 ? b.qIn[a] : 0.0);
   return b.xiIn + b.matrix * (q - b.qIn) + t * b.rest;
 }
@@ -170,6 +304,12 @@ ProxyCurve lookupProxyCurve(const ProxyTable& table, int element, int faceIn,
   const int k = table.facePoints;
   const int interior = table.interiorControlPoints();
   const size_t clusters = table.clusterCount();
+  // An affine element's baseline serves any chord inside it, whatever its proxies' validity.
+  if (table.affine[element]) {
+    curve.validWeight = 1.0;
+    curve.kind = ProxyCurveKind::Affine;
+    return curve;
+  }
 
   if (mode == ProxyLookupMode::Nearest) {
     const int pIn = pm::proxyPointIndex(faceIn, pm::proxyNearestGridIndex(uvIn[0], k),
@@ -180,10 +320,6 @@ ProxyCurve lookupProxyCurve(const ProxyTable& table, int element, int faceIn,
     if (id == kInvalidProxy) return curve;
     XIRAY_CHECK(id < clusters);
     curve.validWeight = 1.0;
-    if (table.affine[element]) {
-      curve.kind = ProxyCurveKind::Affine;
-      return curve;
-    }
     for (int i = 0; i < interior; ++i) curve.control[i + 1] = table.centroidPoint(id, i);
     curve.kind = ProxyCurveKind::Curve;
     return curve;
@@ -205,10 +341,6 @@ ProxyCurve lookupProxyCurve(const ProxyTable& table, int element, int faceIn,
     }
   curve.validWeight = valid;
   if (valid < 0.5) return curve;
-  if (table.affine[element]) {
-    curve.kind = ProxyCurveKind::Affine;
-    return curve;
-  }
   for (int n = 0; n < 16; ++n) {
     if (weights[n] == 0.0) continue;
     XIRAY_CHECK(ids[n] < clusters);

@@ -35,8 +35,44 @@ class Element;
 ///   element is affine in its coordinates (a prolate or cylindrical element whose coordinates
 ///   are trilinear in ξ needs no δ at all). For rectangular cartesian elements both are the
 ///   same curve.
-enum class ProxyBaseline : uint8_t { XiChord = 0, Coordinates = 1 };
+/// - Polynomial: b(t) = G(q(x(t))) + (1 − t)(ξ_in − G(q_in)) + t(ξ_out − G(q_out)), with G a
+///   per-element polynomial approximation of the inverse map q ↦ ξ (ProxyBaselinePolynomial,
+///   cache version 3). Exact at both ends; δ is only what G misses along the chord, which for
+///   a smooth element is orders of magnitude below the ξ-chord's or the affine fit's δ.
+///   q_in and q_out are the element's own coordinates at ξ_in and ξ_out (continuous where a
+///   face collapses onto the coordinates' axis, where θ of the world point is undefined).
+enum class ProxyBaseline : uint8_t { XiChord = 0, Coordinates = 1, Polynomial = 2 };
 const char* toString(ProxyBaseline baseline);
+
+/// Largest total degree of the polynomial baseline (GPU: shaders/shared/proxy.h).
+inline constexpr int kProxyMaxBaselineDegree = 6;
+/// Terms T(d) = (d+1)(d+2)(d+3)/6 of a trivariate polynomial of total degree d.
+inline constexpr int proxyPolynomialTerms(int degree) {
+  return (degree + 1) * (degree + 2) * (degree + 3) / 6;
+}
+
+/// G(q) = Σ c_abc T_a(z0) T_b(z1) T_c(z2) over a + b + c ≤ d (Chebyshev polynomials of the
+/// first kind, terms ordered a, then b, then c ascending), z = (q − centre) / halfWidth, with q
+/// in the element's coordinates (θ unwrapped to within π of centre's θ). The Chebyshev basis
+/// is bounded by 1 on the element's box, so float evaluation on the GPU loses nothing to
+/// cancellation.
+struct ProxyBaselinePolynomial {
+  int degree = 0;
+  Eigen::Vector3d centre{0, 0, 0};
+  Eigen::Vector3d halfWidth{1, 1, 1};
+  /// [T·3] coefficients, term-major (ξ1, ξ2, ξ3 of term 0, then term 1, ...).
+  std::array<double, proxyPolynomialTerms(kProxyMaxBaselineDegree) * 3> coefficients{};
+
+  Eigen::Vector3d evaluate(const Eigen::Vector3d& q) const;
+};
+
+/// The least-squares fit of ξ on q = Element::components(ξ) over a (2d + 3)³ grid of the
+/// element's ξ box [0, 1]³ (θ continuous). Deterministic. Requires 1 ≤ degree ≤
+/// kProxyMaxBaselineDegree.
+ProxyBaselinePolynomial fitProxyBaselinePolynomial(const Element& element, int degree);
+/// The largest |ξ − G(components(ξ))| over a (2d + 4)³ grid of the element (a check of the fit).
+double proxyBaselinePolynomialResidual(const Element& element,
+                                       const ProxyBaselinePolynomial& polynomial);
 
 /// Cluster index of an invalid proxy (all ones, DESIGN.md §8).
 inline constexpr uint32_t kInvalidProxy = 0xffffffffu;
@@ -75,6 +111,13 @@ struct ProxyTable {
   std::vector<uint8_t> baseline;    ///< [E] ProxyBaseline of each element
   /// [E·9] M of the Coordinates baseline, row-major (ξ per unit of q); zero for XiChord.
   std::vector<double> baselineMatrix;
+  /// Total degree d of the Polynomial baselines (0 when no element has one; /params attr
+  /// baseline_degree, version 3).
+  int baselineDegree = 0;
+  /// [E·6] centre and half width of each element's polynomial box (zero unless Polynomial).
+  std::vector<double> baselineDomain;
+  /// [E·T(d)·3] coefficients of each element's G (zero unless Polynomial).
+  std::vector<double> baselinePolynomial;
   /// [E·P·P] centroid index of proxy (e, p_in, p_out) at (e·P + p_in)·P + p_out, or
   /// kInvalidProxy. Valid proxies of affine elements index an all-zero centroid.
   std::vector<uint32_t> cluster;
@@ -103,6 +146,8 @@ struct ProxyTable {
     return static_cast<ProxyBaseline>(baseline[element]);
   }
   Eigen::Matrix3d baselineMatrixOf(int element) const;
+  /// G of a Polynomial element (degree 0 when the table has none).
+  ProxyBaselinePolynomial baselinePolynomialOf(int element) const;
   /// Shapes agree with the counts (a bug check for writers and tests, not input validation).
   bool consistent() const;
 };
@@ -120,7 +165,7 @@ const char* toString(ProxyLookupMode mode);
 
 enum class ProxyCurveKind {
   Curve,     ///< blended deviation spline
-  Affine,    ///< affine element: δ ≡ 0
+  Affine,    ///< affine element: δ ≡ 0, whatever the proxies' validity
   Fallback,  ///< less than half the weight is valid: the caller uses direct Newton
 };
 
@@ -129,7 +174,8 @@ enum class ProxyCurveKind {
 struct ProxyCurve {
   ProxyCurveKind kind = ProxyCurveKind::Fallback;
   int controlPoints = 0;
-  /// Sum of the weights of valid proxies before renormalisation (1 for Nearest when valid).
+  /// Sum of the weights of valid proxies before renormalisation (1 for Nearest when valid,
+  /// and for an affine element, whose proxies are not read).
   double validWeight = 0.0;
   std::array<Eigen::Vector3d, kMaxControlPoints> control;
 };
@@ -137,7 +183,8 @@ struct ProxyCurve {
 /// Looks up the segment (faceIn, uvIn) → (faceOut, uvOut) of element `element`. Blend: the
 /// 4 grid points around uvIn × the 4 around uvOut, weights bilinear_in × bilinear_out; invalid
 /// proxies get weight 0 and the rest are renormalised; validWeight < ½ gives Fallback.
-/// Nearest: the proxy of the nearest grid points; Fallback if it is invalid.
+/// Nearest: the proxy of the nearest grid points; Fallback if it is invalid. A segment of an
+/// affine element is Affine in both modes: its baseline serves any chord inside the element.
 ProxyCurve lookupProxyCurve(const ProxyTable& table, int element, int faceIn,
                             const Eigen::Vector2d& uvIn, int faceOut,
                             const Eigen::Vector2d& uvOut,
@@ -163,11 +210,16 @@ struct ProxySegmentBaseline {
   Eigen::Vector3d xiIn{0, 0, 0};
   Eigen::Vector3d qIn{0, 0, 0};  ///< q(x_in)
   Eigen::Vector3d rest{0, 0, 0}; ///< (ξ_out − ξ_in) − M(q_out − q_in); ξ_out − ξ_in for XiChord
+  /// Polynomial: G, and the end corrections ξ_in − G(q_in), ξ_out − G(q_out).
+  ProxyBaselinePolynomial polynomial;
+  Eigen::Vector3d correctionIn{0, 0, 0}, correctionOut{0, 0, 0};
 };
 
 /// The baseline of element `element`'s segment (ξ_in, x_in) → (ξ_out, x_out) under
-/// `baseline` with matrix M (ignored for XiChord).
+/// `baseline` with matrix M (Coordinates) or polynomial G (Polynomial); both are ignored for
+/// XiChord.
 ProxySegmentBaseline proxySegmentBaseline(ProxyBaseline baseline, const Eigen::Matrix3d& matrix,
+                                          const ProxyBaselinePolynomial& polynomial,
                                           const Element& element, const Eigen::Vector3d& xiIn,
                                           const Eigen::Vector3d& xiOut,
                                           const Eigen::Vector3d& xIn,

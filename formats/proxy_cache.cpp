@@ -150,7 +150,9 @@ std::string writeCacheContents(hid_t f, const ProxyTable& table, const CachePart
         !writeScalarAttr(g, "clusters", H5T_STD_U64LE, H5T_NATIVE_UINT64, k) ||
         !writeScalarAttr(g, "tolerance", H5T_IEEE_F64LE, H5T_NATIVE_DOUBLE, table.tolerance) ||
         !writeScalarAttr(g, "steps", H5T_STD_I32LE, H5T_NATIVE_INT32,
-                         static_cast<int32_t>(table.steps)))
+                         static_cast<int32_t>(table.steps)) ||
+        !writeScalarAttr(g, "baseline_degree", H5T_STD_I32LE, H5T_NATIVE_INT32,
+                         static_cast<int32_t>(table.baselineDegree)))
       return "/params";
   }
   const hsize_t e = part.totalRows, p = table.pointsPerElement();
@@ -169,6 +171,17 @@ std::string writeCacheContents(hid_t f, const ProxyTable& table, const CachePart
         !writeRows(matrix, H5T_NATIVE_DOUBLE, {e, 3, 3}, first, rows,
                    table.baselineMatrix.data(), io))
       return "/elements";
+    if (table.baselineDegree > 0) {
+      const hsize_t terms = proxyPolynomialTerms(table.baselineDegree);
+      Handle domain = createDataset(elements.get(), "baseline_domain", H5T_IEEE_F64LE, {e, 6});
+      Handle poly =
+          createDataset(elements.get(), "baseline_polynomial", H5T_IEEE_F64LE, {e, terms, 3});
+      if (!writeRows(domain, H5T_NATIVE_DOUBLE, {e, 6}, first, rows, table.baselineDomain.data(),
+                     io) ||
+          !writeRows(poly, H5T_NATIVE_DOUBLE, {e, terms, 3}, first, rows,
+                     table.baselinePolynomial.data(), io))
+        return "/elements";
+    }
   }
   {
     Handle proxies(H5Gcreate2(f, "proxies", H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT), H5Gclose);
@@ -346,8 +359,8 @@ Result<ProxyTable> readProxyCache(const std::filesystem::path& path,
                    "\", found \"" + *format + "\"");
   auto version = rd.scalarAttr<int32_t>(f, "/", "version", H5T_NATIVE_INT32);
   if (!version) return Error{version.error()};
-  if (*version != 1 && *version != kProxyCacheVersion)
-    return rd.fail("attribute /version: expected 1 or " + std::to_string(kProxyCacheVersion) +
+  if (*version < 1 || *version > kProxyCacheVersion)
+    return rd.fail("attribute /version: expected 1 to " + std::to_string(kProxyCacheVersion) +
                    ", found " + std::to_string(*version));
   auto hash = rd.stringAttr(f, "/", "model_hash");
   if (!hash) return Error{hash.error()};
@@ -385,6 +398,15 @@ Result<ProxyTable> readProxyCache(const std::filesystem::path& path,
   t.controlPoints = *cPoints;
   t.tolerance = *tolerance;
   t.steps = *steps;
+  if (*version >= 3) {
+    auto degree = rd.scalarAttr<int32_t>(g, "/params/", "baseline_degree", H5T_NATIVE_INT32);
+    if (!degree) return Error{degree.error()};
+    if (*degree < 0 || *degree > kProxyMaxBaselineDegree)
+      return rd.fail("attribute /params/baseline_degree: expected 0.." +
+                     std::to_string(kProxyMaxBaselineDegree) + ", found " +
+                     std::to_string(*degree));
+    t.baselineDegree = *degree;
+  }
   const uint64_t k = *clusters;
 
   // Element count from /elements/affine.
@@ -426,11 +448,49 @@ Result<ProxyTable> readProxyCache(const std::filesystem::path& path,
       if (!set) return Error{set.error()};
       if (auto s = rd.read(*set, "/elements/baseline", H5T_NATIVE_UINT8, t.baseline.data()); !s)
         return Error{s.error()};
-      for (hsize_t i = 0; i < e; ++i)
-        if (t.baseline[i] > static_cast<uint8_t>(ProxyBaseline::Coordinates))
-          return rd.fail("dataset /elements/baseline: expected 0 (xi-chord) or 1 (coordinates) "
-                         "at [" + std::to_string(i) + "], found " +
-                         std::to_string(int(t.baseline[i])));
+      const auto last = *version >= 3 ? ProxyBaseline::Polynomial : ProxyBaseline::Coordinates;
+      for (hsize_t i = 0; i < e; ++i) {
+        if (t.baseline[i] > static_cast<uint8_t>(last))
+          return rd.fail(std::string("dataset /elements/baseline: expected 0 (xi-chord), 1 "
+                                     "(coordinates)") +
+                         (*version >= 3 ? " or 2 (polynomial)" : "") + " at [" +
+                         std::to_string(i) + "], found " + std::to_string(int(t.baseline[i])));
+        if (t.baseline[i] == static_cast<uint8_t>(ProxyBaseline::Polynomial) &&
+            t.baselineDegree == 0)
+          return rd.fail("dataset /elements/baseline: element " + std::to_string(i) +
+                         " has the polynomial baseline, but /params/baseline_degree is 0");
+      }
+    }
+    if (t.baselineDegree > 0) {
+      const hsize_t terms = proxyPolynomialTerms(t.baselineDegree);
+      t.baselineDomain.resize(e * 6);
+      t.baselinePolynomial.resize(e * terms * 3);
+      auto domain = rd.dataset("/elements/baseline_domain", {e, 6});
+      if (!domain) return Error{domain.error()};
+      if (auto s = rd.read(*domain, "/elements/baseline_domain", H5T_NATIVE_DOUBLE,
+                           t.baselineDomain.data());
+          !s)
+        return Error{s.error()};
+      auto poly = rd.dataset("/elements/baseline_polynomial", {e, terms, 3});
+      if (!poly) return Error{poly.error()};
+      if (auto s = rd.read(*poly, "/elements/baseline_polynomial", H5T_NATIVE_DOUBLE,
+                           t.baselinePolynomial.data());
+          !s)
+        return Error{s.error()};
+      for (size_t i = 0; i < t.baselineDomain.size(); ++i) {
+        const double v = t.baselineDomain[i];
+        const bool polynomial =
+            t.baseline[i / 6] == static_cast<uint8_t>(ProxyBaseline::Polynomial);
+        if (!std::isfinite(v) || (polynomial && i % 6 >= 3 && !(v > 0.0)))
+          return rd.fail("dataset /elements/baseline_domain: expected finite centres and "
+                         "positive half widths, found " + std::to_string(v) + " in element " +
+                         std::to_string(i / 6));
+      }
+      for (size_t i = 0; i < t.baselinePolynomial.size(); ++i)
+        if (!std::isfinite(t.baselinePolynomial[i]))
+          return rd.fail("dataset /elements/baseline_polynomial: expected finite values, found " +
+                         std::to_string(t.baselinePolynomial[i]) + " in element " +
+                         std::to_string(i / (terms * 3)));
     }
     auto set = rd.dataset("/elements/baseline_matrix", {e, 3, 3});
     if (!set) return Error{set.error()};
@@ -521,8 +581,8 @@ Result<ProxyCacheStorage> proxyCacheStorage(const std::filesystem::path& path) {
   out.fileBytes = std::filesystem::file_size(path, ec);
   for (const char* name :
        {"/elements/degenerate", "/elements/affine", "/elements/baseline",
-        "/elements/baseline_matrix", "/proxies/cluster", "/proxies/centroids",
-        "/stats/fit_error", "/stats/cluster_error", "/stats/invalid_fraction", "/stats/seconds"}) {
+        "/elements/baseline_matrix", "/elements/baseline_domain", "/elements/baseline_polynomial",
+        "/proxies/cluster", "/proxies/centroids", "/stats/fit_error", "/stats/cluster_error", "/stats/invalid_fraction", "/stats/seconds"}) {
     if (H5Lexists(file.get(), name + 1, H5P_DEFAULT) <= 0) continue;
     Handle set(H5Dopen2(file.get(), name, H5P_DEFAULT), H5Dclose);
     if (!set.valid()) continue;

@@ -30,7 +30,7 @@ namespace xiray {
 inline constexpr const char* kProxyCacheFormat = "xiray.proxycache";
 /// Version 2 adds /elements/baseline [E] uint8 and /elements/baseline_matrix [E,3,3] float64
 /// (core/proxy.h ProxyBaseline); version 1 caches are read as all ξ-chord.
-inline constexpr int kProxyCacheVersion = 2;
+inline constexpr int kProxyCacheVersion = 3;
 
 /// Writes `table` to `path` (atomically: temporary file beside it, then rename).
 Status writeProxyCache(const std::filesystem::path& path, const ProxyTable& table);

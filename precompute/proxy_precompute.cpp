@@ -33,6 +33,9 @@ Status checkProxyPrecomputeOptions(const Model& model, const ProxyPrecomputeOpti
   if (!(to.tolerance > 0.0))
     return Error{"tolerance: expected a positive ξ tolerance, found " +
                  std::to_string(to.tolerance)};
+  if (to.baselineDegree < 0 || to.baselineDegree > kProxyMaxBaselineDegree)
+    return Error{"baseline degree: expected 0.." + std::to_string(kProxyMaxBaselineDegree) +
+                 ", found " + std::to_string(to.baselineDegree)};
   if (options.cluster.mode == ClusterMode::Fixed && options.cluster.clusters < 1)
     return Error{"clusters: expected at least 1"};
   if (model.elements.empty()) return Error{"model '" + model.name + "' has no elements"};
@@ -56,6 +59,12 @@ ProxyTable makeProxyTableHeader(const Model& model, const ProxyPrecomputeOptions
   table.affine.assign(rows, 0);
   table.baseline.assign(rows, 0);
   table.baselineMatrix.assign(static_cast<size_t>(rows) * 9, 0.0);
+  table.baselineDegree = to.baselineDegree;
+  if (to.baselineDegree > 0) {
+    table.baselineDomain.assign(static_cast<size_t>(rows) * 6, 0.0);
+    table.baselinePolynomial.assign(
+        static_cast<size_t>(rows) * proxyPolynomialTerms(to.baselineDegree) * 3, 0.0);
+  }
   table.cluster.assign(static_cast<size_t>(rows) * pairs, kInvalidProxy);
   table.stats.assign(rows, {});
   return table;
@@ -94,6 +103,17 @@ DeviationVectors collectDeviationVectors(const std::vector<ElementProxies>& trac
     for (int row = 0; row < 3; ++row)
       for (int col = 0; col < 3; ++col)
         table.baselineMatrix[i * 9 + row * 3 + col] = ep.baselineMatrix(row, col);
+    if (ep.baseline == ProxyBaseline::Polynomial) {
+      const ProxyBaselinePolynomial& g = ep.baselinePolynomial;
+      XIRAY_CHECK(g.degree == table.baselineDegree);
+      for (int d = 0; d < 3; ++d) {
+        table.baselineDomain[i * 6 + d] = g.centre[d];
+        table.baselineDomain[i * 6 + 3 + d] = g.halfWidth[d];
+      }
+      const size_t n = static_cast<size_t>(proxyPolynomialTerms(g.degree)) * 3;
+      std::copy(g.coefficients.begin(), g.coefficients.begin() + n,
+                table.baselinePolynomial.begin() + i * n);
+    }
     table.stats[i] = ep.stats;
     r.affineElements += ep.affine ? 1 : 0;
     r.extendedProxies += ep.extended;

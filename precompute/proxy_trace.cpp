@@ -4,8 +4,11 @@
 #include <chrono>
 #include <cmath>
 
+#include <Eigen/Cholesky>
+
 #include "core/check.h"
 #include "core/faces.h"
+#include "core/proxy_math.h"
 
 namespace xiray {
 
@@ -69,38 +72,58 @@ ElementProxies traceElementProxies(const Element& element, const ProxyTraceOptio
 
   const std::vector<double> stations = traceStations(options.steps, c);
   const size_t s = stations.size();
-  // Station index of each control point c/(C−1).
-  std::vector<size_t> controlStation(c);
-  for (int i = 0; i < c; ++i) {
-    const double t = static_cast<double>(i) / (c - 1);
-    size_t best = 0;
-    for (size_t n = 0; n < s; ++n)
-      if (std::abs(stations[n] - t) < std::abs(stations[best] - t)) best = n;
-    controlStation[i] = best;
+  // Least-squares fit of the interior control points to δ at every station: the spline's
+  // value at station n is Σ_i basis(n, i)·P_i (the zero ends drop out), so the fit is one
+  // fixed (C−2)×S matrix per element, applied to each traced curve.
+  Eigen::MatrixXd basis = Eigen::MatrixXd::Zero(static_cast<Eigen::Index>(s), interior);
+  for (size_t n = 0; n < s; ++n) {
+    int idx[4];
+    double w[4];
+    pm::catmullRomStencil(stations[n], c, idx[0], idx[1], idx[2], idx[3], w[0], w[1], w[2], w[3]);
+    for (int j = 0; j < 4; ++j)
+      if (idx[j] >= 1 && idx[j] <= c - 2) basis(static_cast<Eigen::Index>(n), idx[j] - 1) += w[j];
   }
+  const Eigen::MatrixXd fitMatrix =
+      (basis.transpose() * basis).ldlt().solve(basis.transpose());
+  Eigen::MatrixXd deltaMatrix(static_cast<Eigen::Index>(s), 3);
   std::vector<Eigen::Vector3d> xiAt(s), delta(s), controlValues(c);
   std::vector<Eigen::Vector3d> pointXi(points), pointX(points);
+  // Bit f: the point lies on degenerate face f (a collapsed edge of the faces around it).
+  std::vector<uint8_t> onDegenerate(points, 0);
   for (int p = 0; p < points; ++p) {
     pointXi[p] = proxyPointXi(p, k);
     pointX[p] = element.worldFromXi(pointXi[p]);
+    for (int f = 0; f < 6; ++f)
+      if ((out.degenerateMask >> f & 1u) && pointXi[p][faceAxis(f)] == faceSide(f))
+        onDegenerate[p] |= static_cast<uint8_t>(1u << f);
   }
 
   // Baselines to try: the ξ-chord, and for curvilinear elements the coordinate baseline too,
   // unless a face is collapsed: there the element touches the coordinates' own singular set
   // (the prolate axis μ = 0, the cylinder axis r = 0), where θ of a world point is undefined
   // and float and double would disagree on it.
+  // The polynomial baseline takes q from the element's own coordinates at the chord's ends
+  // and a closed form in between, so the collapsed face does not matter to it.
   const bool curvilinear =
       element.coordinates().type != CoordinateSystemType::RectangularCartesian &&
       out.degenerateMask == 0;
-  const int baselines = curvilinear ? 2 : 1;
+  std::vector<ProxyBaseline> kinds{ProxyBaseline::XiChord};
+  if (curvilinear) kinds.push_back(ProxyBaseline::Coordinates);
+  if (options.baselineDegree > 0) kinds.push_back(ProxyBaseline::Polynomial);
+  const int baselines = static_cast<int>(kinds.size());
   const Eigen::Matrix3d matrix =
       curvilinear ? proxyBaselineMatrix(element) : Eigen::Matrix3d::Zero().eval();
-  std::vector<float> coordinateControl;
-  // Spline fit error of every proxy under each baseline (for the rejection below).
-  std::vector<float> proxyFit[2];
-  for (int base = 0; base < baselines; ++base) proxyFit[base].assign(pairs, 0.0f);
-  if (curvilinear) coordinateControl.assign(pairs * interior * 3, 0.0f);
-  double sumSquares[2] = {0.0, 0.0}, maxDeviation[2] = {0.0, 0.0};
+  ProxyBaselinePolynomial polynomial;
+  if (options.baselineDegree > 0)
+    polynomial = fitProxyBaselinePolynomial(element, options.baselineDegree);
+  // Control points and spline fit error of every proxy under each baseline (the rejection
+  // below uses the chosen one's).
+  std::vector<std::vector<float>> control(baselines), proxyFit(baselines);
+  for (int base = 0; base < baselines; ++base) {
+    control[base].assign(pairs * interior * 3, 0.0f);
+    proxyFit[base].assign(pairs, 0.0f);
+  }
+  std::vector<double> sumSquares(baselines, 0.0), maxDeviation(baselines, 0.0);
   size_t stationCount = 0;
 
   size_t invalid = 0;
@@ -111,7 +134,9 @@ ElementProxies traceElementProxies(const Element& element, const ProxyTraceOptio
       const size_t forward = static_cast<size_t>(pIn) * points + pOut;
       const size_t backward = static_cast<size_t>(pOut) * points + pIn;
       const size_t copies = pIn == pOut ? 1 : 2;
-      if (inDegenerate || outDegenerate) {
+      // A chord between two points of one collapsed face lies in its image (a line or a
+      // point), where ξ along the collapse is undefined: no segment runs there.
+      if (inDegenerate || outDegenerate || (onDegenerate[pIn] & onDegenerate[pOut])) {
         invalid += copies;
         continue;
       }
@@ -121,7 +146,8 @@ ElementProxies traceElementProxies(const Element& element, const ProxyTraceOptio
       }
       const Eigen::Vector3d& a = pointXi[pIn];
       const Eigen::Vector3d& b = pointXi[pOut];
-      if (!traceChord(element, a, b, stations, xiAt, options.endTolerance)) {
+      const bool inside = traceChord(element, a, b, stations, xiAt, options.endTolerance);
+      if (!inside) {
         if (options.extensionSlack <= 0.0 ||
             !traceChord(element, a, b, stations, xiAt, options.endTolerance,
                         options.extensionSlack)) {
@@ -131,29 +157,38 @@ ElementProxies traceElementProxies(const Element& element, const ProxyTraceOptio
         out.extended += copies;
       }
       out.valid[forward] = out.valid[backward] = 1;
-      stationCount += copies * s;
+      // Deviation statistics (baseline choice, affine flag) over the chords inside the
+      // element: segments are, and an extended chord only ever serves as a blend neighbour.
+      if (inside) stationCount += copies * s;
       for (int base = 0; base < baselines; ++base) {
         const ProxySegmentBaseline line = proxySegmentBaseline(
-            static_cast<ProxyBaseline>(base), matrix, element, a, b, pointX[pIn], pointX[pOut]);
+            kinds[base], matrix, polynomial, element, a, b, pointX[pIn], pointX[pOut]);
         for (size_t n = 0; n < s; ++n) {
           const Eigen::Vector3d x = pointX[pIn] + stations[n] * (pointX[pOut] - pointX[pIn]);
           delta[n] = xiAt[n] - proxyBaselineXi(line, stations[n], x);
         }
-        for (int i = 0; i < c; ++i) controlValues[i] = delta[controlStation[i]];
+        // Zero at the ends, as the spline is: the end stations differ from the baselines' exact
+        // ends only by the trace's end tolerance.
+        delta[0].setZero();
+        delta[s - 1].setZero();
+        for (size_t n = 0; n < s; ++n) deltaMatrix.row(static_cast<Eigen::Index>(n)) = delta[n];
+        const Eigen::MatrixXd fitted = fitMatrix * deltaMatrix;
         controlValues[0].setZero();
         controlValues[c - 1].setZero();
+        for (int i = 0; i < interior; ++i) controlValues[i + 1] = fitted.row(i).transpose();
         double proxyFitError = 0.0;
         for (size_t n = 0; n < s; ++n) {
           const double d = delta[n].norm();
-          maxDeviation[base] = std::max(maxDeviation[base], d);
-          sumSquares[base] += copies * d * d;
+          if (inside) {
+            maxDeviation[base] = std::max(maxDeviation[base], d);
+            sumSquares[base] += copies * d * d;
+          }
           const Eigen::Vector3d fit = catmullRom(controlValues.data(), c, stations[n]);
           proxyFitError = std::max(proxyFitError, (fit - delta[n]).norm());
         }
         proxyFit[base][forward] = proxyFit[base][backward] = static_cast<float>(proxyFitError);
-        float* control = base == 0 ? out.control.data() : coordinateControl.data();
-        float* fw = &control[forward * interior * 3];
-        float* bw = &control[backward * interior * 3];
+        float* fw = &control[base][forward * interior * 3];
+        float* bw = &control[base][backward * interior * 3];
         for (int i = 0; i < interior; ++i)
           for (int d = 0; d < 3; ++d) {
             const float v = static_cast<float>(controlValues[i + 1][d]);
@@ -164,15 +199,25 @@ ElementProxies traceElementProxies(const Element& element, const ProxyTraceOptio
     }
   }
   const double count = static_cast<double>(std::max<size_t>(stationCount, 1));
-  out.rmsDeviationXiChord = std::sqrt(sumSquares[0] / count);
-  out.rmsDeviationCoordinates =
-      curvilinear ? std::sqrt(sumSquares[1] / count) : out.rmsDeviationXiChord;
+  // The smallest RMS deviation wins; a baseline other than the ξ-chord must halve it, so that
+  // an element the ξ-chord already serves exactly (affine) keeps the cheapest baseline.
   int chosen = 0;
-  if (curvilinear && sumSquares[1] < sumSquares[0]) {
-    chosen = 1;
-    out.baseline = ProxyBaseline::Coordinates;
-    out.baselineMatrix = matrix;
-    out.control = std::move(coordinateControl);
+  for (int base = 0; base < baselines; ++base) {
+    const double rms = std::sqrt(sumSquares[base] / count);
+    switch (kinds[base]) {
+      case ProxyBaseline::XiChord: out.rmsDeviationXiChord = rms; break;
+      case ProxyBaseline::Coordinates: out.rmsDeviationCoordinates = rms; break;
+      case ProxyBaseline::Polynomial: out.rmsDeviationPolynomial = rms; break;
+    }
+    if (base > 0 && sumSquares[base] < (chosen == 0 ? 0.25 : 1.0) * sumSquares[chosen])
+      chosen = base;
+  }
+  out.baseline = kinds[chosen];
+  out.control = std::move(control[chosen]);
+  if (out.baseline == ProxyBaseline::Coordinates) out.baselineMatrix = matrix;
+  if (out.baseline == ProxyBaseline::Polynomial) {
+    out.baselinePolynomial = polynomial;
+    out.polynomialResidual = proxyBaselinePolynomialResidual(element, polynomial);
   }
   // A proxy whose spline misses its own traced curve by more than maxFitError (a chord that
   // sweeps round a collapsed edge, where ξ changes by O(1) over a short stretch) would put that

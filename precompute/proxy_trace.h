@@ -1,9 +1,10 @@
 #pragma once
 /// Proxy-ray shooting and fitting for one element (DESIGN.md §7): every ordered pair of face
 /// grid points is a chord, straight in world space, traced in ξ by Newton continuation in
-/// double; its deviation from the element's baseline (core/proxy.h ProxyBaseline) is sampled
-/// at C uniform control points. Elements in curvilinear coordinates without a collapsed face
-/// are traced against both baselines and keep the one with the smaller root-mean-square
+/// double; its deviation from the element's baseline (core/proxy.h ProxyBaseline) is fitted
+/// by least squares with C uniform Catmull-Rom control points. Every element tries the
+/// ξ-chord and the polynomial baseline, curvilinear elements without a collapsed face also
+/// the affine coordinate baseline, and each keeps the one with the smallest root-mean-square
 /// deviation.
 
 #include <cstdint>
@@ -35,6 +36,9 @@ struct ProxyTraceOptions {
   /// A proxy whose spline misses its traced curve by more than this (ξ) is invalid; 0 = keep
   /// every traced proxy.
   double maxFitError = 0.01;
+  /// Total degree of the polynomial baseline (core/proxy.h ProxyBaseline::Polynomial), tried
+  /// on every element; 0 = only the ξ-chord and the affine coordinate baseline.
+  int baselineDegree = 5;
 };
 
 /// The stations t at which a chord is traced: the M+1 uniform steps m/M and the C control
@@ -58,11 +62,15 @@ struct ElementProxies {
   bool affine = false;
   ProxyBaseline baseline = ProxyBaseline::XiChord;
   Eigen::Matrix3d baselineMatrix = Eigen::Matrix3d::Zero();  ///< M (Coordinates only)
+  ProxyBaselinePolynomial baselinePolynomial;  ///< G (Polynomial only)
+  /// max |ξ − G(q(ξ))| over the element (Polynomial only; proxyBaselinePolynomialResidual).
+  double polynomialResidual = 0.0;
   /// Max |δ(t)| over valid proxies and stations (ξ units), for the chosen baseline.
   double maxDeviation = 0.0;
-  /// RMS of |δ(t)| over valid proxies and stations under the ξ-chord and under the
-  /// coordinate baseline (equal for rectangular cartesian elements, which trace only one).
-  double rmsDeviationXiChord = 0.0, rmsDeviationCoordinates = 0.0;
+  /// RMS of |δ(t)| over valid proxies and stations under each baseline that was tried
+  /// (0 for one that was not).
+  double rmsDeviationXiChord = 0.0, rmsDeviationCoordinates = 0.0,
+         rmsDeviationPolynomial = 0.0;
   /// [P·P] 1 = valid (inside, or extended), index p_in·P + p_out.
   std::vector<uint8_t> valid;
   size_t rejected = 0;  ///< traced proxies made invalid by ProxyTraceOptions::maxFitError

@@ -15,7 +15,9 @@ static_assert(gpu::kProxyInvalid == kInvalidProxy);
 static_assert(gpu::kProxyMaxControlPoints <= kMaxControlPoints);
 static_assert(gpu::kProxyLookupBlend == 0u && gpu::kProxyLookupNearest == 1u);
 static_assert(gpu::kProxyBaselineXiChord == uint32_t(ProxyBaseline::XiChord) &&
-              gpu::kProxyBaselineCoordinates == uint32_t(ProxyBaseline::Coordinates));
+              gpu::kProxyBaselineCoordinates == uint32_t(ProxyBaseline::Coordinates) &&
+              gpu::kProxyBaselinePolynomial == uint32_t(ProxyBaseline::Polynomial));
+static_assert(gpu::kProxyMaxBaselineDegree == kProxyMaxBaselineDegree);
 static_assert(gpu::kProxyCounterCount > gpu::kCounterFallbackSegments &&
               gpu::kCounterSegments >= gpu::kCounterCount);
 
@@ -48,9 +50,30 @@ Result<GpuProxyTable> GpuProxyTable::upload(const VulkanContext& ctx, const Prox
     rows[e * 12 + 3] = float(table.baseline[e]);
   }
   Result<GpuBuffer> l = GpuBuffer::fromSpan(ctx, std::span<const float>(rows));
-  for (const Result<GpuBuffer>* b : {&a, &c, &m, &l})
+  // Polynomial baselines: per element the box centre, the half width, then T coefficients.
+  std::vector<float> poly(4, 0.0f);
+  if (table.baselineDegree > 0) {
+    const size_t terms = proxyPolynomialTerms(table.baselineDegree);
+    poly.assign(static_cast<size_t>(table.elementCount) * (2 + terms) * 4, 0.0f);
+    for (int e = 0; e < table.elementCount; ++e) {
+      float* v = &poly[e * (2 + terms) * 4];
+      const double* domain = &table.baselineDomain[e * 6];
+      for (int d = 0; d < 3; ++d) {
+        v[d] = float(domain[d]);
+        // An element without the polynomial baseline has zeros here; keep the division finite.
+        v[4 + d] = domain[3 + d] > 0.0 ? float(domain[3 + d]) : 1.0f;
+      }
+      const double* coefficients = &table.baselinePolynomial[e * terms * 3];
+      for (size_t t = 0; t < terms; ++t)
+        for (int d = 0; d < 3; ++d) v[(2 + t) * 4 + d] = float(coefficients[t * 3 + d]);
+    }
+  }
+  Result<GpuBuffer> pb = GpuBuffer::fromSpan(ctx, std::span<const float>(poly));
+  for (const Result<GpuBuffer>* b : {&a, &c, &m, &l, &pb})
     if (!*b) return Error{"proxy table: " + b->error()};
   g.baselines = std::move(*l);
+  g.polynomials = std::move(*pb);
+  g.baselineDegree = table.baselineDegree;
   g.affine = std::move(*a);
   g.clusters = std::move(*c);
   g.centroids = std::move(*m);
@@ -66,6 +89,7 @@ void GpuProxyTable::bindTo(const PipelineResources& resources) const {
   resources.setBuffer(gpu::kBindingProxyClusters, clusters);
   resources.setBuffer(gpu::kBindingProxyCentroids, centroids);
   resources.setBuffer(gpu::kBindingProxyBaseline, baselines);
+  resources.setBuffer(gpu::kBindingProxyPolynomial, polynomials);
 }
 
 Result<std::unique_ptr<ProxyRenderer>> ProxyRenderer::create(const VulkanContext& ctx,
@@ -126,6 +150,7 @@ Result<Image> ProxyRenderer::render(const Camera& camera, int width, int height,
   push.maxIterations = gpu::uint(options.maxIterations);
   push.residualTolerance = float(options.residualTolerance);
   push.xiSlack = float(options.xiSlack);
+  push.baselineDegree = gpu::uint(table_.baselineDegree);
   PeeledLayerConsumer consumer(kernel_, &push, width, height, frame->counters,
                                gpu::kProxyCounterCount);
   Result<PeelStatistics> peel = peeler_->peel(camera, width, height, consumer);

@@ -36,8 +36,9 @@ namespace xiray {
 /// flag, per proxy its centroid index (or invalid), the centroids [K][C−2][3] as float, and
 /// the parameters k and C (for the push constants).
 struct GpuProxyTable {
-  GpuBuffer affine, clusters, centroids, baselines;
+  GpuBuffer affine, clusters, centroids, baselines, polynomials;
   int facePoints = 0;
+  int baselineDegree = 0;  ///< d of the polynomial baselines (push constant)
   int controlPoints = 0;
   int elementCount = 0;
   uint32_t clusterCount = 0;
@@ -46,13 +47,15 @@ struct GpuProxyTable {
   /// (16, shaders/shared/proxy.h), or a cluster index is neither < K nor kInvalidProxy (the
   /// message names which).
   static Result<GpuProxyTable> upload(const VulkanContext& ctx, const ProxyTable& table);
-  /// Points the kBindingProxy{Affine,Clusters,Centroids,Baseline} bindings of `resources` here.
+  /// Points the kBindingProxy{Affine,Clusters,Centroids,Baseline,Polynomial} bindings of
+  /// `resources` here.
   void bindTo(const PipelineResources& resources) const;
 };
 
-/// The four proxy-table bindings (storage buffers), for PipelineResources::create.
+/// The five proxy-table bindings (storage buffers), for PipelineResources::create.
 inline constexpr ResourceBinding kProxyTableBindings[] = {
     {gpu::kBindingProxyBaseline, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER},
+    {gpu::kBindingProxyPolynomial, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER},
     {gpu::kBindingProxyAffine, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER},
     {gpu::kBindingProxyClusters, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER},
     {gpu::kBindingProxyCentroids, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER}};

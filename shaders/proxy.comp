@@ -2,7 +2,7 @@
 // The `proxy` mode's layer consumer (shaders/shared/proxy.h; DESIGN.md §7 "Runtime lookup"):
 // entries wait in the pixel state; at the matching exit the segment (face_in, (u,v)_in) →
 // (face_out, (u,v)_out) looks up its deviation curve once (shaders/proxy.glsl) and every
-// sample takes ξ(t) = ξ_in + t(ξ_out − ξ_in) + δ(t), t = (s − s_in)/(s_out − s_in); no Newton
+// sample takes ξ(t) = b(t) + δ(t) with the element's baseline b, t = (s − s_in)/(s_out − s_in); no Newton
 // runs except on fallback segments, which take the direct mode's Newton per sample
 // (shaders/newton_segment.glsl). The C++ side is runtime/gpu_proxy.cpp.
 //
@@ -34,8 +34,8 @@ void main() {
                                       item.uv.zw, int(push.facePoints),
                                       int(push.controlPoints), item.ids.w);
   ProxySegmentBaseline baseline =
-      proxySegmentBaseline(item.ids.x, int(item.xOut.w), item.xIn.w, item.xiIn.xyz,
-                           item.xiOut.xyz, item.xIn.xyz, item.xOut.xyz);
+      proxySegmentBaseline(item.ids.x, int(item.xOut.w), item.xIn.w, int(push.baselineDegree),
+                           item.xiIn.xyz, item.xiOut.xyz, item.xIn.xyz, item.xOut.xyz);
   ProxyLookupResult result;
   result.info = vec4(float(curve.kind), curve.validWeight, 0.0, 0.0);
   for (int i = 0; i < 4; ++i) {
@@ -109,8 +109,8 @@ void integrateSegment(uint e, vec3 o, vec3 d, uint faceIn, vec3 xiIn, float sIn,
   } else {
     float span = sOut - sIn;
     ProxySegmentBaseline baseline =
-        proxySegmentBaseline(e, int(elements[e].degrees.w), float(elementScalars[e].x), xiIn,
-                             xiOut, o + sIn * d, o + sOut * d);
+        proxySegmentBaseline(e, int(elements[e].degrees.w), float(elementScalars[e].x),
+                             int(push.baselineDegree), xiIn, xiOut, o + sIn * d, o + sOut * d);
     for (int k = firstSampleIndex(sIn, push.step);; ++k) {
       float s = float(k) * push.step;
       if (s >= sOut) break;

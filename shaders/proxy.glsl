@@ -24,6 +24,9 @@ layout(std430, set = 0, binding = kBindingProxyCentroids) readonly buffer ProxyC
 layout(std430, set = 0, binding = kBindingProxyBaseline) readonly buffer ProxyBaselines {
   vec4 proxyBaselines[];
 };
+layout(std430, set = 0, binding = kBindingProxyPolynomial) readonly buffer ProxyPolynomials {
+  vec4 proxyPolynomials[];
+};
 
 // The twin of xiray::ProxySegmentBaseline.
 struct ProxySegmentBaseline {
@@ -34,7 +37,44 @@ struct ProxySegmentBaseline {
   vec3 xiIn;
   vec3 qIn;
   vec3 rest;
+  // Polynomial: the element's first vec4 in proxyPolynomials, d, the box centre and the end
+  // corrections ξ_in − G(q_in), ξ_out − G(q_out).
+  uint polynomial;
+  int degree;
+  vec3 centre;
+  vec3 correctionIn;
+  vec3 correctionOut;
 };
+
+// xiray::ProxyBaselinePolynomial::evaluate for the polynomial at proxyPolynomials[base]:
+// Σ c_abc T_a(z0) T_b(z1) T_c(z2), a + b + c ≤ degree, z = (q − centre)/halfWidth. The loops
+// run to the constant kProxyMaxBaselineDegree and test the degree (see the top of this file).
+vec3 proxyPolynomialEvaluate(uint base, int degree, vec3 q) {
+  vec3 z = (q - proxyPolynomials[base].xyz) / proxyPolynomials[base + 1u].xyz;
+  float t0[kProxyMaxBaselineDegree + 1], t1[kProxyMaxBaselineDegree + 1],
+      t2[kProxyMaxBaselineDegree + 1];
+  t0[0] = 1.0;
+  t1[0] = 1.0;
+  t2[0] = 1.0;
+  t0[1] = z.x;
+  t1[1] = z.y;
+  t2[1] = z.z;
+  for (int n = 2; n <= kProxyMaxBaselineDegree; ++n) {
+    t0[n] = 2.0 * z.x * t0[n - 1] - t0[n - 2];
+    t1[n] = 2.0 * z.y * t1[n - 1] - t1[n - 2];
+    t2[n] = 2.0 * z.z * t2[n - 1] - t2[n - 2];
+  }
+  vec3 sum = vec3(0.0);
+  uint term = base + 2u;
+  for (int a = 0; a <= kProxyMaxBaselineDegree; ++a)
+    for (int b = 0; a + b <= kProxyMaxBaselineDegree; ++b)
+      for (int c = 0; a + b + c <= kProxyMaxBaselineDegree; ++c)
+        if (a + b + c <= degree) {
+          sum += (t0[a] * t1[b] * t2[c]) * proxyPolynomials[term].xyz;
+          ++term;
+        }
+  return sum;
+}
 
 // The component of q that is an angle (unwrapped), or -1 (angleComponent in core/proxy.cpp).
 int proxyAngleComponent(int coordinates) {
@@ -51,8 +91,8 @@ vec3 proxyCoordinatesOf(int coordinates, float focus, vec3 x, float thetaRef) {
 
 // xiray::proxySegmentBaseline with the table's baseline of element e, in coordinate system
 // `coordinates` (XR_COORDINATES_*) with focus `focus`.
-ProxySegmentBaseline proxySegmentBaseline(uint e, int coordinates, float focus, vec3 xiIn,
-                                          vec3 xiOut, vec3 xIn, vec3 xOut) {
+ProxySegmentBaseline proxySegmentBaseline(uint e, int coordinates, float focus, int degree,
+                                          vec3 xiIn, vec3 xiOut, vec3 xIn, vec3 xOut) {
   ProxySegmentBaseline b;
   vec4 r0 = proxyBaselines[e * 3u], r1 = proxyBaselines[e * 3u + 1u],
        r2 = proxyBaselines[e * 3u + 2u];
@@ -63,9 +103,26 @@ ProxySegmentBaseline proxySegmentBaseline(uint e, int coordinates, float focus, 
   b.xiIn = xiIn;
   b.qIn = vec3(0.0);
   b.rest = xiOut - xiIn;
+  b.polynomial = 0u;
+  b.degree = degree;
+  b.centre = vec3(0.0);
+  b.correctionIn = vec3(0.0);
+  b.correctionOut = vec3(0.0);
   if (b.kind == kProxyBaselineXiChord) return b;
-  b.qIn = proxyCoordinatesOf(coordinates, focus, xIn, 0.0);
   int a = proxyAngleComponent(coordinates);
+  if (b.kind == kProxyBaselinePolynomial) {
+    // q of the world end points (C++ takes the element's own coordinates at ξ_in, ξ_out; the
+    // two differ only on the coordinates' axis, where no segment ends).
+    b.polynomial = e * uint(2 + (degree + 1) * (degree + 2) * (degree + 3) / 6);
+    b.centre = proxyPolynomials[b.polynomial].xyz;
+    float thetaRef = a >= 0 ? b.centre[a] : 0.0;
+    b.qIn = proxyCoordinatesOf(coordinates, focus, xIn, thetaRef);
+    vec3 qOut = proxyCoordinatesOf(coordinates, focus, xOut, thetaRef);
+    b.correctionIn = xiIn - proxyPolynomialEvaluate(b.polynomial, degree, b.qIn);
+    b.correctionOut = xiOut - proxyPolynomialEvaluate(b.polynomial, degree, qOut);
+    return b;
+  }
+  b.qIn = proxyCoordinatesOf(coordinates, focus, xIn, 0.0);
   vec3 qOut = proxyCoordinatesOf(coordinates, focus, xOut, a >= 0 ? b.qIn[a] : 0.0);
   b.rest -= b.matrix * (qOut - b.qIn);
   return b;
@@ -75,6 +132,13 @@ ProxySegmentBaseline proxySegmentBaseline(uint e, int coordinates, float focus, 
 vec3 proxyBaselineXi(ProxySegmentBaseline b, float t, vec3 x) {
   if (b.kind == kProxyBaselineXiChord) return b.xiIn + t * b.rest;
   int a = proxyAngleComponent(b.coordinates);
+  if (b.kind == kProxyBaselinePolynomial) {
+    if (t <= 0.0) return b.xiIn;
+    if (t >= 1.0) return b.xiIn + b.rest;
+    vec3 qp = proxyCoordinatesOf(b.coordinates, b.focus, x, a >= 0 ? b.centre[a] : 0.0);
+    return proxyPolynomialEvaluate(b.polynomial, b.degree, qp) + (1.0 - t) * b.correctionIn +
+           t * b.correctionOut;
+  }
   vec3 q = proxyCoordinatesOf(b.coordinates, b.focus, x, a >= 0 ? b.qIn[a] : 0.0);
   return b.xiIn + b.matrix * (q - b.qIn) + t * b.rest;
 }
@@ -122,6 +186,12 @@ ProxyCurve lookupProxyCurve(uint e, int faceIn, vec2 uvIn, int faceOut, vec2 uvO
   curve.validWeight = 0.0;
   for (int i = 0; i < kProxyMaxControlPoints; ++i) curve.control[i] = vec3(0.0);
   int interior = c - 2;
+  // An affine element's baseline serves any chord inside it, whatever its proxies' validity.
+  if (proxyAffine[e] != 0u) {
+    curve.validWeight = 1.0;
+    curve.kind = kProxyAffineCurve;
+    return curve;
+  }
 
   if (mode == kProxyLookupNearest) {
     int pIn = proxyPointIndex(faceIn, proxyNearestGridIndex(uvIn.x, k),
@@ -131,10 +201,6 @@ ProxyCurve lookupProxyCurve(uint e, int faceIn, vec2 uvIn, int faceOut, vec2 uvO
     uint id = proxyClusterOf(e, pIn, pOut, k);
     if (id == kProxyInvalid) return curve;
     curve.validWeight = 1.0;
-    if (proxyAffine[e] != 0u) {
-      curve.kind = kProxyAffineCurve;
-      return curve;
-    }
     for (int i = 0; i < kProxyMaxControlPoints - 2; ++i)
       if (i < interior) curve.control[i + 1] = proxyCentroidPoint(id, i, c);
     curve.kind = kProxyCurve;
@@ -157,10 +223,6 @@ ProxyCurve lookupProxyCurve(uint e, int faceIn, vec2 uvIn, int faceOut, vec2 uvO
     }
   curve.validWeight = valid;
   if (valid < 0.5) return curve;
-  if (proxyAffine[e] != 0u) {
-    curve.kind = kProxyAffineCurve;
-    return curve;
-  }
   for (int n = 0; n < 16; ++n) {
     if (weights[n] == 0.0) continue;
     float w = weights[n] / valid;

@@ -211,6 +211,7 @@ int inspectCacheMain(int argc, char** argv) {
                  {"created", t.created}};
   j["params"] = {{"face_points", t.facePoints}, {"control_points", t.controlPoints},
                  {"clusters", t.clusterCount()}, {"tolerance", t.tolerance},
+                 {"baseline_degree", t.baselineDegree},
                  {"steps", t.steps}};
   size_t valid = 0, affine = 0;
   for (uint32_t c : t.cluster) valid += c != kInvalidProxy;
@@ -246,8 +247,10 @@ int inspectCacheMain(int argc, char** argv) {
     std::printf("model hash     %s%s\n", t.modelHash.c_str(),
                 expectedHash.empty() ? "" : " (matches the model)");
     std::printf("generator      %s, created %s\n", t.generator.c_str(), t.created.c_str());
-    std::printf("parameters     k = %d, C = %d, K = %zu, tolerance = %g, M = %d\n", t.facePoints,
-                t.controlPoints, t.clusterCount(), t.tolerance, t.steps);
+    std::printf("parameters     k = %d, C = %d, K = %zu, tolerance = %g, M = %d, baseline "
+                "degree %d\n",
+                t.facePoints, t.controlPoints, t.clusterCount(), t.tolerance, t.steps,
+                t.baselineDegree);
     std::printf("proxies        %zu, valid %zu (%.2f %%), affine elements %zu of %d\n",
                 t.cluster.size(), valid, 100.0 * valid / std::max<size_t>(t.cluster.size(), 1),
                 affine, t.elementCount);

@@ -38,9 +38,10 @@ void printSummary(const xiray::Model& model, const xiray::ProxyTable& t,
                   const std::string& criterion, const std::string& out, double bytes) {
   std::printf("model          %s (%d elements, %s)\n", model.name.c_str(), t.elementCount,
               t.modelHash.c_str());
-  std::printf("parameters     k = %d, C = %d, M = %d, tolerance = %g, clusters = %s (%s)\n",
+  std::printf("parameters     k = %d, C = %d, M = %d, tolerance = %g, clusters = %s (%s), "
+              "baseline degree %d\n",
               t.facePoints, t.controlPoints, t.steps, t.tolerance, clusters.c_str(),
-              criterion.c_str());
+              criterion.c_str(), t.baselineDegree);
   std::printf("proxies        %zu (%d per element)\n", report.proxies,
               t.pointsPerElement() * t.pointsPerElement());
   std::printf("valid          %zu (%.2f %%), of which %zu (%.2f %%) extended beyond the element\n",
@@ -126,6 +127,12 @@ int main(int argc, char** argv) {
                  "a proxy whose spline misses its traced curve by more than this (ξ) is invalid, "
                  "so segments near it fall back to Newton (0 = keep all)")
       ->check(CLI::NonNegativeNumber)
+      ->capture_default_str();
+  app.add_option("--baseline-degree", options.trace.baselineDegree,
+                 "total degree of the polynomial baseline (a per-element fit of ξ on the "
+                 "element's coordinates that the proxies only correct; 0 = ξ-chord and affine "
+                 "coordinate baselines only)")
+      ->check(CLI::Range(0, kProxyMaxBaselineDegree))
       ->capture_default_str();
   app.add_option("--tolerance", options.trace.tolerance,
                  "ξ tolerance of the clustering (max error per control point) and of the "

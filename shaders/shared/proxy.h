@@ -10,7 +10,11 @@
 ///                           (e·P + p_in)·P + p_out, or kProxyInvalid (P = 6k²);
 /// - kBindingProxyCentroids: float[K·(C−2)·3], the interior control points of the centroids;
 /// - kBindingProxyBaseline:  vec4[E·3], the rows of the element's baseline matrix M in xyz,
-///                           row 0's w = its ProxyBaseline (kProxyBaseline*).
+///                           row 0's w = its ProxyBaseline (kProxyBaseline*);
+/// - kBindingProxyPolynomial: vec4[E·(2 + T)], T = (d+1)(d+2)(d+3)/6 for the table's baseline
+///                           degree d (ProxyPush::baselineDegree): the element's polynomial
+///                           box centre and half width in xyz, then its T coefficient vectors
+///                           (core/proxy.h ProxyBaselinePolynomial); one zero vec4 when d = 0.
 /// k and C travel in ProxyPush. The pixel state is shaders/shared/direct.h's DirectPixelState
 /// with entry.z = the entry face; the transfer function is direct's GpuTransferPoint buffer.
 
@@ -26,10 +30,14 @@ XIRAY_CONST(uint, kBindingProxyCentroids, 16u);
 XIRAY_CONST(uint, kBindingProxyLookupItems, 17u);
 XIRAY_CONST(uint, kBindingProxyLookupResults, 18u);
 XIRAY_CONST(uint, kBindingProxyBaseline, 19u);
+XIRAY_CONST(uint, kBindingProxyPolynomial, 20u);
 
-/// ProxyBaseline::XiChord / Coordinates.
+/// ProxyBaseline::XiChord / Coordinates / Polynomial.
 XIRAY_CONST(uint, kProxyBaselineXiChord, 0u);
 XIRAY_CONST(uint, kProxyBaselineCoordinates, 1u);
+XIRAY_CONST(uint, kProxyBaselinePolynomial, 2u);
+/// core/proxy.h kProxyMaxBaselineDegree (static_assert in runtime/gpu_proxy.cpp).
+XIRAY_CONST(int, kProxyMaxBaselineDegree, 6);
 
 /// core/proxy.h kInvalidProxy (static_assert in runtime/gpu_proxy.cpp).
 XIRAY_CONST(uint, kProxyInvalid, 0xffffffffu);
@@ -65,7 +73,7 @@ struct ProxyPush {
   uint maxIterations;  ///< fallback Newton (float)
   float residualTolerance;  ///< relative to the element diameter
   float xiSlack;
-  uint pad0;
+  uint baselineDegree;  ///< d of the polynomial baselines (0 = none)
   uint pad1;
 };
 

@@ -170,11 +170,15 @@ TEST_CASE("Invalid proxies are renormalised away, and below half the weight fall
   // Nearest: the nearest entry point of (0.3, 0.3) is (1, 1), invalid.
   CHECK(lookupProxyCurve(t, 0, 2, {0.3, 0.3}, 4, {0.5, 0.5}, ProxyLookupMode::Nearest).kind ==
         ProxyCurveKind::Fallback);
-  // Affine elements give the ξ-chord.
+  // Affine elements give the baseline alone, also where the proxies would fall back: the
+  // baseline serves any chord inside the element.
   t.affine[0] = 1;
   const ProxyCurve affine = lookupProxyCurve(t, 0, 2, {0.45, 0.45}, 4, {0.5, 0.5});
   CHECK(affine.kind == ProxyCurveKind::Affine);
   CHECK(proxyDeviation(affine, 0.4).norm() == 0.0);
+  for (ProxyLookupMode mode : {ProxyLookupMode::Blend, ProxyLookupMode::Nearest})
+    CHECK(lookupProxyCurve(t, 0, 2, {0.3, 0.3}, 4, {0.5, 0.5}, mode).kind ==
+          ProxyCurveKind::Affine);
 }
 
 TEST_CASE("Nearest lookup returns the proxy of the nearest grid points", "[core]") {

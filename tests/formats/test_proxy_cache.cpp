@@ -32,16 +32,21 @@ ProxyTable randomTable(size_t clusters, unsigned seed) {
   t.controlPoints = 6;
   t.steps = 17;
   t.tolerance = 2.5e-4;
-  t.elementCount = 3;
+  t.elementCount = 4;
+  t.baselineDegree = 2;
   const size_t p = t.pointsPerElement();
-  for (int e = 0; e < 3; ++e) {
+  const size_t terms = proxyPolynomialTerms(t.baselineDegree);
+  // Element 2 has the coordinate baseline, element 3 the polynomial one.
+  for (int e = 0; e < 4; ++e) {
     for (int f = 0; f < 6; ++f) t.degenerate.push_back((e + f) % 5 == 0);
     t.affine.push_back(e == 1);
-    t.baseline.push_back(e == 2 ? 1 : 0);
+    t.baseline.push_back(static_cast<uint8_t>(e == 2 ? 1 : e == 3 ? 2 : 0));
     for (int i = 0; i < 9; ++i) t.baselineMatrix.push_back(e == 2 ? u(rng) : 0.0);
+    for (int i = 0; i < 6; ++i) t.baselineDomain.push_back(e == 3 ? (i < 3 ? u(rng) : 2.0 + u(rng)) : 0.0);
+    for (size_t i = 0; i < terms * 3; ++i) t.baselinePolynomial.push_back(e == 3 ? u(rng) : 0.0);
     t.stats.push_back({u(rng), u(rng), u(rng), u(rng) + 2.0});
   }
-  for (size_t i = 0; i < 3 * p * p; ++i)
+  for (size_t i = 0; i < 4 * p * p; ++i)
     t.cluster.push_back(i % 7 == 3 ? kInvalidProxy : static_cast<uint32_t>(rng() % clusters));
   for (size_t i = 0; i < clusters * 4 * 3; ++i) t.centroids.push_back(static_cast<float>(u(rng)));
   REQUIRE(t.consistent());
@@ -61,6 +66,9 @@ void requireSame(const ProxyTable& a, const ProxyTable& b) {
   CHECK(a.affine == b.affine);
   CHECK(a.baseline == b.baseline);
   CHECK(a.baselineMatrix == b.baselineMatrix);
+  CHECK(a.baselineDegree == b.baselineDegree);
+  CHECK(a.baselineDomain == b.baselineDomain);
+  CHECK(a.baselinePolynomial == b.baselinePolynomial);
   CHECK(a.cluster == b.cluster);
   REQUIRE(a.centroids.size() == b.centroids.size());
   CHECK(std::memcmp(a.centroids.data(), b.centroids.data(), a.centroids.size() * 4) == 0);
@@ -100,7 +108,7 @@ TEST_CASE("Proxy cache round-trips bit-exactly (uint16 and uint32 indices)", "[f
       if (d.name == "/proxies/cluster") {
         sawCluster = true;
         CHECK(d.type == (clusters <= 65535 ? "uint16" : "uint32"));
-        CHECK(d.shape == std::vector<uint64_t>{3, 54, 54});
+        CHECK(d.shape == std::vector<uint64_t>{4, 54, 54});
       }
     CHECK(sawCluster);
     // No temporary file left beside it.
@@ -119,13 +127,63 @@ TEST_CASE("Proxy cache reader refuses wrong version, hash, truncation and indice
   SECTION("wrong version") {
     const fs::path p = scratch("version.h5");
     fs::copy_file(good, p, fs::copy_options::overwrite_existing);
-    setIntAttribute(p, "/", "version", 3);
+    setIntAttribute(p, "/", "version", 4);
     auto r = readProxyCache(p);
     REQUIRE_FALSE(r.ok());
     CAPTURE(r.error());
     CHECK(r.error().find(p.string()) != std::string::npos);
     CHECK(r.error().find("version") != std::string::npos);
-    CHECK(r.error().find("expected 1 or 2, found 3") != std::string::npos);
+    CHECK(r.error().find("expected 1 to 3, found 4") != std::string::npos);
+  }
+  SECTION("version 2 (no polynomial baselines) refuses a polynomial element") {
+    // A version 2 writer never wrote baseline 2; a file that claims version 2 and has one
+    // is refused rather than read with a baseline it cannot hold.
+    const fs::path p = scratch("version2.h5");
+    fs::copy_file(good, p, fs::copy_options::overwrite_existing);
+    setIntAttribute(p, "/", "version", 2);
+    auto r = readProxyCache(p);
+    REQUIRE_FALSE(r.ok());
+    CAPTURE(r.error());
+    CHECK(r.error().find("/elements/baseline: expected 0 (xi-chord), 1 (coordinates) at [3], "
+                         "found 2") != std::string::npos);
+  }
+  SECTION("version 2 reads without polynomials") {
+    ProxyTable v2 = t;
+    v2.baseline[3] = 0;
+    v2.baselineDegree = 0;
+    v2.baselineDomain.clear();
+    v2.baselinePolynomial.clear();
+    const fs::path p = scratch("version2ok.h5");
+    REQUIRE(writeProxyCache(p, v2).ok());
+    setIntAttribute(p, "/", "version", 2);
+    auto r = readProxyCache(p);
+    if (!r) FAIL(r.error());
+    CHECK(r->formatVersion == 2);
+    CHECK(r->baselineDegree == 0);
+    CHECK(r->baseline == v2.baseline);
+    CHECK(r->baselineMatrix == v2.baselineMatrix);
+    CHECK(r->consistent());
+  }
+  SECTION("polynomial baseline without a degree") {
+    const fs::path p = scratch("nodegree.h5");
+    fs::copy_file(good, p, fs::copy_options::overwrite_existing);
+    setIntAttribute(p, "/params", "baseline_degree", 0);
+    auto r = readProxyCache(p);
+    REQUIRE_FALSE(r.ok());
+    CAPTURE(r.error());
+    CHECK(r.error().find(p.string()) != std::string::npos);
+    CHECK(r.error().find("element 3 has the polynomial baseline, but /params/baseline_degree is "
+                         "0") != std::string::npos);
+  }
+  SECTION("baseline degree out of range") {
+    const fs::path p = scratch("degree.h5");
+    fs::copy_file(good, p, fs::copy_options::overwrite_existing);
+    setIntAttribute(p, "/params", "baseline_degree", 9);
+    auto r = readProxyCache(p);
+    REQUIRE_FALSE(r.ok());
+    CAPTURE(r.error());
+    CHECK(r.error().find("attribute /params/baseline_degree: expected 0..6, found 9") !=
+          std::string::npos);
   }
   SECTION("version 1 (no baselines) reads as all ξ-chord") {
     const fs::path p = scratch("version1.h5");
@@ -135,8 +193,10 @@ TEST_CASE("Proxy cache reader refuses wrong version, hash, truncation and indice
     REQUIRE(r.ok());
     REQUIRE(t.baseline[2] == 1);  // the written table has a coordinate baseline
     CHECK(r->formatVersion == 1);
-    CHECK(r->baseline == std::vector<uint8_t>(3, 0));
-    CHECK(r->baselineMatrix == std::vector<double>(27, 0.0));
+    CHECK(r->baseline == std::vector<uint8_t>(4, 0));
+    CHECK(r->baselineMatrix == std::vector<double>(36, 0.0));
+    CHECK(r->baselineDegree == 0);
+    CHECK(r->consistent());
     CHECK(r->cluster == t.cluster);
   }
   SECTION("unknown baseline") {
@@ -148,8 +208,8 @@ TEST_CASE("Proxy cache reader refuses wrong version, hash, truncation and indice
     REQUIRE_FALSE(r.ok());
     CAPTURE(r.error());
     CHECK(r.error().find(p.string()) != std::string::npos);
-    CHECK(r.error().find("/elements/baseline: expected 0 (xi-chord) or 1 (coordinates) at [1], "
-                         "found 7") != std::string::npos);
+    CHECK(r.error().find("/elements/baseline: expected 0 (xi-chord), 1 (coordinates) or 2 "
+                         "(polynomial) at [1], found 7") != std::string::npos);
   }
   SECTION("wrong model hash") {
     auto r = readProxyCache(good, "fnv1a64:ffffffffffffffff");
@@ -206,6 +266,6 @@ TEST_CASE("Proxy cache reader refuses wrong version, hash, truncation and indice
     auto r = readProxyCache(p);
     REQUIRE_FALSE(r.ok());
     CAPTURE(r.error());
-    CHECK(r.error().find("/stats/seconds: expected shape [3], found [2]") != std::string::npos);
+    CHECK(r.error().find("/stats/seconds: expected shape [4], found [2]") != std::string::npos);
   }
 }

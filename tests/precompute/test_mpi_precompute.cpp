@@ -9,6 +9,7 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <cstring>
@@ -150,18 +151,20 @@ double vectorError(const float* a, const float* b, int dim) {
   return std::sqrt(worst);
 }
 
-enum class Expect { Rms, Max, Exact, Fixed };
+enum class Expect { Rms, Max, Exact, Fixed, AllAffine };
 
 /// The cache against a trace of the model in this process: the traced rows are the same, every
 /// valid proxy indexes a centroid, the per-element cluster errors are the errors of the
 /// proxies against their centroids, and the criterion holds over the whole model.
 void requireSound(const fs::path& path, const Model& model, int facePoints, Expect expect,
-                  double tolerance = 1e-3) {
+                  int baselineDegree, double tolerance = 1e-3) {
   auto cache = readProxyCache(path);
   REQUIRE(cache);
   const ProxyTable& t = *cache;
+  CHECK(t.baselineDegree == baselineDegree);
   ProxyPrecomputeOptions options;
   options.trace.facePoints = facePoints;
+  options.trace.baselineDegree = baselineDegree;
   options.progress = false;
   const std::vector<ElementProxies> traced =
       traceProxyElements(model, 0, static_cast<int>(model.elements.size()), options);
@@ -174,6 +177,7 @@ void requireSound(const fs::path& path, const Model& model, int facePoints, Expe
     CAPTURE(e);
     const ElementProxies& ep = traced[e];
     CHECK(t.affine[e] == (ep.affine ? 1 : 0));
+    CHECK(t.baseline[e] == static_cast<uint8_t>(ep.baseline));
     CHECK(t.stats[e].fitError == ep.stats.fitError);
     CHECK(t.stats[e].invalidFraction == ep.stats.invalidFraction);
     for (int f = 0; f < 6; ++f) CHECK(t.degenerate[e * 6 + f] == ((ep.degenerateMask >> f) & 1u));
@@ -200,6 +204,11 @@ void requireSound(const fs::path& path, const Model& model, int facePoints, Expe
     CHECK(badIndex == 0);
     if (!ep.affine) CHECK(t.stats[e].clusterError == Approx(elementWorst).margin(1e-12));
   }
+  if (expect == Expect::AllAffine) {
+    CHECK(vectors == 0);
+    CHECK(std::count(t.affine.begin(), t.affine.end(), 1) == t.elementCount);
+    return;
+  }
   REQUIRE(vectors > 0);
   const double rms = std::sqrt(squares / vectors);
   CAPTURE(rms, worst, vectors, k);
@@ -208,6 +217,7 @@ void requireSound(const fs::path& path, const Model& model, int facePoints, Expe
     case Expect::Max: CHECK(worst <= tolerance); break;
     case Expect::Exact: CHECK(worst == 0.0); break;
     case Expect::Fixed: CHECK(k <= 64); break;
+    case Expect::AllAffine: break;
   }
 }
 
@@ -262,14 +272,19 @@ TEST_CASE("2 MPI ranks write the cache that 1 rank writes", "[precompute]") {
     const char* model;
     const char* options;
     Expect expect;
+    int baselineDegree;
   };
+  // Degree 0 where the clustering is under test: with the default polynomial baseline the
+  // heart's elements are all affine and nothing is clustered (the last case).
   const Case cases[] = {
-      {"builtin:tongue:2", "--face-points 2", Expect::Rms},
-      {"builtin:tongue:2", "--face-points 2 --candidate-limit 900", Expect::Rms},
-      {"builtin:tongue:2", "--face-points 2 --cluster-criterion max", Expect::Max},
-      {"builtin:tongue:2", "--face-points 2 --clusters 64", Expect::Fixed},
-      {"builtin:tongue:2", "--face-points 2 --clusters none", Expect::Exact},
-      {"builtin:heart", "--face-points 2 --candidate-limit 1000", Expect::Rms},
+      {"builtin:tongue:2", "--face-points 2 --baseline-degree 0", Expect::Rms, 0},
+      {"builtin:tongue:2", "--face-points 2 --candidate-limit 900", Expect::Rms, 5},
+      {"builtin:tongue:2", "--face-points 2 --cluster-criterion max", Expect::Max, 5},
+      {"builtin:tongue:2", "--face-points 2 --clusters 64", Expect::Fixed, 5},
+      {"builtin:tongue:2", "--face-points 2 --clusters none", Expect::Exact, 5},
+      {"builtin:heart", "--face-points 2 --candidate-limit 1000 --baseline-degree 0",
+       Expect::Rms, 0},
+      {"builtin:heart", "--face-points 2", Expect::AllAffine, 5},
   };
   int n = 0;
   for (const Case& c : cases) {
@@ -288,7 +303,7 @@ TEST_CASE("2 MPI ranks write the cache that 1 rank writes", "[precompute]") {
     requireSameContent(dir / "one.h5", dir / "two.h5");
     auto model = loadModel(c.model);
     REQUIRE(model);
-    requireSound(dir / "two.h5", *model, 2, c.expect);
+    requireSound(dir / "two.h5", *model, 2, c.expect, c.baselineDegree);
   }
 }
 

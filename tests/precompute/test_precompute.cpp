@@ -37,11 +37,14 @@ Element parallelepiped() {
   return trilinear(corners);
 }
 
+/// Small grids; no polynomial baseline, so that the tests of the ξ-chord and the affine
+/// coordinate baseline see those (the polynomial one has tests of its own).
 ProxyTraceOptions smallOptions() {
   ProxyTraceOptions o;
   o.facePoints = 3;
   o.controlPoints = 8;
   o.steps = 32;
+  o.baselineDegree = 0;
   return o;
 }
 
@@ -143,18 +146,21 @@ TEST_CASE("Reversed pairs give the reversed curve", "[precompute]") {
       const Eigen::Vector3d xa = proxyPointXi(a, o.facePoints), xb = proxyPointXi(b, o.facePoints);
       // (Extended proxies leave the element: trace them in the same continued box.)
       REQUIRE(traceChord(e, xb, xa, stations, xi, o.endTolerance, o.extensionSlack));
-      for (int c = 1; c <= interior; ++c) {
-        const double t = static_cast<double>(c) / (o.controlPoints - 1);
-        size_t s = 0;
-        while (std::abs(stations[s] - t) > 1e-12) ++s;
+      // The stored spline of δ_ab, read at 1 − t, is the traced δ_ba(t) up to the fit error
+      // (a least-squares fit, so not exact at the control points).
+      std::vector<Eigen::Vector3d> polygon(o.controlPoints, Eigen::Vector3d::Zero());
+      for (int i = 0; i < interior; ++i)
+        for (int d = 0; d < 3; ++d) polygon[i + 1][d] = ep.control[(ab * interior + i) * 3 + d];
+      double worst = 0.0, size = 0.0;
+      for (size_t s = 0; s < stations.size(); ++s) {
+        const double t = stations[s];
         const Eigen::Vector3d deltaBa = xi[s] - (xb + t * (xa - xb));
-        const int i = interior - c;  // δ_ab at 1 − t is its interior point C−1−c
-        const Eigen::Vector3d deltaAb(ep.control[(ab * interior + i) * 3],
-                                      ep.control[(ab * interior + i) * 3 + 1],
-                                      ep.control[(ab * interior + i) * 3 + 2]);
-        CAPTURE(a, b, c);
-        CHECK((deltaBa - deltaAb).norm() <= 1e-6);  // float storage of δ_ab
+        worst = std::max(worst,
+                         (deltaBa - catmullRom(polygon.data(), o.controlPoints, 1.0 - t)).norm());
+        size = std::max(size, deltaBa.norm());
       }
+      CAPTURE(a, b, worst, size, ep.stats.fitError);
+      CHECK(worst <= ep.stats.fitError + 1e-6);  // float storage of δ_ab
       ++checked;
     }
   CHECK(checked >= 25);
@@ -270,6 +276,7 @@ TEST_CASE("Blend lookup error falls with the face grid and beats nearest", "[pre
     o.trace.facePoints = grids[g];
     o.trace.steps = 16;
     o.trace.controlPoints = 6;
+    o.trace.baselineDegree = 0;  // the interpolation of δ itself is under test
     o.cluster.mode = ClusterMode::None;
     o.progress = false;
     o.threads = 2;
@@ -320,7 +327,7 @@ TEST_CASE("The coordinate baseline is exact on an element trilinear in its coord
   std::vector<Eigen::Vector3d> xi(stations.size());
   REQUIRE(traceChord(e, a, b, stations, xi));
   const ProxySegmentBaseline line =
-      proxySegmentBaseline(ProxyBaseline::Coordinates, ep.baselineMatrix, e, a, b, xa, xb);
+      proxySegmentBaseline(ProxyBaseline::Coordinates, ep.baselineMatrix, {}, e, a, b, xa, xb);
   double worst = 0.0, chordWorst = 0.0;
   for (size_t n = 0; n < stations.size(); ++n) {
     const Eigen::Vector3d x = xa + stations[n] * (xb - xa);
@@ -389,4 +396,83 @@ TEST_CASE("Extended proxies cut fallbacks next to concave faces; bad fits are re
   CHECK(all.rejected == 0);
   CHECK(kept.rejected > 0);
   CHECK(kept.stats.fitError <= 0.01);
+}
+
+TEST_CASE("The polynomial baseline fits the inverse map and converges with its degree",
+          "[precompute]") {
+  // A cylindrical shell is trilinear in (r, θ, z): degree 1 is exact.
+  const Model shell = test::cylindricalShell(4, 1);
+  const ProxyBaselinePolynomial linear = fitProxyBaselinePolynomial(shell.elements[0], 1);
+  CHECK(proxyBaselinePolynomialResidual(shell.elements[0], linear) < 1e-10);
+  // The heart's Hermite elements are not: the residual falls with the degree, on an apex
+  // element (one face collapsed onto the axis) as elsewhere.
+  const Model heart = makeBuiltinModel("heart").value();
+  for (int e : {0, 6}) {
+    double residual[3];
+    for (int d = 0; d < 3; ++d)
+      residual[d] = proxyBaselinePolynomialResidual(
+          heart.elements[e], fitProxyBaselinePolynomial(heart.elements[e], 1 + 2 * d));
+    CAPTURE(e, residual[0], residual[1], residual[2]);
+    CHECK(residual[0] > 5e-3);
+    CHECK(residual[1] < 0.5 * residual[0]);
+    CHECK(residual[2] < 0.2 * residual[1]);
+    CHECK(residual[2] < 5e-4);
+  }
+}
+
+TEST_CASE("On the heart the polynomial baseline leaves δ below the tolerance, apex included",
+          "[precompute]") {
+  const Model heart = makeBuiltinModel("heart").value();
+  ProxyTraceOptions o = smallOptions();
+  o.baselineDegree = 5;
+  for (int e : {0, 6}) {
+    const ElementProxies ep = traceElementProxies(heart.elements[e], o);
+    CAPTURE(e, ep.rmsDeviationXiChord, ep.rmsDeviationCoordinates, ep.rmsDeviationPolynomial,
+            ep.maxDeviation, ep.polynomialResidual);
+    CHECK(ep.baseline == ProxyBaseline::Polynomial);
+    CHECK(ep.rmsDeviationPolynomial < 1e-2 * ep.rmsDeviationXiChord);
+    CHECK(ep.maxDeviation < 1e-3);
+    CHECK(ep.affine);
+    CHECK(ep.polynomialResidual < 5e-4);
+  }
+  // Chords between two points of the collapsed face lie on the axis: invalid.
+  const Element& apex = heart.elements[0];
+  const ElementProxies ep = traceElementProxies(apex, o);
+  REQUIRE(ep.degenerateMask != 0);
+  const int k = o.facePoints, points = 6 * k * k;
+  int onAxisPairs = 0;
+  for (int a = 0; a < points; ++a)
+    for (int b = 0; b < points; ++b) {
+      const Eigen::Vector3d xa = proxyPointXi(a, k), xb = proxyPointXi(b, k);
+      for (int f = 0; f < 6; ++f) {
+        if (!(ep.degenerateMask >> f & 1u) || a / (k * k) == f || b / (k * k) == f) continue;
+        if (xa[faceAxis(f)] != faceSide(f) || xb[faceAxis(f)] != faceSide(f)) continue;
+        ++onAxisPairs;
+        CHECK(ep.valid[static_cast<size_t>(a) * points + b] == 0);
+      }
+    }
+  CHECK(onAxisPairs > 20);
+}
+
+TEST_CASE("Heart, default precompute: blend max ξ error within 1e-3, no fallback", "[precompute]") {
+  // The acceptance figure of the proxy table (k = 5, C = 8, all defaults), on fewer pairs
+  // than `xiray-inspect --validate 2000`.
+  const Model heart = makeBuiltinModel("heart").value();
+  ProxyPrecomputeOptions o;
+  o.progress = false;
+  o.threads = 2;
+  ProxyPrecomputeReport report;
+  auto t = precomputeProxyTable(heart, o, &report);
+  REQUIRE(t.ok());
+  CHECK(t->baselineDegree == 5);
+  ValidationOptions vo;
+  vo.pairsPerElement = 300;
+  vo.progress = false;
+  const ValidationReport v = validateProxyTable(heart, *t, vo);
+  CAPTURE(report.affineElements, v.blend.maxXi, v.blend.meanXi, v.blend.fallbackRate(),
+          v.nearest.maxXi);
+  CHECK(v.blend.segments == 16 * 300);
+  CHECK(v.blend.fallbackRate() == 0.0);
+  CHECK(v.blend.maxXi <= 1e-3);
+  CHECK(v.blend.meanXi < 1e-4);
 }

@@ -35,8 +35,13 @@ namespace {
 // k = 5, C = 8 (the defaults); M = 16 continuation steps instead of 64 (the control points are
 // traced stations either way, M only sets the continuation's step) and a fixed cut of K = 4096
 // clusters instead of the automatic search, so that a table costs seconds, not a minute.
-ProxyTable precomputeTestTable(const Model& model) {
+// `baselineDegree` 0: the ξ-chord and affine coordinate baselines (so that the blend, not the
+// baseline, carries the accuracy); 5 with a tolerance of 1e-5: the polynomial baseline with
+// proxies on top (at the default 1e-3 the heart's elements are all affine).
+ProxyTable precomputeTestTable(const Model& model, int baselineDegree = 0) {
   ProxyPrecomputeOptions o;
+  o.trace.baselineDegree = baselineDegree;
+  if (baselineDegree > 0) o.trace.tolerance = 1e-5;
   o.trace.steps = 16;
   o.cluster.mode = ClusterMode::Fixed;
   o.cluster.clusters = 4096;
@@ -99,10 +104,12 @@ const Model& tongueModel(const std::string& name) {
   return it->second;
 }
 
-const ProxyTable& tableFor(const Model& model) {
-  static std::map<const Model*, ProxyTable> tables;
-  auto it = tables.find(&model);
-  if (it == tables.end()) it = tables.emplace(&model, precomputeTestTable(model)).first;
+const ProxyTable& tableFor(const Model& model, int baselineDegree = 0) {
+  static std::map<std::pair<const Model*, int>, ProxyTable> tables;
+  const auto key = std::make_pair(&model, baselineDegree);
+  auto it = tables.find(key);
+  if (it == tables.end())
+    it = tables.emplace(key, precomputeTestTable(model, baselineDegree)).first;
   return it->second;
 }
 
@@ -113,7 +120,7 @@ struct ModeErrors {
 
 // Renders `model` in the reference, direct and proxy (blend, nearest) modes and compares.
 ModeErrors renderAndCompare(const Model& model, const char* fieldSpec, const char* preset,
-                            int size) {
+                            int size, int baselineDegree = 0) {
   VulkanContext& ctx = test::gpuTestContext();
   OrbitParameters orbit;
   orbit.azimuthDegrees = 35.0;
@@ -134,7 +141,7 @@ ModeErrors renderAndCompare(const Model& model, const char* fieldSpec, const cha
   if (!directImage) FAIL(directImage.error());
 
   Result<std::unique_ptr<ProxyRenderer>> proxy =
-      ProxyRenderer::create(ctx, model, *field, tableFor(model));
+      ProxyRenderer::create(ctx, model, *field, tableFor(model, baselineDegree));
   if (!proxy) FAIL(proxy.error());
   ModeErrors out;
   ProxyOptions options;
@@ -164,20 +171,26 @@ ModeErrors renderAndCompare(const Model& model, const char* fieldSpec, const cha
   return out;
 }
 
-}  // namespace
 
-TEST_CASE("Proxy lookup: GLSL blend and nearest equal core/proxy.cpp on seeded segments",
-          "[gpu]") {
+struct LookupCounts {
+  int kinds[3] = {0, 0, 0};
+  int nearestCurves = 0;
+  int baselines[3] = {0, 0, 0};  // per ProxyBaseline of the non-fallback segments
+};
+
+// Runs the GLSL lookup on 4000 seeded segments of `source` (one element flagged affine) and
+// requires it to equal core/proxy.cpp's.
+LookupCounts compareLookups(const ProxyTable& source, uint32_t seed) {
   VulkanContext& ctx = test::gpuTestContext();
   const Model& heart = heartModel();
   // A copy with one element flagged affine, so that the Affine branch is exercised too.
-  ProxyTable table = tableFor(heart);
+  ProxyTable table = source;
   const int affineElement = 5;
   table.affine[affineElement] = 1;
   Result<GpuProxyTable> gpuTable = GpuProxyTable::upload(ctx, table);
   if (!gpuTable) FAIL(gpuTable.error());
 
-  std::mt19937 rng(20261213);
+  std::mt19937 rng(seed);
   std::uniform_real_distribution<double> unit(0.0, 1.0);
   std::uniform_int_distribution<int> element(0, table.elementCount - 1), face(0, 5);
   const int k = table.facePoints;
@@ -227,13 +240,14 @@ TEST_CASE("Proxy lookup: GLSL blend and nearest equal core/proxy.cpp on seeded s
   push.facePoints = gpu::uint(table.facePoints);
   push.controlPoints = gpu::uint(table.controlPoints);
   push.clusterCount = gpu::uint(table.clusterCount());
+  push.baselineDegree = gpu::uint(table.baselineDegree);
   Status ran = ctx.submitAndWait([&](VkCommandBuffer cmd) {
     kernel->record(cmd, &push, (count + 63) / 64);
   });
   if (!ran) FAIL(ran.error());
   const std::vector<gpu::ProxyLookupResult> results = out->read<gpu::ProxyLookupResult>();
 
-  int kinds[3] = {0, 0, 0}, nearestCurves = 0, coordinateBaselines = 0;
+  LookupCounts counts;
   double worstXi = 0.0;
   for (int n = 0; n < count; ++n) {
     const gpu::ProxyLookupItem& it = items[n];
@@ -249,16 +263,27 @@ TEST_CASE("Proxy lookup: GLSL blend and nearest equal core/proxy.cpp on seeded s
     REQUIRE(std::abs(r.info.y - curve.validWeight) <= 1e-5);
     if (std::abs(curve.validWeight - 0.5) < 1e-5) continue;
     REQUIRE(int(r.info.x) == int(curve.kind));
-    ++kinds[int(curve.kind)];
+    ++counts.kinds[int(curve.kind)];
     if (curve.kind == ProxyCurveKind::Fallback) continue;
-    if (mode == ProxyLookupMode::Nearest && curve.kind == ProxyCurveKind::Curve) ++nearestCurves;
+    if (mode == ProxyLookupMode::Nearest && curve.kind == ProxyCurveKind::Curve)
+      ++counts.nearestCurves;
     const Eigen::Vector3d xiIn(it.xiIn.x, it.xiIn.y, it.xiIn.z);
     const Eigen::Vector3d xiOut(it.xiOut.x, it.xiOut.y, it.xiOut.z);
     const Eigen::Vector3d xIn(it.xIn.x, it.xIn.y, it.xIn.z), xOut(it.xOut.x, it.xOut.y, it.xOut.z);
     const ProxySegmentBaseline baseline = proxySegmentBaseline(
         table, int(it.ids.x), heart.elements[it.ids.x], xiIn, xiOut, xIn, xOut);
-    const bool coordinates = baseline.kind == ProxyBaseline::Coordinates;
-    coordinateBaselines += coordinates;
+    // The GLSL polynomial baseline takes q of the world end points, C++ the element's own
+    // coordinates at ξ: the two differ only where the end lies on a collapsed face (the
+    // coordinates' axis, where θ of a world point is undefined).
+    if (baseline.kind == ProxyBaseline::Polynomial) {
+      bool onAxis = false;
+      for (int f = 0; f < 6; ++f)
+        if (table.degenerate[it.ids.x * 6 + f])
+          onAxis = onAxis || xiIn[faceAxis(f)] == faceSide(f) || xiOut[faceAxis(f)] == faceSide(f);
+      if (onAxis) continue;
+    }
+    const bool coordinates = baseline.kind != ProxyBaseline::XiChord;
+    ++counts.baselines[int(baseline.kind)];
     const float ts[4] = {it.t.x, it.t.y, it.t.z, it.t.w};
     for (int i = 0; i < 4; ++i) {
       const Eigen::Vector3d x = xIn + double(ts[i]) * (xOut - xIn);
@@ -266,22 +291,42 @@ TEST_CASE("Proxy lookup: GLSL blend and nearest equal core/proxy.cpp on seeded s
       const Eigen::Vector3d got(r.xi[i].x, r.xi[i].y, r.xi[i].z);
       CAPTURE(i, ts[i], coordinates, expected.transpose(), got.transpose());
       // Float: centroids are float already; the blend of ≤ 16 curves and the spline add
-      // rounding of a few 1e-7 on |ξ| ≤ ~2. The coordinate baseline adds float coordinates
-      // (λ, μ, θ to ~2e-7 each) times M (entries up to ~6 ξ per unit λ on the heart).
-      REQUIRE((got - expected).cwiseAbs().maxCoeff() <= (coordinates ? 1e-5 : 2e-6));
+      // rounding of a few 1e-7 on |ξ| ≤ ~2. The coordinate baselines add float coordinates
+      // (λ, μ, θ to ~2e-7 each) times M or ∂G/∂q (up to ~6 ξ per unit λ on the heart).
+      // The polynomial's Chebyshev sum adds a few float roundings of terms of order one.
+      const double bound = baseline.kind == ProxyBaseline::Polynomial ? 3e-5
+                           : coordinates                              ? 1e-5
+                                                                      : 2e-6;
+      REQUIRE((got - expected).cwiseAbs().maxCoeff() <= bound);
       worstXi = std::max(worstXi, (got - expected).cwiseAbs().maxCoeff());
     }
   }
-  std::printf("proxy lookup: %d curves, %d affine, %d fallbacks, %d with the coordinate "
-              "baseline; worst |Δξ| %.2e\n",
-              kinds[0], kinds[1], kinds[2], coordinateBaselines, worstXi);
-  // The seeds must reach every branch.
-  CHECK(kinds[0] > 200);
-  CHECK(kinds[1] > 10);
-  CHECK(kinds[2] > 200);
-  CHECK(nearestCurves > 100);
-  CHECK(coordinateBaselines > 1000);
+  std::printf("proxy lookup (baseline degree %d): %d curves, %d affine, %d fallbacks; "
+              "baselines %d xi-chord, %d coordinates, %d polynomial; worst |Δξ| %.2e\n",
+              table.baselineDegree, counts.kinds[0], counts.kinds[1], counts.kinds[2],
+              counts.baselines[0], counts.baselines[1], counts.baselines[2], worstXi);
   test::requireNoValidationErrors(ctx);
+  return counts;
+}
+
+}  // namespace
+
+TEST_CASE("Proxy lookup: GLSL blend and nearest equal core/proxy.cpp on seeded segments",
+          "[gpu]") {
+  const LookupCounts c = compareLookups(tableFor(heartModel()), 20261213);
+  // The seeds must reach every branch.
+  CHECK(c.kinds[0] > 200);
+  CHECK(c.kinds[1] > 10);
+  CHECK(c.kinds[2] > 200);
+  CHECK(c.nearestCurves > 100);
+  CHECK(c.baselines[1] > 1000);
+}
+
+TEST_CASE("Proxy lookup: GLSL polynomial baseline equals core/proxy.cpp", "[gpu]") {
+  const LookupCounts c = compareLookups(tableFor(heartModel(), 5), 20261214);
+  CHECK(c.kinds[0] > 200);
+  CHECK(c.baselines[2] > 2000);  // every element has it, the apex ones included
+  CHECK(c.baselines[1] == 0);
 }
 
 TEST_CASE("Proxy mode: refuses a table of other geometry", "[gpu]") {
@@ -322,6 +367,22 @@ TEST_CASE("Proxy mode: 128² heart matches the CPU reference; blend beats neares
   REQUIRE(e.blendStats.fallbackFraction() < 0.15);
   // (c) the blend is closer to the reference than the seed's nearest proxy.
   REQUIRE(e.blend.rmse < e.nearest.rmse);
+  test::requireNoValidationErrors(ctx);
+}
+
+TEST_CASE("Proxy mode: with the polynomial baseline the 128² heart is as close as direct",
+          "[gpu]") {
+  VulkanContext& ctx = test::gpuTestContext();
+  const ModeErrors e =
+      renderAndCompare(heartModel(), "circumferential_strain", "cool-warm", 128, 5);
+  CAPTURE(e.blend.rmse, e.blend.maxAbsError, e.nearest.rmse, e.direct.rmse,
+          e.blendStats.segments, e.blendStats.fallbackSegments, e.blendStats.samples);
+  REQUIRE(e.blendStats.samples > 10000);
+  // The image differs from the reference by the peeling's silhouettes, as direct's does
+  // (measured: blend and direct RMSE 0.0014 each; the ξ-chord/coordinate table's 0.0016).
+  REQUIRE(e.blend.rmse <= 1.1 * e.direct.rmse);
+  REQUIRE(e.nearest.rmse <= 1.1 * e.direct.rmse);
+  REQUIRE(e.blendStats.fallbackFraction() < 0.02);
   test::requireNoValidationErrors(ctx);
 }
 
