@@ -47,33 +47,46 @@ struct ProxySegmentBaseline {
 };
 
 // xiray::ProxyBaselinePolynomial::evaluate for the polynomial at proxyPolynomials[base]:
-// Σ c_abc T_a(z0) T_b(z1) T_c(z2), a + b + c ≤ degree, z = (q − centre)/halfWidth. The loops
-// run to the constant kProxyMaxBaselineDegree and test the degree (see the top of this file).
+// Σ c_abc T_a(z0) T_b(z1) T_c(z2), a + b + c ≤ degree, z = (q − centre)/halfWidth, by nested
+// Clenshaw recurrences (innermost over c, then b, then a): one coefficient load and a few FMAs
+// per term, loops of exactly the terms (the C++ sums the basis values; the two agree to float
+// rounding). Coefficient (a, b, c) is term (T(d) − T(d − a)) + b(m + 1) − b(b − 1)/2 + c with
+// m = d − a and T(n) = (n+1)(n+2)(n+3)/6.
 vec3 proxyPolynomialEvaluate(uint base, int degree, vec3 q) {
   vec3 z = (q - proxyPolynomials[base].xyz) / proxyPolynomials[base + 1u].xyz;
-  float t0[kProxyMaxBaselineDegree + 1], t1[kProxyMaxBaselineDegree + 1],
-      t2[kProxyMaxBaselineDegree + 1];
-  t0[0] = 1.0;
-  t1[0] = 1.0;
-  t2[0] = 1.0;
-  t0[1] = z.x;
-  t1[1] = z.y;
-  t2[1] = z.z;
-  for (int n = 2; n <= kProxyMaxBaselineDegree; ++n) {
-    t0[n] = 2.0 * z.x * t0[n - 1] - t0[n - 2];
-    t1[n] = 2.0 * z.y * t1[n - 1] - t1[n - 2];
-    t2[n] = 2.0 * z.z * t2[n - 1] - t2[n - 2];
+  uint first = base + 2u;
+  int terms = (degree + 1) * (degree + 2) * (degree + 3) / 6;
+  vec3 outer1 = vec3(0.0), outer2 = vec3(0.0), result = vec3(0.0);
+  for (int a = degree; a >= 0; --a) {
+    int m = degree - a;
+    int offset = terms - (m + 1) * (m + 2) * (m + 3) / 6;
+    vec3 middle1 = vec3(0.0), middle2 = vec3(0.0), sumB = vec3(0.0);
+    for (int b = m; b >= 0; --b) {
+      uint row = first + uint(offset + b * (m + 1) - b * (b - 1) / 2);
+      vec3 inner1 = vec3(0.0), inner2 = vec3(0.0);
+      for (int c = m - b; c >= 1; --c) {
+        vec3 next = proxyPolynomials[row + uint(c)].xyz + 2.0 * z.z * inner1 - inner2;
+        inner2 = inner1;
+        inner1 = next;
+      }
+      vec3 sumC = proxyPolynomials[row].xyz + z.z * inner1 - inner2;
+      if (b >= 1) {
+        vec3 next = sumC + 2.0 * z.y * middle1 - middle2;
+        middle2 = middle1;
+        middle1 = next;
+      } else {
+        sumB = sumC + z.y * middle1 - middle2;
+      }
+    }
+    if (a >= 1) {
+      vec3 next = sumB + 2.0 * z.x * outer1 - outer2;
+      outer2 = outer1;
+      outer1 = next;
+    } else {
+      result = sumB + z.x * outer1 - outer2;
+    }
   }
-  vec3 sum = vec3(0.0);
-  uint term = base + 2u;
-  for (int a = 0; a <= kProxyMaxBaselineDegree; ++a)
-    for (int b = 0; a + b <= kProxyMaxBaselineDegree; ++b)
-      for (int c = 0; a + b + c <= kProxyMaxBaselineDegree; ++c)
-        if (a + b + c <= degree) {
-          sum += (t0[a] * t1[b] * t2[c]) * proxyPolynomials[term].xyz;
-          ++term;
-        }
-  return sum;
+  return result;
 }
 
 // The component of q that is an angle (unwrapped), or -1 (angleComponent in core/proxy.cpp).
