@@ -1,9 +1,10 @@
 #!/usr/bin/env bash
 # The proxy table's accuracy against its baseline (docs/proxy-rays.md): for one model, precompute
-# with the ξ-chord/affine coordinate baselines only (--baseline-degree 0), with the polynomial
-# baseline of degree 3 and 5 (the default), and with degree 5 at a tenth of the tolerance (so that
-# proxies are stored on top of the baseline), then validate each cache by Newton
-# (xiray-inspect --validate). Prints one markdown table row per run to stdout.
+# with the ξ-chord/affine coordinate baselines only, with the polynomial baseline of degree 3 and
+# 5, with the defaults (the polynomial and the 10³ spline tried, the better kept), and with the
+# defaults at a tenth of the tolerance (so that proxies are stored on top of the baseline), then
+# validate each cache by Newton (xiray-inspect --validate). Prints one markdown table row per
+# run to stdout.
 #
 #   bash bench/proxy_baselines.sh [BUILD [MODEL [PAIRS]]]
 #     BUILD: build folder (default build); MODEL: default builtin:heart; PAIRS: validation pairs
@@ -49,7 +50,8 @@ run() {
         label, args, seconds, size, affine, fallback, mean, p50, p99, max, nmax
     }' "$log.pre" "$log"
 }
-run degree0 --baseline-degree 0
-run degree3 --baseline-degree 3
-run degree5 --baseline-degree 5
-run degree5-proxies --baseline-degree 5 --tolerance 1e-4
+run none --baseline-degree 0 --baseline-spline 0
+run polynomial3 --baseline-degree 3 --baseline-spline 0
+run polynomial5 --baseline-degree 5 --baseline-spline 0
+run default --baseline-degree 5 --baseline-spline 10
+run default-proxies --baseline-degree 5 --baseline-spline 10 --tolerance 1e-4

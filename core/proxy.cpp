@@ -1,6 +1,7 @@
 #include "core/proxy.h"
 
 #include <Eigen/QR>
+#include <Eigen/SparseCholesky>
 
 #include "core/check.h"
 #include "core/element.h"
@@ -12,13 +13,20 @@ bool ProxyTable::consistent() const {
   if (facePoints < 2 || controlPoints < 3 || controlPoints > kMaxControlPoints) return false;
   const size_t e = elementCount, p = pointsPerElement();
   if (baselineDegree < 0 || baselineDegree > kProxyMaxBaselineDegree) return false;
-  const size_t terms = baselineDegree > 0 ? proxyPolynomialTerms(baselineDegree) : 0;
-  const size_t domainSize = baselineDegree > 0 ? e * 6 : 0;
-  if (baselineDomain.size() != domainSize || baselinePolynomial.size() != e * terms * 3)
+  if (baselineSplineSize != 0 && (baselineSplineSize < kProxyMinBaselineSpline ||
+                                  baselineSplineSize > kProxyMaxBaselineSpline))
     return false;
-  if (baselineDegree == 0)
-    for (uint8_t b : baseline)
-      if (b == static_cast<uint8_t>(ProxyBaseline::Polynomial)) return false;
+  const size_t terms = baselineDegree > 0 ? proxyPolynomialTerms(baselineDegree) : 0;
+  const size_t spline = static_cast<size_t>(baselineSplineSize) * baselineSplineSize *
+                        baselineSplineSize;
+  const size_t domainSize = baselineDegree > 0 || baselineSplineSize > 0 ? e * 6 : 0;
+  if (baselineDomain.size() != domainSize || baselinePolynomial.size() != e * terms * 3 ||
+      baselineSpline.size() != e * spline * 3)
+    return false;
+  for (uint8_t b : baseline) {
+    if (baselineDegree == 0 && b == static_cast<uint8_t>(ProxyBaseline::Polynomial)) return false;
+    if (baselineSplineSize == 0 && b == static_cast<uint8_t>(ProxyBaseline::Spline)) return false;
+  }
   return degenerate.size() == e * 6 && affine.size() == e && baseline.size() == e &&
          baselineMatrix.size() == e * 9 && cluster.size() == e * p * p &&
          centroids.size() % (3 * static_cast<size_t>(interiorControlPoints())) == 0 &&
@@ -46,6 +54,7 @@ const char* toString(ProxyBaseline baseline) {
     case ProxyBaseline::XiChord: return "xi-chord";
     case ProxyBaseline::Coordinates: return "coordinates";
     case ProxyBaseline::Polynomial: return "polynomial";
+    case ProxyBaseline::Spline: return "spline";
   }
   return "?";
 }
@@ -76,6 +85,22 @@ void polynomialBasis(const Eigen::Vector3d& z, int degree, double* basis) {
 
 Eigen::Vector3d ProxyBaselinePolynomial::evaluate(const Eigen::Vector3d& q) const {
   const Eigen::Vector3d z = (q - centre).cwiseQuotient(halfWidth);
+  if (splineSize > 0) {
+    const int n = splineSize;
+    int start[3];
+    double w[3][4];
+    for (int d = 0; d < 3; ++d)
+      start[d] = pm::proxySplineInterval(z[d], n, w[d][0], w[d][1], w[d][2], w[d][3]);
+    Eigen::Vector3d xi(0, 0, 0);
+    for (int a = 0; a < 4; ++a)
+      for (int b = 0; b < 4; ++b)
+        for (int c = 0; c < 4; ++c) {
+          const double* v =
+              &spline[(((start[0] + a) * n + start[1] + b) * n + start[2] + c) * 3];
+          xi += w[0][a] * w[1][b] * w[2][c] * Eigen::Vector3d(v[0], v[1], v[2]);
+        }
+    return xi;
+  }
   double basis[proxyPolynomialTerms(kProxyMaxBaselineDegree)];
   polynomialBasis(z, degree, basis);
   Eigen::Vector3d xi(0, 0, 0);
@@ -123,9 +148,86 @@ ProxyBaselinePolynomial fitProxyBaselinePolynomial(const Element& element, int d
   return g;
 }
 
+ProxyBaselinePolynomial fitProxyBaselineSpline(const Element& element, int n) {
+  XIRAY_CHECK(n >= kProxyMinBaselineSpline && n <= kProxyMaxBaselineSpline);
+  constexpr int samples = 17;
+  std::vector<Eigen::Vector3d> xis, qs;
+  for (int i = 0; i < samples; ++i)
+    for (int j = 0; j < samples; ++j)
+      for (int k = 0; k < samples; ++k) {
+        const Eigen::Vector3d xi(double(i) / (samples - 1), double(j) / (samples - 1),
+                                 double(k) / (samples - 1));
+        xis.push_back(xi);
+        qs.push_back(element.components(xi));
+      }
+  Eigen::Vector3d lo = qs[0], hi = qs[0];
+  for (const Eigen::Vector3d& q : qs) {
+    lo = lo.cwiseMin(q);
+    hi = hi.cwiseMax(q);
+  }
+  ProxyBaselinePolynomial g;
+  g.splineSize = n;
+  g.centre = 0.5 * (lo + hi);
+  const double floor = 1e-12 * std::max(1.0, (hi - lo).maxCoeff());
+  // The box reaches a quarter of the element's extent beyond it on every side, so that the
+  // extended chords (ξ outside [0, 1]³) still see a G that the smoothing continues linearly,
+  // not one clamped at the box.
+  g.halfWidth = (0.625 * (hi - lo)).cwiseMax(floor);
+  const int unknowns = n * n * n;
+  const auto index = [n](int i, int j, int k) { return (i * n + j) * n + k; };
+  // A: one row per sample, its 64 control points' weights; the fit solves the normal
+  // equations (AᵀA + εDᵀD) c = Aᵀξ.
+  std::vector<Eigen::Triplet<double>> rows, entries;
+  for (size_t r = 0; r < qs.size(); ++r) {
+    const Eigen::Vector3d z = (qs[r] - g.centre).cwiseQuotient(g.halfWidth);
+    int start[3];
+    double w[3][4];
+    for (int d = 0; d < 3; ++d)
+      start[d] = pm::proxySplineInterval(z[d], n, w[d][0], w[d][1], w[d][2], w[d][3]);
+    for (int a = 0; a < 4; ++a)
+      for (int b = 0; b < 4; ++b)
+        for (int c = 0; c < 4; ++c)
+          rows.emplace_back(static_cast<int>(r), index(start[0] + a, start[1] + b, start[2] + c),
+                            w[0][a] * w[1][b] * w[2][c]);
+  }
+  Eigen::SparseMatrix<double> a(static_cast<Eigen::Index>(qs.size()), unknowns);
+  a.setFromTriplets(rows.begin(), rows.end());
+  Eigen::MatrixXd xiRows(static_cast<Eigen::Index>(qs.size()), 3);
+  for (size_t r = 0; r < qs.size(); ++r) xiRows.row(static_cast<Eigen::Index>(r)) = xis[r];
+  // Second differences along each axis, weighted lightly: they decide the control points
+  // outside the element's image in q and keep the fit smooth, without biting inside.
+  int penalty = 0;
+  for (int axis = 0; axis < 3; ++axis)
+    for (int i = 0; i < n; ++i)
+      for (int j = 0; j < n; ++j)
+        for (int k = 0; k < n; ++k) {
+          int at[3] = {i, j, k};
+          if (at[axis] < 1 || at[axis] > n - 2) continue;
+          for (int step = -1; step <= 1; ++step) {
+            int p[3] = {i, j, k};
+            p[axis] += step;
+            entries.emplace_back(penalty, index(p[0], p[1], p[2]), step == 0 ? -2.0 : 1.0);
+          }
+          ++penalty;
+        }
+  Eigen::SparseMatrix<double> smooth(penalty, unknowns);
+  smooth.setFromTriplets(entries.begin(), entries.end());
+  const Eigen::SparseMatrix<double> normal =
+      Eigen::SparseMatrix<double>(a.transpose() * a) +
+      1e-6 * Eigen::SparseMatrix<double>(smooth.transpose() * smooth);
+  Eigen::SimplicialLDLT<Eigen::SparseMatrix<double>> solver(normal);
+  XIRAY_CHECK(solver.info() == Eigen::Success);
+  const Eigen::MatrixXd rhs = a.transpose() * xiRows;
+  const Eigen::MatrixXd c = solver.solve(rhs);
+  g.spline.resize(static_cast<size_t>(unknowns) * 3);
+  for (int u = 0; u < unknowns; ++u)
+    for (int d = 0; d < 3; ++d) g.spline[u * 3 + d] = c(u, d);
+  return g;
+}
+
 double proxyBaselinePolynomialResidual(const Element& element,
                                        const ProxyBaselinePolynomial& polynomial) {
-  const int n = 2 * polynomial.degree + 4;
+  const int n = 16;
   double worst = 0.0;
   for (int i = 0; i < n; ++i)
     for (int j = 0; j < n; ++j)
@@ -138,11 +240,20 @@ double proxyBaselinePolynomialResidual(const Element& element,
 
 ProxyBaselinePolynomial ProxyTable::baselinePolynomialOf(int element) const {
   ProxyBaselinePolynomial g;
-  if (baselineDegree < 1) return g;
-  g.degree = baselineDegree;
+  const ProxyBaseline kind = baselineOf(element);
+  if (kind != ProxyBaseline::Polynomial && kind != ProxyBaseline::Spline) return g;
   const double* d = &baselineDomain[static_cast<size_t>(element) * 6];
   g.centre = {d[0], d[1], d[2]};
   g.halfWidth = {d[3], d[4], d[5]};
+  if (kind == ProxyBaseline::Spline) {
+    g.splineSize = baselineSplineSize;
+    const size_t size = static_cast<size_t>(baselineSplineSize) * baselineSplineSize *
+                        baselineSplineSize * 3;
+    const double* c = &baselineSpline[static_cast<size_t>(element) * size];
+    g.spline.assign(c, c + size);
+    return g;
+  }
+  g.degree = baselineDegree;
   const size_t terms = proxyPolynomialTerms(baselineDegree);
   const double* c = &baselinePolynomial[static_cast<size_t>(element) * terms * 3];
   std::copy(c, c + terms * 3, g.coefficients.begin());
@@ -212,8 +323,9 @@ ProxySegmentBaseline proxySegmentBaseline(ProxyBaseline baseline, const Eigen::M
   if (baseline == ProxyBaseline::XiChord) return b;
   b.coordinates = proxyCoordinateCode(element);
   b.focus = element.coordinates().focus;
-  if (baseline == ProxyBaseline::Polynomial) {
-    XIRAY_CHECK(polynomial.degree >= 1);
+  if (baseline == ProxyBaseline::Polynomial || baseline == ProxyBaseline::Spline) {
+    XIRAY_CHECK(baseline == ProxyBaseline::Polynomial ? polynomial.degree >= 1
+                                                      : polynomial.splineSize >= 4);
     b.polynomial = polynomial;
     const int a = angleComponent(b.coordinates);
     // The element's own coordinates at the ends: the world point's θ is undefined on the
@@ -251,7 +363,7 @@ Eigen::Vector3d proxyBaselineXi(const ProxySegmentBaseline& b, double t,
                                 const Eigen::Vector3d& x) {
   if (b.kind == ProxyBaseline::XiChord) return b.xiIn + t * b.rest;
   const int a = angleComponent(b.coordinates);
-  if (b.kind == ProxyBaseline::Polynomial) {
+  if (b.kind == ProxyBaseline::Polynomial || b.kind == ProxyBaseline::Spline) {
     // The ends exactly, also where the world point lies on the coordinates' axis.
     if (t <= 0.0) return b.xiIn;
     if (t >= 1.0) return b.xiIn + b.rest;

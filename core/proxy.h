@@ -41,9 +41,15 @@ class Element;
 ///   a smooth element is orders of magnitude below the ξ-chord's or the affine fit's δ.
 ///   q_in and q_out are the element's own coordinates at ξ_in and ξ_out (continuous where a
 ///   face collapses onto the coordinates' axis, where θ of the world point is undefined).
-enum class ProxyBaseline : uint8_t { XiChord = 0, Coordinates = 1, Polynomial = 2 };
+/// - Spline: the same with G a tensor cubic B-spline in q over the element's box (local
+///   support: it follows inverse maps that are far from one polynomial, such as real CMISS
+///   geometry).
+enum class ProxyBaseline : uint8_t { XiChord = 0, Coordinates = 1, Polynomial = 2, Spline = 3 };
 const char* toString(ProxyBaseline baseline);
 
+/// Control points per axis of the spline baseline (GPU: shaders/shared/proxy.h).
+inline constexpr int kProxyMinBaselineSpline = 4;
+inline constexpr int kProxyMaxBaselineSpline = 16;
 /// Largest total degree of the polynomial baseline (GPU: shaders/shared/proxy.h).
 inline constexpr int kProxyMaxBaselineDegree = 6;
 /// Terms T(d) = (d+1)(d+2)(d+3)/6 of a trivariate polynomial of total degree d.
@@ -56,12 +62,17 @@ inline constexpr int proxyPolynomialTerms(int degree) {
 /// in the element's coordinates (θ unwrapped to within π of centre's θ). The Chebyshev basis
 /// is bounded by 1 on the element's box, so float evaluation on the GPU loses nothing to
 /// cancellation.
+/// With splineSize = n > 0 instead, G(q) = Σ c_ijk N_i(z0) N_j(z1) N_k(z2) with N the uniform
+/// cubic B-splines of n control points on [−1, 1] (core/proxy_math.h proxySplineInterval).
 struct ProxyBaselinePolynomial {
-  int degree = 0;
+  int degree = 0;      ///< Chebyshev: total degree (0 for a spline)
+  int splineSize = 0;  ///< B-spline: control points per axis (0 for a Chebyshev polynomial)
   Eigen::Vector3d centre{0, 0, 0};
   Eigen::Vector3d halfWidth{1, 1, 1};
   /// [T·3] coefficients, term-major (ξ1, ξ2, ξ3 of term 0, then term 1, ...).
   std::array<double, proxyPolynomialTerms(kProxyMaxBaselineDegree) * 3> coefficients{};
+  /// [n³·3] spline coefficients, control point (i, j, k) at ((i·n + j)·n + k)·3.
+  std::vector<double> spline;
 
   Eigen::Vector3d evaluate(const Eigen::Vector3d& q) const;
 };
@@ -70,7 +81,12 @@ struct ProxyBaselinePolynomial {
 /// element's ξ box [0, 1]³ (θ continuous). Deterministic. Requires 1 ≤ degree ≤
 /// kProxyMaxBaselineDegree.
 ProxyBaselinePolynomial fitProxyBaselinePolynomial(const Element& element, int degree);
-/// The largest |ξ − G(components(ξ))| over a (2d + 4)³ grid of the element (a check of the fit).
+/// The least-squares fit of the spline G with n control points per axis on a 17³ grid of the
+/// element's ξ box, with a small second-difference penalty that fixes the control points no
+/// sample reaches. Deterministic. Requires kProxyMinBaselineSpline ≤ n ≤
+/// kProxyMaxBaselineSpline.
+ProxyBaselinePolynomial fitProxyBaselineSpline(const Element& element, int n);
+/// The largest |ξ − G(components(ξ))| over a 16³ grid of the element (a check of the fit).
 double proxyBaselinePolynomialResidual(const Element& element,
                                        const ProxyBaselinePolynomial& polynomial);
 
@@ -118,6 +134,11 @@ struct ProxyTable {
   std::vector<double> baselineDomain;
   /// [E·T(d)·3] coefficients of each element's G (zero unless Polynomial).
   std::vector<double> baselinePolynomial;
+  /// Control points per axis n of the Spline baselines (0 when none; /params attr
+  /// baseline_spline). baselineDomain is then sized too and holds each element's box.
+  int baselineSplineSize = 0;
+  /// [E·n³·3] coefficients of each element's spline G (zero unless Spline).
+  std::vector<double> baselineSpline;
   /// [E·P·P] centroid index of proxy (e, p_in, p_out) at (e·P + p_in)·P + p_out, or
   /// kInvalidProxy. Valid proxies of affine elements index an all-zero centroid.
   std::vector<uint32_t> cluster;
@@ -146,7 +167,7 @@ struct ProxyTable {
     return static_cast<ProxyBaseline>(baseline[element]);
   }
   Eigen::Matrix3d baselineMatrixOf(int element) const;
-  /// G of a Polynomial element (degree 0 when the table has none).
+  /// G of a Polynomial or Spline element (degree and splineSize 0 otherwise).
   ProxyBaselinePolynomial baselinePolynomialOf(int element) const;
   /// Shapes agree with the counts (a bug check for writers and tests, not input validation).
   bool consistent() const;

@@ -98,6 +98,25 @@ XR_FN void catmullRomStencil(XR_REAL t, int controlPoints, XR_OUT(int) i0, XR_OU
   }
 }
 
+// The uniform cubic B-spline with n ≥ 4 control points on [−1, 1] (n − 3 intervals): the first
+// of the four control points that carry z (z clamped to [−1, 1]) and their weights, which sum
+// to one.
+XR_FN int proxySplineInterval(XR_REAL z, int n, XR_OUT(XR_REAL) w0, XR_OUT(XR_REAL) w1,
+                              XR_OUT(XR_REAL) w2, XR_OUT(XR_REAL) w3) {
+  int intervals = n - 3;
+  XR_REAL g = (clamp(z, XR_REAL(-1), XR_REAL(1)) + XR_REAL(1)) * XR_REAL(0.5) * XR_REAL(intervals);
+  int i = clamp(int(floor(g)), 0, intervals - 1);
+  XR_REAL t = g - XR_REAL(i);
+  XR_REAL s = XR_REAL(1) - t;
+  XR_REAL t2 = t * t;
+  XR_REAL t3 = t2 * t;
+  w0 = s * s * s / XR_REAL(6);
+  w1 = (XR_REAL(3) * t3 - XR_REAL(6) * t2 + XR_REAL(4)) / XR_REAL(6);
+  w2 = (XR_REAL(-3) * t3 + XR_REAL(3) * t2 + XR_REAL(3) * t + XR_REAL(1)) / XR_REAL(6);
+  w3 = t3 / XR_REAL(6);
+  return i;
+}
+
 // Coordinate system codes (core/coordinate_system.h CoordinateSystemType, in that order).
 #define XR_COORDINATES_RECTANGULAR 0
 #define XR_COORDINATES_CYLINDRICAL 1

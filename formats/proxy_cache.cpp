@@ -152,7 +152,9 @@ std::string writeCacheContents(hid_t f, const ProxyTable& table, const CachePart
         !writeScalarAttr(g, "steps", H5T_STD_I32LE, H5T_NATIVE_INT32,
                          static_cast<int32_t>(table.steps)) ||
         !writeScalarAttr(g, "baseline_degree", H5T_STD_I32LE, H5T_NATIVE_INT32,
-                         static_cast<int32_t>(table.baselineDegree)))
+                         static_cast<int32_t>(table.baselineDegree)) ||
+        !writeScalarAttr(g, "baseline_spline", H5T_STD_I32LE, H5T_NATIVE_INT32,
+                         static_cast<int32_t>(table.baselineSplineSize)))
       return "/params";
   }
   const hsize_t e = part.totalRows, p = table.pointsPerElement();
@@ -171,15 +173,26 @@ std::string writeCacheContents(hid_t f, const ProxyTable& table, const CachePart
         !writeRows(matrix, H5T_NATIVE_DOUBLE, {e, 3, 3}, first, rows,
                    table.baselineMatrix.data(), io))
       return "/elements";
+    if (table.baselineDegree > 0 || table.baselineSplineSize > 0) {
+      Handle domain = createDataset(elements.get(), "baseline_domain", H5T_IEEE_F64LE, {e, 6});
+      if (!writeRows(domain, H5T_NATIVE_DOUBLE, {e, 6}, first, rows, table.baselineDomain.data(),
+                     io))
+        return "/elements";
+    }
     if (table.baselineDegree > 0) {
       const hsize_t terms = proxyPolynomialTerms(table.baselineDegree);
-      Handle domain = createDataset(elements.get(), "baseline_domain", H5T_IEEE_F64LE, {e, 6});
       Handle poly =
           createDataset(elements.get(), "baseline_polynomial", H5T_IEEE_F64LE, {e, terms, 3});
-      if (!writeRows(domain, H5T_NATIVE_DOUBLE, {e, 6}, first, rows, table.baselineDomain.data(),
-                     io) ||
-          !writeRows(poly, H5T_NATIVE_DOUBLE, {e, terms, 3}, first, rows,
+      if (!writeRows(poly, H5T_NATIVE_DOUBLE, {e, terms, 3}, first, rows,
                      table.baselinePolynomial.data(), io))
+        return "/elements";
+    }
+    if (table.baselineSplineSize > 0) {
+      const hsize_t n = table.baselineSplineSize, points = n * n * n;
+      Handle spline =
+          createDataset(elements.get(), "baseline_spline", H5T_IEEE_F64LE, {e, points, 3});
+      if (!writeRows(spline, H5T_NATIVE_DOUBLE, {e, points, 3}, first, rows,
+                     table.baselineSpline.data(), io))
         return "/elements";
     }
   }
@@ -406,6 +419,17 @@ Result<ProxyTable> readProxyCache(const std::filesystem::path& path,
                      std::to_string(kProxyMaxBaselineDegree) + ", found " +
                      std::to_string(*degree));
     t.baselineDegree = *degree;
+    // Written by every version 3 writer but the first of this version's development builds.
+    if (H5Aexists(g, "baseline_spline") > 0) {
+      auto spline = rd.scalarAttr<int32_t>(g, "/params/", "baseline_spline", H5T_NATIVE_INT32);
+      if (!spline) return Error{spline.error()};
+      if (*spline != 0 && (*spline < kProxyMinBaselineSpline || *spline > kProxyMaxBaselineSpline))
+        return rd.fail("attribute /params/baseline_spline: expected 0 or " +
+                       std::to_string(kProxyMinBaselineSpline) + ".." +
+                       std::to_string(kProxyMaxBaselineSpline) + ", found " +
+                       std::to_string(*spline));
+      t.baselineSplineSize = *spline;
+    }
   }
   const uint64_t k = *clusters;
 
@@ -448,44 +472,66 @@ Result<ProxyTable> readProxyCache(const std::filesystem::path& path,
       if (!set) return Error{set.error()};
       if (auto s = rd.read(*set, "/elements/baseline", H5T_NATIVE_UINT8, t.baseline.data()); !s)
         return Error{s.error()};
-      const auto last = *version >= 3 ? ProxyBaseline::Polynomial : ProxyBaseline::Coordinates;
+      const auto last = *version >= 3 ? ProxyBaseline::Spline : ProxyBaseline::Coordinates;
       for (hsize_t i = 0; i < e; ++i) {
         if (t.baseline[i] > static_cast<uint8_t>(last))
           return rd.fail(std::string("dataset /elements/baseline: expected 0 (xi-chord), 1 "
                                      "(coordinates)") +
-                         (*version >= 3 ? " or 2 (polynomial)" : "") + " at [" +
+                         (*version >= 3 ? ", 2 (polynomial) or 3 (spline)" : "") + " at [" +
                          std::to_string(i) + "], found " + std::to_string(int(t.baseline[i])));
         if (t.baseline[i] == static_cast<uint8_t>(ProxyBaseline::Polynomial) &&
             t.baselineDegree == 0)
           return rd.fail("dataset /elements/baseline: element " + std::to_string(i) +
                          " has the polynomial baseline, but /params/baseline_degree is 0");
+        if (t.baseline[i] == static_cast<uint8_t>(ProxyBaseline::Spline) &&
+            t.baselineSplineSize == 0)
+          return rd.fail("dataset /elements/baseline: element " + std::to_string(i) +
+                         " has the spline baseline, but /params/baseline_spline is 0");
       }
     }
-    if (t.baselineDegree > 0) {
-      const hsize_t terms = proxyPolynomialTerms(t.baselineDegree);
+    if (t.baselineDegree > 0 || t.baselineSplineSize > 0) {
       t.baselineDomain.resize(e * 6);
-      t.baselinePolynomial.resize(e * terms * 3);
       auto domain = rd.dataset("/elements/baseline_domain", {e, 6});
       if (!domain) return Error{domain.error()};
       if (auto s = rd.read(*domain, "/elements/baseline_domain", H5T_NATIVE_DOUBLE,
                            t.baselineDomain.data());
           !s)
         return Error{s.error()};
+      for (size_t i = 0; i < t.baselineDomain.size(); ++i) {
+        const double v = t.baselineDomain[i];
+        const uint8_t kind = t.baseline[i / 6];
+        const bool fitted = kind == static_cast<uint8_t>(ProxyBaseline::Polynomial) ||
+                            kind == static_cast<uint8_t>(ProxyBaseline::Spline);
+        if (!std::isfinite(v) || (fitted && i % 6 >= 3 && !(v > 0.0)))
+          return rd.fail("dataset /elements/baseline_domain: expected finite centres and "
+                         "positive half widths, found " + std::to_string(v) + " in element " +
+                         std::to_string(i / 6));
+      }
+    }
+    if (t.baselineSplineSize > 0) {
+      const hsize_t n = t.baselineSplineSize, points = n * n * n;
+      t.baselineSpline.resize(e * points * 3);
+      auto spline = rd.dataset("/elements/baseline_spline", {e, points, 3});
+      if (!spline) return Error{spline.error()};
+      if (auto s = rd.read(*spline, "/elements/baseline_spline", H5T_NATIVE_DOUBLE,
+                           t.baselineSpline.data());
+          !s)
+        return Error{s.error()};
+      for (size_t i = 0; i < t.baselineSpline.size(); ++i)
+        if (!std::isfinite(t.baselineSpline[i]))
+          return rd.fail("dataset /elements/baseline_spline: expected finite values, found " +
+                         std::to_string(t.baselineSpline[i]) + " in element " +
+                         std::to_string(i / (points * 3)));
+    }
+    if (t.baselineDegree > 0) {
+      const hsize_t terms = proxyPolynomialTerms(t.baselineDegree);
+      t.baselinePolynomial.resize(e * terms * 3);
       auto poly = rd.dataset("/elements/baseline_polynomial", {e, terms, 3});
       if (!poly) return Error{poly.error()};
       if (auto s = rd.read(*poly, "/elements/baseline_polynomial", H5T_NATIVE_DOUBLE,
                            t.baselinePolynomial.data());
           !s)
         return Error{s.error()};
-      for (size_t i = 0; i < t.baselineDomain.size(); ++i) {
-        const double v = t.baselineDomain[i];
-        const bool polynomial =
-            t.baseline[i / 6] == static_cast<uint8_t>(ProxyBaseline::Polynomial);
-        if (!std::isfinite(v) || (polynomial && i % 6 >= 3 && !(v > 0.0)))
-          return rd.fail("dataset /elements/baseline_domain: expected finite centres and "
-                         "positive half widths, found " + std::to_string(v) + " in element " +
-                         std::to_string(i / 6));
-      }
       for (size_t i = 0; i < t.baselinePolynomial.size(); ++i)
         if (!std::isfinite(t.baselinePolynomial[i]))
           return rd.fail("dataset /elements/baseline_polynomial: expected finite values, found " +
@@ -582,7 +628,7 @@ Result<ProxyCacheStorage> proxyCacheStorage(const std::filesystem::path& path) {
   for (const char* name :
        {"/elements/degenerate", "/elements/affine", "/elements/baseline",
         "/elements/baseline_matrix", "/elements/baseline_domain", "/elements/baseline_polynomial",
-        "/proxies/cluster", "/proxies/centroids", "/stats/fit_error", "/stats/cluster_error", "/stats/invalid_fraction", "/stats/seconds"}) {
+        "/elements/baseline_spline", "/proxies/cluster", "/proxies/centroids", "/stats/fit_error", "/stats/cluster_error", "/stats/invalid_fraction", "/stats/seconds"}) {
     if (H5Lexists(file.get(), name + 1, H5P_DEFAULT) <= 0) continue;
     Handle set(H5Dopen2(file.get(), name, H5P_DEFAULT), H5Dclose);
     if (!set.valid()) continue;

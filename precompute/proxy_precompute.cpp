@@ -36,6 +36,11 @@ Status checkProxyPrecomputeOptions(const Model& model, const ProxyPrecomputeOpti
   if (to.baselineDegree < 0 || to.baselineDegree > kProxyMaxBaselineDegree)
     return Error{"baseline degree: expected 0.." + std::to_string(kProxyMaxBaselineDegree) +
                  ", found " + std::to_string(to.baselineDegree)};
+  if (to.baselineSpline != 0 &&
+      (to.baselineSpline < kProxyMinBaselineSpline || to.baselineSpline > kProxyMaxBaselineSpline))
+    return Error{"baseline spline: expected 0 or " + std::to_string(kProxyMinBaselineSpline) +
+                 ".." + std::to_string(kProxyMaxBaselineSpline) + " control points, found " +
+                 std::to_string(to.baselineSpline)};
   if (options.cluster.mode == ClusterMode::Fixed && options.cluster.clusters < 1)
     return Error{"clusters: expected at least 1"};
   if (model.elements.empty()) return Error{"model '" + model.name + "' has no elements"};
@@ -60,11 +65,15 @@ ProxyTable makeProxyTableHeader(const Model& model, const ProxyPrecomputeOptions
   table.baseline.assign(rows, 0);
   table.baselineMatrix.assign(static_cast<size_t>(rows) * 9, 0.0);
   table.baselineDegree = to.baselineDegree;
-  if (to.baselineDegree > 0) {
+  table.baselineSplineSize = to.baselineSpline;
+  if (to.baselineDegree > 0 || to.baselineSpline > 0)
     table.baselineDomain.assign(static_cast<size_t>(rows) * 6, 0.0);
+  if (to.baselineDegree > 0)
     table.baselinePolynomial.assign(
         static_cast<size_t>(rows) * proxyPolynomialTerms(to.baselineDegree) * 3, 0.0);
-  }
+  const size_t splinePoints =
+      static_cast<size_t>(to.baselineSpline) * to.baselineSpline * to.baselineSpline;
+  table.baselineSpline.assign(static_cast<size_t>(rows) * splinePoints * 3, 0.0);
   table.cluster.assign(static_cast<size_t>(rows) * pairs, kInvalidProxy);
   table.stats.assign(rows, {});
   return table;
@@ -103,16 +112,22 @@ DeviationVectors collectDeviationVectors(const std::vector<ElementProxies>& trac
     for (int row = 0; row < 3; ++row)
       for (int col = 0; col < 3; ++col)
         table.baselineMatrix[i * 9 + row * 3 + col] = ep.baselineMatrix(row, col);
-    if (ep.baseline == ProxyBaseline::Polynomial) {
+    if (ep.baseline == ProxyBaseline::Polynomial || ep.baseline == ProxyBaseline::Spline) {
       const ProxyBaselinePolynomial& g = ep.baselinePolynomial;
-      XIRAY_CHECK(g.degree == table.baselineDegree);
       for (int d = 0; d < 3; ++d) {
         table.baselineDomain[i * 6 + d] = g.centre[d];
         table.baselineDomain[i * 6 + 3 + d] = g.halfWidth[d];
       }
-      const size_t n = static_cast<size_t>(proxyPolynomialTerms(g.degree)) * 3;
-      std::copy(g.coefficients.begin(), g.coefficients.begin() + n,
-                table.baselinePolynomial.begin() + i * n);
+      if (ep.baseline == ProxyBaseline::Polynomial) {
+        XIRAY_CHECK(g.degree == table.baselineDegree);
+        const size_t n = static_cast<size_t>(proxyPolynomialTerms(g.degree)) * 3;
+        std::copy(g.coefficients.begin(), g.coefficients.begin() + n,
+                  table.baselinePolynomial.begin() + i * n);
+      } else {
+        XIRAY_CHECK(g.splineSize == table.baselineSplineSize);
+        std::copy(g.spline.begin(), g.spline.end(),
+                  table.baselineSpline.begin() + i * g.spline.size());
+      }
     }
     table.stats[i] = ep.stats;
     r.affineElements += ep.affine ? 1 : 0;

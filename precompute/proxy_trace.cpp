@@ -110,12 +110,14 @@ ElementProxies traceElementProxies(const Element& element, const ProxyTraceOptio
   std::vector<ProxyBaseline> kinds{ProxyBaseline::XiChord};
   if (curvilinear) kinds.push_back(ProxyBaseline::Coordinates);
   if (options.baselineDegree > 0) kinds.push_back(ProxyBaseline::Polynomial);
+  if (options.baselineSpline > 0) kinds.push_back(ProxyBaseline::Spline);
   const int baselines = static_cast<int>(kinds.size());
   const Eigen::Matrix3d matrix =
       curvilinear ? proxyBaselineMatrix(element) : Eigen::Matrix3d::Zero().eval();
-  ProxyBaselinePolynomial polynomial;
+  ProxyBaselinePolynomial polynomial, spline;
   if (options.baselineDegree > 0)
     polynomial = fitProxyBaselinePolynomial(element, options.baselineDegree);
+  if (options.baselineSpline > 0) spline = fitProxyBaselineSpline(element, options.baselineSpline);
   // Control points and spline fit error of every proxy under each baseline (the rejection
   // below uses the chosen one's).
   std::vector<std::vector<float>> control(baselines), proxyFit(baselines);
@@ -162,7 +164,8 @@ ElementProxies traceElementProxies(const Element& element, const ProxyTraceOptio
       if (inside) stationCount += copies * s;
       for (int base = 0; base < baselines; ++base) {
         const ProxySegmentBaseline line = proxySegmentBaseline(
-            kinds[base], matrix, polynomial, element, a, b, pointX[pIn], pointX[pOut]);
+            kinds[base], matrix, kinds[base] == ProxyBaseline::Spline ? spline : polynomial,
+            element, a, b, pointX[pIn], pointX[pOut]);
         for (size_t n = 0; n < s; ++n) {
           const Eigen::Vector3d x = pointX[pIn] + stations[n] * (pointX[pOut] - pointX[pIn]);
           delta[n] = xiAt[n] - proxyBaselineXi(line, stations[n], x);
@@ -208,6 +211,7 @@ ElementProxies traceElementProxies(const Element& element, const ProxyTraceOptio
       case ProxyBaseline::XiChord: out.rmsDeviationXiChord = rms; break;
       case ProxyBaseline::Coordinates: out.rmsDeviationCoordinates = rms; break;
       case ProxyBaseline::Polynomial: out.rmsDeviationPolynomial = rms; break;
+      case ProxyBaseline::Spline: out.rmsDeviationSpline = rms; break;
     }
     if (base > 0 && sumSquares[base] < (chosen == 0 ? 0.25 : 1.0) * sumSquares[chosen])
       chosen = base;
@@ -215,9 +219,9 @@ ElementProxies traceElementProxies(const Element& element, const ProxyTraceOptio
   out.baseline = kinds[chosen];
   out.control = std::move(control[chosen]);
   if (out.baseline == ProxyBaseline::Coordinates) out.baselineMatrix = matrix;
-  if (out.baseline == ProxyBaseline::Polynomial) {
-    out.baselinePolynomial = polynomial;
-    out.polynomialResidual = proxyBaselinePolynomialResidual(element, polynomial);
+  if (out.baseline == ProxyBaseline::Polynomial || out.baseline == ProxyBaseline::Spline) {
+    out.baselinePolynomial = out.baseline == ProxyBaseline::Spline ? spline : polynomial;
+    out.polynomialResidual = proxyBaselinePolynomialResidual(element, out.baselinePolynomial);
   }
   // A proxy whose spline misses its own traced curve by more than maxFitError (a chord that
   // sweeps round a collapsed edge, where ξ changes by O(1) over a short stretch) would put that

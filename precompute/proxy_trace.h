@@ -39,6 +39,9 @@ struct ProxyTraceOptions {
   /// Total degree of the polynomial baseline (core/proxy.h ProxyBaseline::Polynomial), tried
   /// on every element; 0 = only the ξ-chord and the affine coordinate baseline.
   int baselineDegree = 5;
+  /// Control points per axis of the spline baseline (ProxyBaseline::Spline), tried on every
+  /// element beside the polynomial; 0 = none.
+  int baselineSpline = 10;
 };
 
 /// The stations t at which a chord is traced: the M+1 uniform steps m/M and the C control
@@ -62,15 +65,15 @@ struct ElementProxies {
   bool affine = false;
   ProxyBaseline baseline = ProxyBaseline::XiChord;
   Eigen::Matrix3d baselineMatrix = Eigen::Matrix3d::Zero();  ///< M (Coordinates only)
-  ProxyBaselinePolynomial baselinePolynomial;  ///< G (Polynomial only)
-  /// max |ξ − G(q(ξ))| over the element (Polynomial only; proxyBaselinePolynomialResidual).
+  ProxyBaselinePolynomial baselinePolynomial;  ///< G (Polynomial or Spline only)
+  /// max |ξ − G(q(ξ))| over the element (Polynomial or Spline; proxyBaselinePolynomialResidual).
   double polynomialResidual = 0.0;
   /// Max |δ(t)| over valid proxies and stations (ξ units), for the chosen baseline.
   double maxDeviation = 0.0;
   /// RMS of |δ(t)| over valid proxies and stations under each baseline that was tried
   /// (0 for one that was not).
   double rmsDeviationXiChord = 0.0, rmsDeviationCoordinates = 0.0,
-         rmsDeviationPolynomial = 0.0;
+         rmsDeviationPolynomial = 0.0, rmsDeviationSpline = 0.0;
   /// [P·P] 1 = valid (inside, or extended), index p_in·P + p_out.
   std::vector<uint8_t> valid;
   size_t rejected = 0;  ///< traced proxies made invalid by ProxyTraceOptions::maxFitError

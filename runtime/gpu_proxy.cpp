@@ -16,7 +16,8 @@ static_assert(gpu::kProxyMaxControlPoints <= kMaxControlPoints);
 static_assert(gpu::kProxyLookupBlend == 0u && gpu::kProxyLookupNearest == 1u);
 static_assert(gpu::kProxyBaselineXiChord == uint32_t(ProxyBaseline::XiChord) &&
               gpu::kProxyBaselineCoordinates == uint32_t(ProxyBaseline::Coordinates) &&
-              gpu::kProxyBaselinePolynomial == uint32_t(ProxyBaseline::Polynomial));
+              gpu::kProxyBaselinePolynomial == uint32_t(ProxyBaseline::Polynomial) &&
+              gpu::kProxyBaselineSpline == uint32_t(ProxyBaseline::Spline));
 static_assert(gpu::kProxyMaxBaselineDegree == kProxyMaxBaselineDegree);
 static_assert(gpu::kProxyCounterCount > gpu::kCounterFallbackSegments &&
               gpu::kCounterSegments >= gpu::kCounterCount);
@@ -50,22 +51,29 @@ Result<GpuProxyTable> GpuProxyTable::upload(const VulkanContext& ctx, const Prox
     rows[e * 12 + 3] = float(table.baseline[e]);
   }
   Result<GpuBuffer> l = GpuBuffer::fromSpan(ctx, std::span<const float>(rows));
-  // Polynomial baselines: per element the box centre, the half width, then T coefficients.
+  // Polynomial and spline baselines: per element the box centre, the half width, T
+  // polynomial coefficients, then n³ spline control points.
   std::vector<float> poly(4, 0.0f);
-  if (table.baselineDegree > 0) {
-    const size_t terms = proxyPolynomialTerms(table.baselineDegree);
-    poly.assign(static_cast<size_t>(table.elementCount) * (2 + terms) * 4, 0.0f);
+  if (table.baselineDegree > 0 || table.baselineSplineSize > 0) {
+    const size_t terms =
+        table.baselineDegree > 0 ? proxyPolynomialTerms(table.baselineDegree) : 0;
+    const size_t n = table.baselineSplineSize, points = n * n * n;
+    const size_t stride = 2 + terms + points;
+    poly.assign(static_cast<size_t>(table.elementCount) * stride * 4, 0.0f);
     for (int e = 0; e < table.elementCount; ++e) {
-      float* v = &poly[e * (2 + terms) * 4];
+      float* v = &poly[e * stride * 4];
       const double* domain = &table.baselineDomain[e * 6];
       for (int d = 0; d < 3; ++d) {
         v[d] = float(domain[d]);
-        // An element without the polynomial baseline has zeros here; keep the division finite.
+        // An element with another baseline has zeros here; keep the division finite.
         v[4 + d] = domain[3 + d] > 0.0 ? float(domain[3 + d]) : 1.0f;
       }
-      const double* coefficients = &table.baselinePolynomial[e * terms * 3];
       for (size_t t = 0; t < terms; ++t)
-        for (int d = 0; d < 3; ++d) v[(2 + t) * 4 + d] = float(coefficients[t * 3 + d]);
+        for (int d = 0; d < 3; ++d)
+          v[(2 + t) * 4 + d] = float(table.baselinePolynomial[(e * terms + t) * 3 + d]);
+      for (size_t c = 0; c < points; ++c)
+        for (int d = 0; d < 3; ++d)
+          v[(2 + terms + c) * 4 + d] = float(table.baselineSpline[(e * points + c) * 3 + d]);
     }
   }
   Result<GpuBuffer> pb = GpuBuffer::fromSpan(ctx, std::span<const float>(poly));
@@ -74,6 +82,7 @@ Result<GpuProxyTable> GpuProxyTable::upload(const VulkanContext& ctx, const Prox
   g.baselines = std::move(*l);
   g.polynomials = std::move(*pb);
   g.baselineDegree = table.baselineDegree;
+  g.baselineSpline = table.baselineSplineSize;
   g.affine = std::move(*a);
   g.clusters = std::move(*c);
   g.centroids = std::move(*m);
@@ -151,6 +160,7 @@ Result<Image> ProxyRenderer::render(const Camera& camera, int width, int height,
   push.residualTolerance = float(options.residualTolerance);
   push.xiSlack = float(options.xiSlack);
   push.baselineDegree = gpu::uint(table_.baselineDegree);
+  push.baselineSpline = gpu::uint(table_.baselineSpline);
   PeeledLayerConsumer consumer(kernel_, &push, width, height, frame->counters,
                                gpu::kProxyCounterCount);
   Result<PeelStatistics> peel = peeler_->peel(camera, width, height, consumer);

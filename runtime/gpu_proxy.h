@@ -39,6 +39,7 @@ struct GpuProxyTable {
   GpuBuffer affine, clusters, centroids, baselines, polynomials;
   int facePoints = 0;
   int baselineDegree = 0;  ///< d of the polynomial baselines (push constant)
+  int baselineSpline = 0;  ///< n of the spline baselines (push constant)
   int controlPoints = 0;
   int elementCount = 0;
   uint32_t clusterCount = 0;

@@ -35,7 +35,8 @@ void main() {
                                       int(push.controlPoints), item.ids.w);
   ProxySegmentBaseline baseline =
       proxySegmentBaseline(item.ids.x, int(item.xOut.w), item.xIn.w, int(push.baselineDegree),
-                           item.xiIn.xyz, item.xiOut.xyz, item.xIn.xyz, item.xOut.xyz);
+                           int(push.baselineSpline), item.xiIn.xyz, item.xiOut.xyz, item.xIn.xyz,
+                           item.xOut.xyz);
   ProxyLookupResult result;
   result.info = vec4(float(curve.kind), curve.validWeight, 0.0, 0.0);
   for (int i = 0; i < 4; ++i) {
@@ -110,7 +111,8 @@ void integrateSegment(uint e, vec3 o, vec3 d, uint faceIn, vec3 xiIn, float sIn,
     float span = sOut - sIn;
     ProxySegmentBaseline baseline =
         proxySegmentBaseline(e, int(elements[e].degrees.w), float(elementScalars[e].x),
-                             int(push.baselineDegree), xiIn, xiOut, o + sIn * d, o + sOut * d);
+                             int(push.baselineDegree), int(push.baselineSpline), xiIn, xiOut,
+                             o + sIn * d, o + sOut * d);
     for (int k = firstSampleIndex(sIn, push.step);; ++k) {
       float s = float(k) * push.step;
       if (s >= sOut) break;

@@ -37,10 +37,11 @@ struct ProxySegmentBaseline {
   vec3 xiIn;
   vec3 qIn;
   vec3 rest;
-  // Polynomial: the element's first vec4 in proxyPolynomials, d, the box centre and the end
-  // corrections ξ_in − G(q_in), ξ_out − G(q_out).
+  // Polynomial and Spline: the element's first vec4 in proxyPolynomials, d, n, the box centre
+  // and the end corrections ξ_in − G(q_in), ξ_out − G(q_out).
   uint polynomial;
   int degree;
+  int spline;
   vec3 centre;
   vec3 correctionIn;
   vec3 correctionOut;
@@ -89,6 +90,34 @@ vec3 proxyPolynomialEvaluate(uint base, int degree, vec3 q) {
   return result;
 }
 
+// The spline G of ProxyBaselinePolynomial::evaluate: its n³ control points start at
+// proxyPolynomials[first]; the header (box) is at base.
+vec3 proxySplineEvaluate(uint base, uint first, int n, vec3 q) {
+  vec3 z = (q - proxyPolynomials[base].xyz) / proxyPolynomials[base + 1u].xyz;
+  float wx[4], wy[4], wz[4];
+  int i = proxySplineInterval(z.x, n, wx[0], wx[1], wx[2], wx[3]);
+  int j = proxySplineInterval(z.y, n, wy[0], wy[1], wy[2], wy[3]);
+  int k = proxySplineInterval(z.z, n, wz[0], wz[1], wz[2], wz[3]);
+  vec3 sum = vec3(0.0);
+  for (int a = 0; a < 4; ++a)
+    for (int b = 0; b < 4; ++b) {
+      uint row = first + uint(((i + a) * n + j + b) * n + k);
+      vec3 line = wz[0] * proxyPolynomials[row].xyz + wz[1] * proxyPolynomials[row + 1u].xyz +
+                  wz[2] * proxyPolynomials[row + 2u].xyz + wz[3] * proxyPolynomials[row + 3u].xyz;
+      sum += (wx[a] * wy[b]) * line;
+    }
+  return sum;
+}
+
+// G of the segment's baseline (Polynomial or Spline) at q.
+vec3 proxyBaselineG(ProxySegmentBaseline b, vec3 q) {
+  if (b.kind == kProxyBaselineSpline) {
+    int terms = b.degree > 0 ? (b.degree + 1) * (b.degree + 2) * (b.degree + 3) / 6 : 0;
+    return proxySplineEvaluate(b.polynomial, b.polynomial + 2u + uint(terms), b.spline, q);
+  }
+  return proxyPolynomialEvaluate(b.polynomial, b.degree, q);
+}
+
 // The component of q that is an angle (unwrapped), or -1 (angleComponent in core/proxy.cpp).
 int proxyAngleComponent(int coordinates) {
   return coordinates == XR_COORDINATES_CYLINDRICAL ? 1
@@ -105,7 +134,8 @@ vec3 proxyCoordinatesOf(int coordinates, float focus, vec3 x, float thetaRef) {
 // xiray::proxySegmentBaseline with the table's baseline of element e, in coordinate system
 // `coordinates` (XR_COORDINATES_*) with focus `focus`.
 ProxySegmentBaseline proxySegmentBaseline(uint e, int coordinates, float focus, int degree,
-                                          vec3 xiIn, vec3 xiOut, vec3 xIn, vec3 xOut) {
+                                          int spline, vec3 xiIn, vec3 xiOut, vec3 xIn,
+                                          vec3 xOut) {
   ProxySegmentBaseline b;
   vec4 r0 = proxyBaselines[e * 3u], r1 = proxyBaselines[e * 3u + 1u],
        r2 = proxyBaselines[e * 3u + 2u];
@@ -118,21 +148,23 @@ ProxySegmentBaseline proxySegmentBaseline(uint e, int coordinates, float focus, 
   b.rest = xiOut - xiIn;
   b.polynomial = 0u;
   b.degree = degree;
+  b.spline = spline;
   b.centre = vec3(0.0);
   b.correctionIn = vec3(0.0);
   b.correctionOut = vec3(0.0);
   if (b.kind == kProxyBaselineXiChord) return b;
   int a = proxyAngleComponent(coordinates);
-  if (b.kind == kProxyBaselinePolynomial) {
+  if (b.kind == kProxyBaselinePolynomial || b.kind == kProxyBaselineSpline) {
     // q of the world end points (C++ takes the element's own coordinates at ξ_in, ξ_out; the
     // two differ only on the coordinates' axis, where no segment ends).
-    b.polynomial = e * uint(2 + (degree + 1) * (degree + 2) * (degree + 3) / 6);
+    int terms = degree > 0 ? (degree + 1) * (degree + 2) * (degree + 3) / 6 : 0;
+    b.polynomial = e * uint(2 + terms + spline * spline * spline);
     b.centre = proxyPolynomials[b.polynomial].xyz;
     float thetaRef = a >= 0 ? b.centre[a] : 0.0;
     b.qIn = proxyCoordinatesOf(coordinates, focus, xIn, thetaRef);
     vec3 qOut = proxyCoordinatesOf(coordinates, focus, xOut, thetaRef);
-    b.correctionIn = xiIn - proxyPolynomialEvaluate(b.polynomial, degree, b.qIn);
-    b.correctionOut = xiOut - proxyPolynomialEvaluate(b.polynomial, degree, qOut);
+    b.correctionIn = xiIn - proxyBaselineG(b, b.qIn);
+    b.correctionOut = xiOut - proxyBaselineG(b, qOut);
     return b;
   }
   b.qIn = proxyCoordinatesOf(coordinates, focus, xIn, 0.0);
@@ -145,12 +177,11 @@ ProxySegmentBaseline proxySegmentBaseline(uint e, int coordinates, float focus, 
 vec3 proxyBaselineXi(ProxySegmentBaseline b, float t, vec3 x) {
   if (b.kind == kProxyBaselineXiChord) return b.xiIn + t * b.rest;
   int a = proxyAngleComponent(b.coordinates);
-  if (b.kind == kProxyBaselinePolynomial) {
+  if (b.kind == kProxyBaselinePolynomial || b.kind == kProxyBaselineSpline) {
     if (t <= 0.0) return b.xiIn;
     if (t >= 1.0) return b.xiIn + b.rest;
     vec3 qp = proxyCoordinatesOf(b.coordinates, b.focus, x, a >= 0 ? b.centre[a] : 0.0);
-    return proxyPolynomialEvaluate(b.polynomial, b.degree, qp) + (1.0 - t) * b.correctionIn +
-           t * b.correctionOut;
+    return proxyBaselineG(b, qp) + (1.0 - t) * b.correctionIn + t * b.correctionOut;
   }
   vec3 q = proxyCoordinatesOf(b.coordinates, b.focus, x, a >= 0 ? b.qIn[a] : 0.0);
   return b.xiIn + b.matrix * (q - b.qIn) + t * b.rest;

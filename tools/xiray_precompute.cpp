@@ -39,9 +39,9 @@ void printSummary(const xiray::Model& model, const xiray::ProxyTable& t,
   std::printf("model          %s (%d elements, %s)\n", model.name.c_str(), t.elementCount,
               t.modelHash.c_str());
   std::printf("parameters     k = %d, C = %d, M = %d, tolerance = %g, clusters = %s (%s), "
-              "baseline degree %d\n",
+              "baseline degree %d, spline %d\n",
               t.facePoints, t.controlPoints, t.steps, t.tolerance, clusters.c_str(),
-              criterion.c_str(), t.baselineDegree);
+              criterion.c_str(), t.baselineDegree, t.baselineSplineSize);
   std::printf("proxies        %zu (%d per element)\n", report.proxies,
               t.pointsPerElement() * t.pointsPerElement());
   std::printf("valid          %zu (%.2f %%), of which %zu (%.2f %%) extended beyond the element\n",
@@ -133,6 +133,11 @@ int main(int argc, char** argv) {
                  "element's coordinates that the proxies only correct; 0 = ξ-chord and affine "
                  "coordinate baselines only)")
       ->check(CLI::Range(0, kProxyMaxBaselineDegree))
+      ->capture_default_str();
+  app.add_option("--baseline-spline", options.trace.baselineSpline,
+                 "control points per axis of the spline baseline (a tricubic B-spline fit of ξ "
+                 "on the element's coordinates, tried beside the polynomial; 0 = none)")
+      ->check(CLI::IsMember({0, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13, 14, 15, 16}))
       ->capture_default_str();
   app.add_option("--tolerance", options.trace.tolerance,
                  "ξ tolerance of the clustering (max error per control point) and of the "

@@ -11,10 +11,12 @@
 /// - kBindingProxyCentroids: float[K·(C−2)·3], the interior control points of the centroids;
 /// - kBindingProxyBaseline:  vec4[E·3], the rows of the element's baseline matrix M in xyz,
 ///                           row 0's w = its ProxyBaseline (kProxyBaseline*);
-/// - kBindingProxyPolynomial: vec4[E·(2 + T)], T = (d+1)(d+2)(d+3)/6 for the table's baseline
-///                           degree d (ProxyPush::baselineDegree): the element's polynomial
-///                           box centre and half width in xyz, then its T coefficient vectors
-///                           (core/proxy.h ProxyBaselinePolynomial); one zero vec4 when d = 0.
+/// - kBindingProxyPolynomial: vec4[E·S], S = 2 + T + n³ with T = (d+1)(d+2)(d+3)/6 for the
+///                           table's baseline degree d (0 when d = 0) and n its spline size
+///                           (ProxyPush::baselineDegree, baselineSpline): per element the box
+///                           centre and half width in xyz, its T polynomial coefficient vectors,
+///                           then its n³ spline control points (core/proxy.h
+///                           ProxyBaselinePolynomial); one zero vec4 when d = n = 0.
 /// k and C travel in ProxyPush. The pixel state is shaders/shared/direct.h's DirectPixelState
 /// with entry.z = the entry face; the transfer function is direct's GpuTransferPoint buffer.
 
@@ -36,6 +38,7 @@ XIRAY_CONST(uint, kBindingProxyPolynomial, 20u);
 XIRAY_CONST(uint, kProxyBaselineXiChord, 0u);
 XIRAY_CONST(uint, kProxyBaselineCoordinates, 1u);
 XIRAY_CONST(uint, kProxyBaselinePolynomial, 2u);
+XIRAY_CONST(uint, kProxyBaselineSpline, 3u);
 /// core/proxy.h kProxyMaxBaselineDegree (static_assert in runtime/gpu_proxy.cpp).
 XIRAY_CONST(int, kProxyMaxBaselineDegree, 6);
 
@@ -74,7 +77,7 @@ struct ProxyPush {
   float residualTolerance;  ///< relative to the element diameter
   float xiSlack;
   uint baselineDegree;  ///< d of the polynomial baselines (0 = none)
-  uint pad1;
+  uint baselineSpline;  ///< n of the spline baselines (0 = none)
 };
 
 /// One segment of the lookup test: ids = (element, faceIn, faceOut, lookup mode),

@@ -32,21 +32,24 @@ ProxyTable randomTable(size_t clusters, unsigned seed) {
   t.controlPoints = 6;
   t.steps = 17;
   t.tolerance = 2.5e-4;
-  t.elementCount = 4;
+  t.elementCount = 5;
   t.baselineDegree = 2;
+  t.baselineSplineSize = 4;
   const size_t p = t.pointsPerElement();
-  const size_t terms = proxyPolynomialTerms(t.baselineDegree);
-  // Element 2 has the coordinate baseline, element 3 the polynomial one.
-  for (int e = 0; e < 4; ++e) {
+  const size_t terms = proxyPolynomialTerms(t.baselineDegree), points = 4 * 4 * 4;
+  // Element 2 has the coordinate baseline, element 3 the polynomial one, element 4 the spline.
+  for (int e = 0; e < 5; ++e) {
     for (int f = 0; f < 6; ++f) t.degenerate.push_back((e + f) % 5 == 0);
     t.affine.push_back(e == 1);
-    t.baseline.push_back(static_cast<uint8_t>(e == 2 ? 1 : e == 3 ? 2 : 0));
+    t.baseline.push_back(static_cast<uint8_t>(e < 2 ? 0 : e - 1));
     for (int i = 0; i < 9; ++i) t.baselineMatrix.push_back(e == 2 ? u(rng) : 0.0);
-    for (int i = 0; i < 6; ++i) t.baselineDomain.push_back(e == 3 ? (i < 3 ? u(rng) : 2.0 + u(rng)) : 0.0);
+    for (int i = 0; i < 6; ++i)
+      t.baselineDomain.push_back(e >= 3 ? (i < 3 ? u(rng) : 2.0 + u(rng)) : 0.0);
     for (size_t i = 0; i < terms * 3; ++i) t.baselinePolynomial.push_back(e == 3 ? u(rng) : 0.0);
+    for (size_t i = 0; i < points * 3; ++i) t.baselineSpline.push_back(e == 4 ? u(rng) : 0.0);
     t.stats.push_back({u(rng), u(rng), u(rng), u(rng) + 2.0});
   }
-  for (size_t i = 0; i < 4 * p * p; ++i)
+  for (size_t i = 0; i < 5 * p * p; ++i)
     t.cluster.push_back(i % 7 == 3 ? kInvalidProxy : static_cast<uint32_t>(rng() % clusters));
   for (size_t i = 0; i < clusters * 4 * 3; ++i) t.centroids.push_back(static_cast<float>(u(rng)));
   REQUIRE(t.consistent());
@@ -69,6 +72,8 @@ void requireSame(const ProxyTable& a, const ProxyTable& b) {
   CHECK(a.baselineDegree == b.baselineDegree);
   CHECK(a.baselineDomain == b.baselineDomain);
   CHECK(a.baselinePolynomial == b.baselinePolynomial);
+  CHECK(a.baselineSplineSize == b.baselineSplineSize);
+  CHECK(a.baselineSpline == b.baselineSpline);
   CHECK(a.cluster == b.cluster);
   REQUIRE(a.centroids.size() == b.centroids.size());
   CHECK(std::memcmp(a.centroids.data(), b.centroids.data(), a.centroids.size() * 4) == 0);
@@ -108,7 +113,7 @@ TEST_CASE("Proxy cache round-trips bit-exactly (uint16 and uint32 indices)", "[f
       if (d.name == "/proxies/cluster") {
         sawCluster = true;
         CHECK(d.type == (clusters <= 65535 ? "uint16" : "uint32"));
-        CHECK(d.shape == std::vector<uint64_t>{4, 54, 54});
+        CHECK(d.shape == std::vector<uint64_t>{5, 54, 54});
       }
     CHECK(sawCluster);
     // No temporary file left beside it.
@@ -149,10 +154,11 @@ TEST_CASE("Proxy cache reader refuses wrong version, hash, truncation and indice
   }
   SECTION("version 2 reads without polynomials") {
     ProxyTable v2 = t;
-    v2.baseline[3] = 0;
-    v2.baselineDegree = 0;
+    v2.baseline[3] = v2.baseline[4] = 0;
+    v2.baselineDegree = v2.baselineSplineSize = 0;
     v2.baselineDomain.clear();
     v2.baselinePolynomial.clear();
+    v2.baselineSpline.clear();
     const fs::path p = scratch("version2ok.h5");
     REQUIRE(writeProxyCache(p, v2).ok());
     setIntAttribute(p, "/", "version", 2);
@@ -175,6 +181,26 @@ TEST_CASE("Proxy cache reader refuses wrong version, hash, truncation and indice
     CHECK(r.error().find("element 3 has the polynomial baseline, but /params/baseline_degree is "
                          "0") != std::string::npos);
   }
+  SECTION("spline baseline without a size") {
+    const fs::path p = scratch("nospline.h5");
+    fs::copy_file(good, p, fs::copy_options::overwrite_existing);
+    setIntAttribute(p, "/params", "baseline_spline", 0);
+    auto r = readProxyCache(p);
+    REQUIRE_FALSE(r.ok());
+    CAPTURE(r.error());
+    CHECK(r.error().find("element 4 has the spline baseline, but /params/baseline_spline is 0") !=
+          std::string::npos);
+  }
+  SECTION("spline size out of range") {
+    const fs::path p = scratch("splinesize.h5");
+    fs::copy_file(good, p, fs::copy_options::overwrite_existing);
+    setIntAttribute(p, "/params", "baseline_spline", 3);
+    auto r = readProxyCache(p);
+    REQUIRE_FALSE(r.ok());
+    CAPTURE(r.error());
+    CHECK(r.error().find("attribute /params/baseline_spline: expected 0 or 4..16, found 3") !=
+          std::string::npos);
+  }
   SECTION("baseline degree out of range") {
     const fs::path p = scratch("degree.h5");
     fs::copy_file(good, p, fs::copy_options::overwrite_existing);
@@ -193,8 +219,8 @@ TEST_CASE("Proxy cache reader refuses wrong version, hash, truncation and indice
     REQUIRE(r.ok());
     REQUIRE(t.baseline[2] == 1);  // the written table has a coordinate baseline
     CHECK(r->formatVersion == 1);
-    CHECK(r->baseline == std::vector<uint8_t>(4, 0));
-    CHECK(r->baselineMatrix == std::vector<double>(36, 0.0));
+    CHECK(r->baseline == std::vector<uint8_t>(5, 0));
+    CHECK(r->baselineMatrix == std::vector<double>(45, 0.0));
     CHECK(r->baselineDegree == 0);
     CHECK(r->consistent());
     CHECK(r->cluster == t.cluster);
@@ -208,8 +234,8 @@ TEST_CASE("Proxy cache reader refuses wrong version, hash, truncation and indice
     REQUIRE_FALSE(r.ok());
     CAPTURE(r.error());
     CHECK(r.error().find(p.string()) != std::string::npos);
-    CHECK(r.error().find("/elements/baseline: expected 0 (xi-chord), 1 (coordinates) or 2 "
-                         "(polynomial) at [1], found 7") != std::string::npos);
+    CHECK(r.error().find("/elements/baseline: expected 0 (xi-chord), 1 (coordinates), 2 "
+                         "(polynomial) or 3 (spline) at [1], found 7") != std::string::npos);
   }
   SECTION("wrong model hash") {
     auto r = readProxyCache(good, "fnv1a64:ffffffffffffffff");
@@ -266,6 +292,6 @@ TEST_CASE("Proxy cache reader refuses wrong version, hash, truncation and indice
     auto r = readProxyCache(p);
     REQUIRE_FALSE(r.ok());
     CAPTURE(r.error());
-    CHECK(r.error().find("/stats/seconds: expected shape [4], found [2]") != std::string::npos);
+    CHECK(r.error().find("/stats/seconds: expected shape [5], found [2]") != std::string::npos);
   }
 }

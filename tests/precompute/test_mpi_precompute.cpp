@@ -165,6 +165,9 @@ void requireSound(const fs::path& path, const Model& model, int facePoints, Expe
   ProxyPrecomputeOptions options;
   options.trace.facePoints = facePoints;
   options.trace.baselineDegree = baselineDegree;
+  // The cases that switch the polynomial off switch the spline off too.
+  options.trace.baselineSpline = baselineDegree == 0 ? 0 : 10;
+  CHECK(t.baselineSplineSize == options.trace.baselineSpline);
   options.progress = false;
   const std::vector<ElementProxies> traced =
       traceProxyElements(model, 0, static_cast<int>(model.elements.size()), options);
@@ -274,23 +277,27 @@ TEST_CASE("2 MPI ranks write the cache that 1 rank writes", "[precompute]") {
     Expect expect;
     int baselineDegree;
   };
-  // Degree 0 where the clustering is under test: with the default polynomial baseline the
-  // heart's elements are all affine and nothing is clustered (the last case).
+  // No fitted baseline where the clustering is under test: with the default polynomial and
+  // spline baselines the heart's elements are all affine and nothing is clustered (the last
+  // case).
   const Case cases[] = {
-      {"builtin:tongue:2", "--face-points 2 --baseline-degree 0", Expect::Rms, 0},
-      {"builtin:tongue:2", "--face-points 2 --candidate-limit 900", Expect::Rms, 5},
-      {"builtin:tongue:2", "--face-points 2 --cluster-criterion max", Expect::Max, 5},
-      {"builtin:tongue:2", "--face-points 2 --clusters 64", Expect::Fixed, 5},
-      {"builtin:tongue:2", "--face-points 2 --clusters none", Expect::Exact, 5},
-      {"builtin:heart", "--face-points 2 --candidate-limit 1000 --baseline-degree 0",
-       Expect::Rms, 0},
+      {"builtin:tongue:2", "--face-points 2", Expect::Rms, 0},
+      {"builtin:tongue:2", "--face-points 2 --candidate-limit 900", Expect::Rms, 0},
+      {"builtin:tongue:2", "--face-points 2 --cluster-criterion max", Expect::Max, 0},
+      {"builtin:tongue:2", "--face-points 2 --clusters 64", Expect::Fixed, 0},
+      {"builtin:tongue:2", "--face-points 2 --clusters none", Expect::Exact, 0},
+      {"builtin:heart", "--face-points 2 --candidate-limit 1000", Expect::Rms, 0},
       {"builtin:heart", "--face-points 2", Expect::AllAffine, 5},
   };
+
   int n = 0;
   for (const Case& c : cases) {
     CAPTURE(c.model, c.options);
     const fs::path dir = scratch("same" + std::to_string(n++));
-    const std::string common = std::string(c.model) + " " + c.options + " --quiet --threads 1";
+    const std::string fitted =
+        c.baselineDegree == 0 ? " --baseline-degree 0 --baseline-spline 0" : "";
+    const std::string common =
+        std::string(c.model) + " " + c.options + fitted + " --quiet --threads 1";
     const Run one = precompute(1, common + " -o " + (dir / "one.h5").string(), dir / "one.log");
     CAPTURE(one.output);
     REQUIRE(one.code == 0);

@@ -37,14 +37,15 @@ Element parallelepiped() {
   return trilinear(corners);
 }
 
-/// Small grids; no polynomial baseline, so that the tests of the ξ-chord and the affine
-/// coordinate baseline see those (the polynomial one has tests of its own).
+/// Small grids; no polynomial or spline baseline, so that the tests of the ξ-chord and the
+/// affine coordinate baseline see those (the fitted ones have tests of their own).
 ProxyTraceOptions smallOptions() {
   ProxyTraceOptions o;
   o.facePoints = 3;
   o.controlPoints = 8;
   o.steps = 32;
   o.baselineDegree = 0;
+  o.baselineSpline = 0;
   return o;
 }
 
@@ -277,6 +278,7 @@ TEST_CASE("Blend lookup error falls with the face grid and beats nearest", "[pre
     o.trace.steps = 16;
     o.trace.controlPoints = 6;
     o.trace.baselineDegree = 0;  // the interpolation of δ itself is under test
+    o.trace.baselineSpline = 0;
     o.cluster.mode = ClusterMode::None;
     o.progress = false;
     o.threads = 2;
@@ -398,7 +400,7 @@ TEST_CASE("Extended proxies cut fallbacks next to concave faces; bad fits are re
   CHECK(kept.stats.fitError <= 0.01);
 }
 
-TEST_CASE("The polynomial baseline fits the inverse map and converges with its degree",
+TEST_CASE("The polynomial and spline baselines fit the inverse map and converge",
           "[precompute]") {
   // A cylindrical shell is trilinear in (r, θ, z): degree 1 is exact.
   const Model shell = test::cylindricalShell(4, 1);
@@ -417,7 +419,19 @@ TEST_CASE("The polynomial baseline fits the inverse map and converges with its d
     CHECK(residual[1] < 0.5 * residual[0]);
     CHECK(residual[2] < 0.2 * residual[1]);
     CHECK(residual[2] < 5e-4);
+    // The spline's local support does better still, and gains with its control points.
+    const double spline6 = proxyBaselinePolynomialResidual(
+        heart.elements[e], fitProxyBaselineSpline(heart.elements[e], 6));
+    const double spline10 = proxyBaselinePolynomialResidual(
+        heart.elements[e], fitProxyBaselineSpline(heart.elements[e], 10));
+    CAPTURE(spline6, spline10);
+    CHECK(spline10 < 0.5 * spline6);
+    CHECK(spline10 < 0.1 * residual[2]);
   }
+  // Degree 1 of the spline reproduces a trilinear-in-coordinates element too: cubic B-splines
+  // hold every linear function.
+  CHECK(proxyBaselinePolynomialResidual(shell.elements[0],
+                                        fitProxyBaselineSpline(shell.elements[0], 4)) < 1e-8);
 }
 
 TEST_CASE("On the heart the polynomial baseline leaves δ below the tolerance, apex included",
@@ -434,6 +448,17 @@ TEST_CASE("On the heart the polynomial baseline leaves δ below the tolerance, a
     CHECK(ep.maxDeviation < 1e-3);
     CHECK(ep.affine);
     CHECK(ep.polynomialResidual < 5e-4);
+  }
+  // The spline baseline, tried beside it, wins on both, with δ two orders smaller.
+  ProxyTraceOptions both = o;
+  both.baselineSpline = 10;
+  for (int e : {0, 6}) {
+    const ElementProxies ep = traceElementProxies(heart.elements[e], both);
+    CAPTURE(e, ep.rmsDeviationPolynomial, ep.rmsDeviationSpline, ep.maxDeviation);
+    CHECK(ep.baseline == ProxyBaseline::Spline);
+    CHECK(ep.rmsDeviationSpline < 0.1 * ep.rmsDeviationPolynomial);
+    CHECK(ep.maxDeviation < 1e-4);
+    CHECK(ep.affine);
   }
   // Chords between two points of the collapsed face lie on the axis: invalid.
   const Element& apex = heart.elements[0];
@@ -465,6 +490,7 @@ TEST_CASE("Heart, default precompute: blend max ξ error within 1e-3, no fallbac
   auto t = precomputeProxyTable(heart, o, &report);
   REQUIRE(t.ok());
   CHECK(t->baselineDegree == 5);
+  CHECK(t->baselineSplineSize == 10);
   ValidationOptions vo;
   vo.pairsPerElement = 300;
   vo.progress = false;
@@ -474,5 +500,5 @@ TEST_CASE("Heart, default precompute: blend max ξ error within 1e-3, no fallbac
   CHECK(v.blend.segments == 16 * 300);
   CHECK(v.blend.fallbackRate() == 0.0);
   CHECK(v.blend.maxXi <= 1e-3);
-  CHECK(v.blend.meanXi < 1e-4);
+  CHECK(v.blend.meanXi < 1e-5);
 }

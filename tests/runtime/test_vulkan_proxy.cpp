@@ -7,6 +7,7 @@
 #include <cmath>
 #include <cstdio>
 #include <map>
+#include <tuple>
 #include <random>
 #include <string>
 #include <vector>
@@ -35,13 +36,15 @@ namespace {
 // k = 5, C = 8 (the defaults); M = 16 continuation steps instead of 64 (the control points are
 // traced stations either way, M only sets the continuation's step) and a fixed cut of K = 4096
 // clusters instead of the automatic search, so that a table costs seconds, not a minute.
-// `baselineDegree` 0: the ξ-chord and affine coordinate baselines (so that the blend, not the
-// baseline, carries the accuracy); 5 with a tolerance of 1e-5: the polynomial baseline with
-// proxies on top (at the default 1e-3 the heart's elements are all affine).
-ProxyTable precomputeTestTable(const Model& model, int baselineDegree = 0) {
+// `baselineDegree` and `baselineSpline` 0: the ξ-chord and affine coordinate baselines (so that
+// the blend, not the baseline, carries the accuracy); otherwise the fitted baselines with a
+// tolerance of 1e-5, so that proxies sit on top (at the default 1e-3 the heart's elements are
+// all affine).
+ProxyTable precomputeTestTable(const Model& model, int baselineDegree, int baselineSpline) {
   ProxyPrecomputeOptions o;
   o.trace.baselineDegree = baselineDegree;
-  if (baselineDegree > 0) o.trace.tolerance = 1e-5;
+  o.trace.baselineSpline = baselineSpline;
+  if (baselineDegree > 0 || baselineSpline > 0) o.trace.tolerance = 1e-5;
   o.trace.steps = 16;
   o.cluster.mode = ClusterMode::Fixed;
   o.cluster.clusters = 4096;
@@ -104,12 +107,12 @@ const Model& tongueModel(const std::string& name) {
   return it->second;
 }
 
-const ProxyTable& tableFor(const Model& model, int baselineDegree = 0) {
-  static std::map<std::pair<const Model*, int>, ProxyTable> tables;
-  const auto key = std::make_pair(&model, baselineDegree);
+const ProxyTable& tableFor(const Model& model, int baselineDegree = 0, int baselineSpline = 0) {
+  static std::map<std::tuple<const Model*, int, int>, ProxyTable> tables;
+  const auto key = std::make_tuple(&model, baselineDegree, baselineSpline);
   auto it = tables.find(key);
   if (it == tables.end())
-    it = tables.emplace(key, precomputeTestTable(model, baselineDegree)).first;
+    it = tables.emplace(key, precomputeTestTable(model, baselineDegree, baselineSpline)).first;
   return it->second;
 }
 
@@ -120,7 +123,7 @@ struct ModeErrors {
 
 // Renders `model` in the reference, direct and proxy (blend, nearest) modes and compares.
 ModeErrors renderAndCompare(const Model& model, const char* fieldSpec, const char* preset,
-                            int size, int baselineDegree = 0) {
+                            int size, int baselineDegree = 0, int baselineSpline = 0) {
   VulkanContext& ctx = test::gpuTestContext();
   OrbitParameters orbit;
   orbit.azimuthDegrees = 35.0;
@@ -141,7 +144,7 @@ ModeErrors renderAndCompare(const Model& model, const char* fieldSpec, const cha
   if (!directImage) FAIL(directImage.error());
 
   Result<std::unique_ptr<ProxyRenderer>> proxy =
-      ProxyRenderer::create(ctx, model, *field, tableFor(model, baselineDegree));
+      ProxyRenderer::create(ctx, model, *field, tableFor(model, baselineDegree, baselineSpline));
   if (!proxy) FAIL(proxy.error());
   ModeErrors out;
   ProxyOptions options;
@@ -175,7 +178,7 @@ ModeErrors renderAndCompare(const Model& model, const char* fieldSpec, const cha
 struct LookupCounts {
   int kinds[3] = {0, 0, 0};
   int nearestCurves = 0;
-  int baselines[3] = {0, 0, 0};  // per ProxyBaseline of the non-fallback segments
+  int baselines[4] = {0, 0, 0, 0};  // per ProxyBaseline of the non-fallback segments
 };
 
 // Runs the GLSL lookup on 4000 seeded segments of `source` (one element flagged affine) and
@@ -241,6 +244,7 @@ LookupCounts compareLookups(const ProxyTable& source, uint32_t seed) {
   push.controlPoints = gpu::uint(table.controlPoints);
   push.clusterCount = gpu::uint(table.clusterCount());
   push.baselineDegree = gpu::uint(table.baselineDegree);
+  push.baselineSpline = gpu::uint(table.baselineSplineSize);
   Status ran = ctx.submitAndWait([&](VkCommandBuffer cmd) {
     kernel->record(cmd, &push, (count + 63) / 64);
   });
@@ -275,7 +279,7 @@ LookupCounts compareLookups(const ProxyTable& source, uint32_t seed) {
     // The GLSL polynomial baseline takes q of the world end points, C++ the element's own
     // coordinates at ξ: the two differ only where the end lies on a collapsed face (the
     // coordinates' axis, where θ of a world point is undefined).
-    if (baseline.kind == ProxyBaseline::Polynomial) {
+    if (baseline.kind == ProxyBaseline::Polynomial || baseline.kind == ProxyBaseline::Spline) {
       bool onAxis = false;
       for (int f = 0; f < 6; ++f)
         if (table.degenerate[it.ids.x * 6 + f])
@@ -294,17 +298,21 @@ LookupCounts compareLookups(const ProxyTable& source, uint32_t seed) {
       // rounding of a few 1e-7 on |ξ| ≤ ~2. The coordinate baselines add float coordinates
       // (λ, μ, θ to ~2e-7 each) times M or ∂G/∂q (up to ~6 ξ per unit λ on the heart).
       // The polynomial's Chebyshev sum adds a few float roundings of terms of order one.
-      const double bound = baseline.kind == ProxyBaseline::Polynomial ? 3e-5
+      const double bound = baseline.kind == ProxyBaseline::Polynomial ||
+                                   baseline.kind == ProxyBaseline::Spline
+                               ? 3e-5
                            : coordinates                              ? 1e-5
                                                                       : 2e-6;
       REQUIRE((got - expected).cwiseAbs().maxCoeff() <= bound);
       worstXi = std::max(worstXi, (got - expected).cwiseAbs().maxCoeff());
     }
   }
-  std::printf("proxy lookup (baseline degree %d): %d curves, %d affine, %d fallbacks; "
-              "baselines %d xi-chord, %d coordinates, %d polynomial; worst |Δξ| %.2e\n",
-              table.baselineDegree, counts.kinds[0], counts.kinds[1], counts.kinds[2],
-              counts.baselines[0], counts.baselines[1], counts.baselines[2], worstXi);
+  std::printf("proxy lookup (baseline degree %d, spline %d): %d curves, %d affine, %d "
+              "fallbacks; baselines %d xi-chord, %d coordinates, %d polynomial, %d spline; "
+              "worst |Δξ| %.2e\n",
+              table.baselineDegree, table.baselineSplineSize, counts.kinds[0], counts.kinds[1],
+              counts.kinds[2], counts.baselines[0], counts.baselines[1], counts.baselines[2],
+              counts.baselines[3], worstXi);
   test::requireNoValidationErrors(ctx);
   return counts;
 }
@@ -323,10 +331,17 @@ TEST_CASE("Proxy lookup: GLSL blend and nearest equal core/proxy.cpp on seeded s
 }
 
 TEST_CASE("Proxy lookup: GLSL polynomial baseline equals core/proxy.cpp", "[gpu]") {
-  const LookupCounts c = compareLookups(tableFor(heartModel(), 5), 20261214);
+  const LookupCounts c = compareLookups(tableFor(heartModel(), 5, 0), 20261214);
   CHECK(c.kinds[0] > 200);
   CHECK(c.baselines[2] > 2000);  // every element has it, the apex ones included
   CHECK(c.baselines[1] == 0);
+}
+
+TEST_CASE("Proxy lookup: GLSL spline baseline equals core/proxy.cpp", "[gpu]") {
+  const LookupCounts c = compareLookups(tableFor(heartModel(), 5, 10), 20261215);
+  CHECK(c.kinds[0] + c.kinds[1] > 2000);
+  CHECK(c.baselines[3] > 2000);  // the spline wins on every element
+  CHECK(c.baselines[2] == 0);
 }
 
 TEST_CASE("Proxy mode: refuses a table of other geometry", "[gpu]") {
@@ -370,11 +385,11 @@ TEST_CASE("Proxy mode: 128² heart matches the CPU reference; blend beats neares
   test::requireNoValidationErrors(ctx);
 }
 
-TEST_CASE("Proxy mode: with the polynomial baseline the 128² heart is as close as direct",
+TEST_CASE("Proxy mode: with the fitted baselines the 128² heart is as close as direct",
           "[gpu]") {
   VulkanContext& ctx = test::gpuTestContext();
   const ModeErrors e =
-      renderAndCompare(heartModel(), "circumferential_strain", "cool-warm", 128, 5);
+      renderAndCompare(heartModel(), "circumferential_strain", "cool-warm", 128, 5, 10);
   CAPTURE(e.blend.rmse, e.blend.maxAbsError, e.nearest.rmse, e.direct.rmse,
           e.blendStats.segments, e.blendStats.fallbackSegments, e.blendStats.samples);
   REQUIRE(e.blendStats.samples > 10000);
