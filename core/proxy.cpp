@@ -83,6 +83,40 @@ void polynomialBasis(const Eigen::Vector3d& z, int degree, double* basis) {
 
 }  // namespace
 
+namespace {
+
+/// ξ on an n³ grid of [0, 1]³, the element's coordinates q there (θ continuous), and their box.
+struct ElementSamples {
+  std::vector<Eigen::Vector3d> xi, q;
+  Eigen::Vector3d lo, hi;
+  /// A box half width no smaller than a rounding floor (a component that does not vary).
+  Eigen::Vector3d halfWidth(double scale) const {
+    const double floor = 1e-12 * std::max(1.0, (hi - lo).maxCoeff());
+    return (scale * (hi - lo)).cwiseMax(floor);
+  }
+};
+
+ElementSamples sampleElement(const Element& element, int n) {
+  ElementSamples s;
+  s.xi.reserve(n * n * n);
+  s.q.reserve(n * n * n);
+  for (int i = 0; i < n; ++i)
+    for (int j = 0; j < n; ++j)
+      for (int k = 0; k < n; ++k) {
+        const Eigen::Vector3d xi(double(i) / (n - 1), double(j) / (n - 1), double(k) / (n - 1));
+        s.xi.push_back(xi);
+        s.q.push_back(element.components(xi));
+      }
+  s.lo = s.hi = s.q[0];
+  for (const Eigen::Vector3d& q : s.q) {
+    s.lo = s.lo.cwiseMin(q);
+    s.hi = s.hi.cwiseMax(q);
+  }
+  return s;
+}
+
+}  // namespace
+
 Eigen::Vector3d ProxyBaselinePolynomial::evaluate(const Eigen::Vector3d& q) const {
   const Eigen::Vector3d z = (q - centre).cwiseQuotient(halfWidth);
   if (splineSize > 0) {
@@ -113,27 +147,14 @@ Eigen::Vector3d ProxyBaselinePolynomial::evaluate(const Eigen::Vector3d& q) cons
 
 ProxyBaselinePolynomial fitProxyBaselinePolynomial(const Element& element, int degree) {
   XIRAY_CHECK(degree >= 1 && degree <= kProxyMaxBaselineDegree);
-  const int n = 2 * degree + 3, terms = proxyPolynomialTerms(degree);
-  std::vector<Eigen::Vector3d> xis, qs;
-  xis.reserve(n * n * n);
-  qs.reserve(n * n * n);
-  for (int i = 0; i < n; ++i)
-    for (int j = 0; j < n; ++j)
-      for (int k = 0; k < n; ++k) {
-        const Eigen::Vector3d xi(double(i) / (n - 1), double(j) / (n - 1), double(k) / (n - 1));
-        xis.push_back(xi);
-        qs.push_back(element.components(xi));
-      }
-  Eigen::Vector3d lo = qs[0], hi = qs[0];
-  for (const Eigen::Vector3d& q : qs) {
-    lo = lo.cwiseMin(q);
-    hi = hi.cwiseMax(q);
-  }
+  const int terms = proxyPolynomialTerms(degree);
+  const ElementSamples samples = sampleElement(element, 2 * degree + 3);
+  const std::vector<Eigen::Vector3d>& xis = samples.xi;
+  const std::vector<Eigen::Vector3d>& qs = samples.q;
   ProxyBaselinePolynomial g;
   g.degree = degree;
-  g.centre = 0.5 * (lo + hi);
-  const double floor = 1e-12 * std::max(1.0, (hi - lo).maxCoeff());
-  g.halfWidth = (0.5 * (hi - lo)).cwiseMax(floor);
+  g.centre = 0.5 * (samples.lo + samples.hi);
+  g.halfWidth = samples.halfWidth(0.5);
   Eigen::MatrixXd a(static_cast<Eigen::Index>(qs.size()), terms);
   Eigen::MatrixXd b(static_cast<Eigen::Index>(qs.size()), 3);
   double basis[proxyPolynomialTerms(kProxyMaxBaselineDegree)];
@@ -150,29 +171,16 @@ ProxyBaselinePolynomial fitProxyBaselinePolynomial(const Element& element, int d
 
 ProxyBaselinePolynomial fitProxyBaselineSpline(const Element& element, int n) {
   XIRAY_CHECK(n >= kProxyMinBaselineSpline && n <= kProxyMaxBaselineSpline);
-  constexpr int samples = 17;
-  std::vector<Eigen::Vector3d> xis, qs;
-  for (int i = 0; i < samples; ++i)
-    for (int j = 0; j < samples; ++j)
-      for (int k = 0; k < samples; ++k) {
-        const Eigen::Vector3d xi(double(i) / (samples - 1), double(j) / (samples - 1),
-                                 double(k) / (samples - 1));
-        xis.push_back(xi);
-        qs.push_back(element.components(xi));
-      }
-  Eigen::Vector3d lo = qs[0], hi = qs[0];
-  for (const Eigen::Vector3d& q : qs) {
-    lo = lo.cwiseMin(q);
-    hi = hi.cwiseMax(q);
-  }
+  const ElementSamples samples = sampleElement(element, 17);
+  const std::vector<Eigen::Vector3d>& xis = samples.xi;
+  const std::vector<Eigen::Vector3d>& qs = samples.q;
   ProxyBaselinePolynomial g;
   g.splineSize = n;
-  g.centre = 0.5 * (lo + hi);
-  const double floor = 1e-12 * std::max(1.0, (hi - lo).maxCoeff());
-  // The box reaches a quarter of the element's extent beyond it on every side, so that the
-  // extended chords (ξ outside [0, 1]³) still see a G that the smoothing continues linearly,
-  // not one clamped at the box.
-  g.halfWidth = (0.625 * (hi - lo)).cwiseMax(floor);
+  g.centre = 0.5 * (samples.lo + samples.hi);
+  // The box reaches an eighth of the element's extent beyond it on every side, so that the
+  // extended chords (ξ outside [0, 1]³) near the element still see a G that the smoothing
+  // continues, not one clamped at the box.
+  g.halfWidth = samples.halfWidth(0.625);
   const int unknowns = n * n * n;
   const auto index = [n](int i, int j, int k) { return (i * n + j) * n + k; };
   // A: one row per sample, its 64 control points' weights; the fit solves the normal

@@ -94,18 +94,24 @@ vec3 proxyPolynomialEvaluate(uint base, int degree, vec3 q) {
 // proxyPolynomials[first]; the header (box) is at base.
 vec3 proxySplineEvaluate(uint base, uint first, int n, vec3 q) {
   vec3 z = (q - proxyPolynomials[base].xyz) / proxyPolynomials[base + 1u].xyz;
-  float wx[4], wy[4], wz[4];
-  int i = proxySplineInterval(z.x, n, wx[0], wx[1], wx[2], wx[3]);
-  int j = proxySplineInterval(z.y, n, wy[0], wy[1], wy[2], wy[3]);
-  int k = proxySplineInterval(z.z, n, wz[0], wz[1], wz[2], wz[3]);
+  vec4 wx, wy, wz;
+  int i = proxySplineInterval(z.x, n, wx.x, wx.y, wx.z, wx.w);
+  int j = proxySplineInterval(z.y, n, wy.x, wy.y, wy.z, wy.w);
+  int k = proxySplineInterval(z.z, n, wz.x, wz.y, wz.z, wz.w);
+  // 16 rows of four control points along the third axis, each weighted by wz, then by wx·wy.
+  uint row = first + uint((i * n + j) * n + k);
+  uint stepJ = uint(n), stepI = uint(n * n);
   vec3 sum = vec3(0.0);
-  for (int a = 0; a < 4; ++a)
+  for (int a = 0; a < 4; ++a) {
+    vec3 plane = vec3(0.0);
     for (int b = 0; b < 4; ++b) {
-      uint row = first + uint(((i + a) * n + j + b) * n + k);
-      vec3 line = wz[0] * proxyPolynomials[row].xyz + wz[1] * proxyPolynomials[row + 1u].xyz +
-                  wz[2] * proxyPolynomials[row + 2u].xyz + wz[3] * proxyPolynomials[row + 3u].xyz;
-      sum += (wx[a] * wy[b]) * line;
+      uint r = row + uint(a) * stepI + uint(b) * stepJ;
+      vec3 line = wz.x * proxyPolynomials[r].xyz + wz.y * proxyPolynomials[r + 1u].xyz +
+                  wz.z * proxyPolynomials[r + 2u].xyz + wz.w * proxyPolynomials[r + 3u].xyz;
+      plane += wy[b] * line;
     }
+    sum += wx[a] * plane;
+  }
   return sum;
 }
 
