@@ -130,7 +130,7 @@ struct ProxyTable {
   /// Total degree d of the Polynomial baselines (0 when no element has one; /params attr
   /// baseline_degree, version 3).
   int baselineDegree = 0;
-  /// [E·6] centre and half width of each element's polynomial box (zero unless Polynomial).
+  /// [E·6] centre and half width of each element's box in q (zero unless Polynomial or Spline).
   std::vector<double> baselineDomain;
   /// [E·T(d)·3] coefficients of each element's G (zero unless Polynomial).
   std::vector<double> baselinePolynomial;
@@ -231,13 +231,13 @@ struct ProxySegmentBaseline {
   Eigen::Vector3d xiIn{0, 0, 0};
   Eigen::Vector3d qIn{0, 0, 0};  ///< q(x_in)
   Eigen::Vector3d rest{0, 0, 0}; ///< (ξ_out − ξ_in) − M(q_out − q_in); ξ_out − ξ_in for XiChord
-  /// Polynomial: G, and the end corrections ξ_in − G(q_in), ξ_out − G(q_out).
+  /// Polynomial and Spline: G, and the end corrections ξ_in − G(q_in), ξ_out − G(q_out).
   ProxyBaselinePolynomial polynomial;
   Eigen::Vector3d correctionIn{0, 0, 0}, correctionOut{0, 0, 0};
 };
 
 /// The baseline of element `element`'s segment (ξ_in, x_in) → (ξ_out, x_out) under
-/// `baseline` with matrix M (Coordinates) or polynomial G (Polynomial); both are ignored for
+/// `baseline` with matrix M (Coordinates) or G (Polynomial, Spline); both are ignored for
 /// XiChord.
 ProxySegmentBaseline proxySegmentBaseline(ProxyBaseline baseline, const Eigen::Matrix3d& matrix,
                                           const ProxyBaselinePolynomial& polynomial,
