@@ -130,7 +130,16 @@ Result<std::unique_ptr<ProxyRenderer>> ProxyRenderer::create(const VulkanContext
   bindings.push_back({gpu::kBindingDirectState, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER});
   bindings.push_back({gpu::kBindingTransferFunction, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER});
   bindings.push_back({gpu::kBindingDirectCounters, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER});
-  Result<ComputeKernel> k = ComputeKernel::create(ctx, "proxy", bindings, sizeof(gpu::ProxyPush));
+  // The kernel variant with only the fitted baseline forms the table holds (shaders/proxy.glsl
+  // proxyBaselineG): both, the spline alone, or the polynomial alone (also for none).
+  bool polynomial = false, spline = false;
+  for (uint8_t b : proxyTable.baseline) {
+    polynomial = polynomial || b == static_cast<uint8_t>(ProxyBaseline::Polynomial);
+    spline = spline || b == static_cast<uint8_t>(ProxyBaseline::Spline);
+  }
+  const char* variant = polynomial && spline ? "proxy" : spline ? "proxy_spline"
+                                                                : "proxy_polynomial";
+  Result<ComputeKernel> k = ComputeKernel::create(ctx, variant, bindings, sizeof(gpu::ProxyPush));
   if (!k) return Error{"proxy mode: " + k.error()};
   r->kernel_ = std::move(*k);
   r->peeler_->modelBuffers().bindTo(r->kernel_.resources());

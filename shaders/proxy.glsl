@@ -115,13 +115,22 @@ vec3 proxySplineEvaluate(uint base, uint first, int n, vec3 q) {
   return sum;
 }
 
-// G of the segment's baseline (Polynomial or Spline) at q.
+// G of the segment's baseline (Polynomial or Spline) at q. With XIRAY_PROXY_POLYNOMIAL_ONLY or
+// XIRAY_PROXY_SPLINE_ONLY only one form is compiled in (the variants proxy_polynomial and
+// proxy_spline, which runtime/gpu_proxy.cpp picks for a table that holds only that form): on
+// lavapipe a sample loop that holds both runs about 30 % slower than one that holds either.
 vec3 proxyBaselineG(ProxySegmentBaseline b, vec3 q) {
+#ifndef XIRAY_PROXY_POLYNOMIAL_ONLY
   if (b.kind == kProxyBaselineSpline) {
     int terms = b.degree > 0 ? (b.degree + 1) * (b.degree + 2) * (b.degree + 3) / 6 : 0;
     return proxySplineEvaluate(b.polynomial, b.polynomial + 2u + uint(terms), b.spline, q);
   }
+#endif
+#ifndef XIRAY_PROXY_SPLINE_ONLY
   return proxyPolynomialEvaluate(b.polynomial, b.degree, q);
+#else
+  return vec3(0.0);
+#endif
 }
 
 // The component of q that is an angle (unwrapped), or -1 (angleComponent in core/proxy.cpp).
