@@ -243,6 +243,16 @@ struct Reader {
   std::filesystem::path path;
   hid_t file = -1;
 
+  /// Fails on the first non-finite value of a dataset read per element (`perElement` values
+  /// each), naming the value and its element.
+  Status requireFinite(const char* dataset, const std::vector<double>& values,
+                       size_t perElement) const {
+    for (size_t i = 0; i < values.size(); ++i)
+      if (!std::isfinite(values[i]))
+        return fail(std::string("dataset ") + dataset + ": expected finite values, found " +
+                    std::to_string(values[i]) + " in element " + std::to_string(i / perElement));
+    return Ok{};
+  }
   Error fail(const std::string& what) const {
     return Error{"proxy cache '" + str(path) + "': " + what};
   }
@@ -517,11 +527,9 @@ Result<ProxyTable> readProxyCache(const std::filesystem::path& path,
                            t.baselineSpline.data());
           !s)
         return Error{s.error()};
-      for (size_t i = 0; i < t.baselineSpline.size(); ++i)
-        if (!std::isfinite(t.baselineSpline[i]))
-          return rd.fail("dataset /elements/baseline_spline: expected finite values, found " +
-                         std::to_string(t.baselineSpline[i]) + " in element " +
-                         std::to_string(i / (points * 3)));
+      if (auto s = rd.requireFinite("/elements/baseline_spline", t.baselineSpline, points * 3);
+          !s)
+        return Error{s.error()};
     }
     if (t.baselineDegree > 0) {
       const hsize_t terms = proxyPolynomialTerms(t.baselineDegree);
@@ -532,11 +540,10 @@ Result<ProxyTable> readProxyCache(const std::filesystem::path& path,
                            t.baselinePolynomial.data());
           !s)
         return Error{s.error()};
-      for (size_t i = 0; i < t.baselinePolynomial.size(); ++i)
-        if (!std::isfinite(t.baselinePolynomial[i]))
-          return rd.fail("dataset /elements/baseline_polynomial: expected finite values, found " +
-                         std::to_string(t.baselinePolynomial[i]) + " in element " +
-                         std::to_string(i / (terms * 3)));
+      if (auto s = rd.requireFinite("/elements/baseline_polynomial", t.baselinePolynomial,
+                                    terms * 3);
+          !s)
+        return Error{s.error()};
     }
     auto set = rd.dataset("/elements/baseline_matrix", {e, 3, 3});
     if (!set) return Error{set.error()};
@@ -544,11 +551,8 @@ Result<ProxyTable> readProxyCache(const std::filesystem::path& path,
                          t.baselineMatrix.data());
         !s)
       return Error{s.error()};
-    for (size_t i = 0; i < t.baselineMatrix.size(); ++i)
-      if (!std::isfinite(t.baselineMatrix[i]))
-        return rd.fail("dataset /elements/baseline_matrix: expected finite values, found " +
-                       std::to_string(t.baselineMatrix[i]) + " in element " +
-                       std::to_string(i / 9));
+    if (auto s = rd.requireFinite("/elements/baseline_matrix", t.baselineMatrix, 9); !s)
+      return Error{s.error()};
   }
   {
     auto set = rd.dataset("/proxies/cluster", {e, p, p});
