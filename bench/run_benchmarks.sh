@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # Regenerates docs/benchmarks.md: xiray-bench on builtin:heart (the full Figure 10 table,
-# 128²–1024², and the Figure 8 panel), builtin:tongue and ../shared/data/ex/cap_lv_16.
+# 128²–1024², and the Figure 8 panel), builtin:tongue and tests/data/ex/cap_lv_16.
 #
 #   bash bench/run_benchmarks.sh [BUILD]      (BUILD: the build folder, default build)
 #   XIRAY_BENCH_DOCS_ONLY=1 bash bench/run_benchmarks.sh   (only rebuild docs/benchmarks.md
@@ -18,8 +18,7 @@ bench="$build/tools/xiray-bench"
 out=out/bench
 grids=$out/grids
 docs=docs
-shared=${XIRAY_SHARED_DIR:-../shared}
-cap="$shared/data/ex/cap_lv_16"
+cap=tests/data/ex/cap_lv_16
 if [ ! -x "$bench" ]; then
   echo "run_benchmarks.sh: $bench not found; build first (make build, or cmake --build $build --target xiray-bench)" >&2
   exit 2
@@ -51,7 +50,7 @@ echo "== cap_lv_16 ==" >&2
 "$bench" "$cap" --field xi3 --tf cool-warm --orbit 30,20,0 --up=-1,0,0 \
   --sizes 256,512 --modes reference,direct,proxy,resample --resample-n 256 \
   --warmup 1 --repeat 1 --clusters none --grid-dir "$grids" \
-  --title "cap_lv_16 (../shared/data/ex/cap_lv_16)" --out "$out/cap_lv_16"
+  --title "cap_lv_16 (tests/data/ex/cap_lv_16)" --out "$out/cap_lv_16"
   seconds=$(( $(date +%s) - start ))
   echo "$seconds" > "$out/seconds.txt"
   echo "$load_start / $(cut -d' ' -f1-3 /proc/loadavg)" > "$out/load.txt"

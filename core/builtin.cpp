@@ -141,7 +141,7 @@ Model makeHeart() {
   model.name = "heart";
   model.source = "builtin:heart";
   // Nodes of a CMISS mesh of this layout: 4 around × 5 rows (μ = 0°, 30°, …, 120°) × 2
-  // surfaces (endo, epi) = 40. As in ../shared/data/ex/cap_lv_16 the apex row is 4 coincident
+  // surfaces (endo, epi) = 40. As in tests/data/ex/cap_lv_16 the apex row is 4 coincident
   // nodes per surface (one per θ), not 1 collapsed node.
   model.nodeCount = static_cast<size_t>(kHeartAround) * (kHeartAlong + 1) * 2;
 

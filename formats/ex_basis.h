@@ -1,6 +1,6 @@
 #pragma once
 /// EX basis functions and value labels shared by the EX reader and writer
-/// (../shared/data/EXFORMAT.md §5, §8): 1-D bases, their per-node dofs, exact Bernstein
+/// (docs/ex-format.md §5, §8): 1-D bases, their per-node dofs, exact Bernstein
 /// matrices, the tensor-product function order (node-major, xi1 fastest, derivatives xi1
 /// fastest within a node) and the canonical value labels.
 

@@ -1022,7 +1022,7 @@ Status Parser::run() {
 // Assembly.
 
 /// θ wrap of the assembled parameters of one component (zinc FE_basis_modify_theta_in_xi1,
-/// EXFORMAT.md §9): the apex copy, then the walk along xi1 rows with row and layer offsets.
+/// docs/ex-format.md §9): the apex copy, then the walk along xi1 rows with row and layer offsets.
 void modifyTheta(const std::vector<ExBasis1D>& bases, Modify mode, std::vector<double>& values) {
   const int n1 = exBasisNodeCount(bases[0]);
   const int n2 = bases.size() > 1 ? exBasisNodeCount(bases[1]) : 1;

@@ -1,5 +1,5 @@
 #pragma once
-/// Reader for CMISS / OpenCMISS / cmlibs Zinc "EX" models (../shared/data/EXFORMAT.md): the
+/// Reader for CMISS / OpenCMISS / cmlibs Zinc "EX" models (docs/ex-format.md): the
 /// legacy dialect (.exnode/.exelem/.exfile), EX Version 2 (.ex2) and Version 3 (.exf), plain
 /// or gzip-compressed (detected by the magic bytes, not the extension).
 ///

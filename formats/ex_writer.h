@@ -1,5 +1,5 @@
 #pragma once
-/// Writer for EX Version 3 (../shared/data/EXFORMAT.md), the dialect current Zinc/CMGUI
+/// Writer for EX Version 3 (docs/ex-format.md), the dialect current Zinc/CMGUI
 /// reads and writes.
 ///
 /// The canonical Bernstein form is written so that it reads back exactly (to rounding): each

@@ -1,5 +1,5 @@
 #!/bin/sh
-# Seed corpus for the fuzz targets: copies the models in ../shared/data and the committed inputs
+# Seed corpus for the fuzz targets: copies the models in tests/data and the committed inputs
 # of fuzz/corpus (and fuzz/crashes) into OUT/vtu and OUT/ex.
 #   fuzz/make_corpus.sh [OUT]   (default: build-fuzz/corpus)
 # The two-file legacy EX model (cap_lv_16) becomes one input: the .exnode text, a line
@@ -7,7 +7,7 @@
 set -eu
 here=$(cd "$(dirname "$0")" && pwd)
 root=$(dirname "$here")
-data="$root/../shared/data"
+data="$root/tests/data"
 out=${1:-"$root/build-fuzz/corpus"}
 mkdir -p "$out/vtu" "$out/ex"
 for f in "$data"/vtu/*.vtu "$here"/corpus/vtu/*; do

@@ -9,7 +9,7 @@ function(xiray_test_executable name)
   target_link_libraries(${name} PRIVATE xiray_catch_main ${T_LIBS})
   target_compile_definitions(${name} PRIVATE
     XIRAY_SOURCE_DIR="${CMAKE_SOURCE_DIR}"
-    XIRAY_SHARED_DIR="${CMAKE_SOURCE_DIR}/../shared"
+    XIRAY_TEST_DATA_DIR="${CMAKE_SOURCE_DIR}/tests/data"
     XIRAY_BINARY_DIR="${CMAKE_BINARY_DIR}")
   add_test(NAME ${name} COMMAND ${name} "~[slow]")
   add_test(NAME ${name}_slow COMMAND ${name} "[slow]")

@@ -175,7 +175,7 @@ TEST_CASE("EX bad input: empty, binary and garbage files", "[formats]") {
 }
 
 TEST_CASE("EX bad input: truncated and corrupted real models never crash", "[formats]") {
-  const auto dir = std::filesystem::path(XIRAY_SHARED_DIR) / "data" / "ex";
+  const auto dir = std::filesystem::path(XIRAY_TEST_DATA_DIR) / "ex";
   std::vector<std::filesystem::path> sources;
   for (const auto& entry : std::filesystem::recursive_directory_iterator(dir))
     if (entry.is_regular_file()) sources.push_back(entry.path());

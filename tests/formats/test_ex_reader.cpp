@@ -1,4 +1,4 @@
-// EX reader against the real models in ../shared/data/ex (reference values: PROVENANCE.md).
+// EX reader against the real models in tests/data/ex (reference values: tests/data/PROVENANCE.md).
 #include <catch2/catch.hpp>
 #include <cmath>
 #include <cstdio>
@@ -13,7 +13,7 @@ using namespace xiray;
 
 namespace {
 
-std::filesystem::path exDir() { return std::filesystem::path(XIRAY_SHARED_DIR) / "data" / "ex"; }
+std::filesystem::path exDir() { return std::filesystem::path(XIRAY_TEST_DATA_DIR) / "ex"; }
 
 Model readOrFail(const std::vector<std::filesystem::path>& files, const ExReadOptions& o = {}) {
   Result<Model> m = readExModel(files, o);

@@ -1,4 +1,4 @@
-// VTK .vtu Lagrange hexahedra: the real gmsh/meshio files of ../shared/data/vtu, write→read round
+// VTK .vtu Lagrange hexahedra: the real gmsh/meshio files of tests/data/vtu, write→read round
 // trips (ASCII and binary-zlib, VTK 8 and VTK 9 node numbering), hand-built files for the encodings
 // the writer does not produce (appended raw and base64, UInt32 headers, linear hexahedra,
 // anisotropic HigherOrderDegrees), and rejection of every kind of bad input with a message that
@@ -154,7 +154,7 @@ TEST_CASE("gmsh cubed-sphere shells: cell count and volume", "[formats]") {
   for (const Case& c : {Case{"shell_cubed_sphere_o2_lagrange.vtu", 2.04361},
                         Case{"shell_cubed_sphere_o3_lagrange.vtu", 2.04426}}) {
     CAPTURE(c.file);
-    const std::filesystem::path path = std::filesystem::path(XIRAY_SHARED_DIR) / "data/vtu" / c.file;
+    const std::filesystem::path path = std::filesystem::path(XIRAY_TEST_DATA_DIR) / "vtu" / c.file;
     Result<Model> m = readVtuModel(path);
     if (!m) FAIL(m.error());
     CHECK(m->elements.size() == 192);
