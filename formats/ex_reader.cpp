@@ -140,9 +140,24 @@ struct NodeHeader {
   }
 };
 
-struct Node {
+/// One `Node:` block: the field header in force and the real values it lists.
+struct NodeDefinition {
   std::shared_ptr<const NodeHeader> header;
   std::vector<double> values;
+};
+
+/// A node with every definition read for it, in reading order. As in Zinc, a node defined
+/// again (later in the file, or in another file of the model) is merged into the existing one:
+/// each field the later block lists replaces that field's earlier values, and the fields it
+/// does not list keep theirs (docs/formats.md).
+struct Node {
+  std::vector<NodeDefinition> definitions;
+  /// The latest definition that lists `name`, or null.
+  const NodeDefinition* definitionOf(const std::string& name) const {
+    for (auto it = definitions.rbegin(); it != definitions.rend(); ++it)
+      if (it->header->find(name)) return &*it;
+    return nullptr;
+  }
 };
 
 enum class Modify { None, Increasing, Decreasing, NonIncreasing, NonDecreasing, Closest };
@@ -769,7 +784,7 @@ std::optional<Error> Parser::parseNode() {
   if (!nodeHeader_)
     return err("node " + std::to_string(*id) + " comes before any node field header (#Fields=)");
   ++ln_;
-  Node node;
+  NodeDefinition node;
   node.header = nodeHeader_;
   std::vector<double> part;
   for (const NodeField& f : nodeHeader_->fields) {
@@ -786,7 +801,8 @@ std::optional<Error> Parser::parseNode() {
   }
   if (auto e = finishLine()) return e;
   // Only the mesh nodeset "nodes" feeds elements; data points and other nodesets are skipped.
-  if (nodeset_ == "nodes") data_.regions[region_].nodes[*id] = std::move(node);
+  if (nodeset_ == "nodes")
+    data_.regions[region_].nodes[*id].definitions.push_back(std::move(node));
   return std::nullopt;
 }
 
@@ -1163,7 +1179,8 @@ struct Assembler {
             return Error{where + ": node " + std::to_string(nodeId) + " (local node " +
                          std::to_string(t.localNode) + ") is not defined in region " +
                          quote(rec.region)};
-          const NodeField* nf = node->header->find(field.info.name);
+          const NodeDefinition* nd = node->definitionOf(field.info.name);
+          const NodeField* nf = nd ? nd->header->find(field.info.name) : nullptr;
           if (!nf || c >= static_cast<int>(nf->comps.size()))
             return Error{where + ": node " + std::to_string(nodeId) + " has no field " +
                          quote(field.info.name) + " component " + std::to_string(c + 1)};
@@ -1191,7 +1208,7 @@ struct Assembler {
                            std::string(exValueLabelName(t.label)) + " version " +
                            std::to_string(t.version)};
           }
-          double value = node->values[nc.index(li, v)];
+          double value = nd->values[nc.index(li, v)];
           for (int s : t.scaleFactors) value *= def.scaleFactors[s - 1];
           sum += value;
         }

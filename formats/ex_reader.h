@@ -29,8 +29,10 @@ struct ExReadOptions {
 };
 
 /// Reads one EX model from one or several files (e.g. an .exnode and an .exelem; all files
-/// are read before any element is assembled, so the order given does not matter). Node and
-/// element identifiers are per region. Errors name the file, the line, what was expected and
+/// are read before any element is assembled, so the order of nodes and elements does not
+/// matter). Node and element identifiers are per region. A node or element defined again is
+/// merged into the earlier definition as in Zinc: the later block's fields replace those
+/// fields' values, the others are kept. Errors name the file, the line, what was expected and
 /// what was found.
 Result<Model> readExModel(const std::vector<std::filesystem::path>& files,
                           const ExReadOptions& options = {});

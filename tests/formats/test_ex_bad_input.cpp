@@ -76,6 +76,33 @@ TEST_CASE("EX bad input: the valid cube reads", "[formats]") {
   CHECK(modelVolume(m.value()) == Approx(1.0).epsilon(1e-14));
 }
 
+TEST_CASE("EX nodes defined twice merge as in Zinc: the later field values win", "[formats]") {
+  const std::string cube = cubeText();
+  const std::string node8 = "Node: 8\n 1 1 1\n";
+  // Node 8 again under the same header, at (2, 2, 2): the second definition replaces the first.
+  const std::string twice = replaced(cube, node8, node8 + "Node: 8\n 2 2 2\n");
+  const std::string moved = replaced(cube, node8, "Node: 8\n 2 2 2\n");
+  const Result<Model> a = readExModel({writeTemp("node_twice.ex2", twice)});
+  const Result<Model> b = readExModel({writeTemp("node_moved.ex2", moved)});
+  REQUIRE(a.ok());
+  REQUIRE(b.ok());
+  CHECK(a->nodeCount == 8);
+  const double volume = modelVolume(b.value());
+  CHECK(volume > 1.5);
+  CHECK(modelVolume(a.value()) == Approx(volume).epsilon(1e-14));
+
+  // Node 3 again under a header with another field only: its coordinates are kept.
+  const std::string other =
+      "Shape. Dimension=0\n#Fields=1\n"
+      "1) temperature, field, rectangular cartesian, real, #Components=1\n"
+      " temperature. #Values=1 (value)\nNode: 3\n 37\n";
+  const std::string merged = replaced(cube, "!#mesh", other + "!#mesh");
+  const Result<Model> c = readExModel({writeTemp("node_merged.ex2", merged)});
+  if (!c) FAIL(c.error());
+  CHECK(c->nodeCount == 8);
+  CHECK(modelVolume(c.value()) == Approx(1.0).epsilon(1e-14));
+}
+
 TEST_CASE("EX data points, string and element_xi node fields are read past", "[formats]") {
   const std::string points =
       "!#nodeset datapoints\nDefine node template: datapoint1\nShape. Dimension=0\n#Fields=3\n"
