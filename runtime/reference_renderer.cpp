@@ -4,13 +4,135 @@
 #include <atomic>
 #include <chrono>
 #include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <fstream>
+#include <limits>
 #include <mutex>
+#include <new>
+#include <optional>
 #include <sstream>
+#include <utility>
+
+#include <unistd.h>
 
 #include "core/parallel.h"
 #include "core/progress.h"
 
 namespace xiray {
+
+namespace {
+
+/// A byte count as "123", "123K", "4M" or "16G" (binary units); nullopt on anything else.
+std::optional<uint64_t> parseByteCount(const std::string& text) {
+  size_t used = 0;
+  unsigned long long value = 0;
+  try {
+    if (text.empty() || text[0] < '0' || text[0] > '9') return std::nullopt;
+    value = std::stoull(text, &used);
+  } catch (const std::exception&) {
+    return std::nullopt;
+  }
+  int shift = 0;
+  if (used + 1 == text.size()) {
+    const char unit = text[used];
+    shift = unit == 'K' || unit == 'k' ? 10 : unit == 'M' ? 20 : unit == 'G' ? 30 : -1;
+    if (shift < 0) return std::nullopt;
+  } else if (used != text.size()) {
+    return std::nullopt;
+  }
+  if (value > (std::numeric_limits<uint64_t>::max() >> shift)) return std::nullopt;
+  return static_cast<uint64_t>(value) << shift;
+}
+
+/// The first number in `path` (a cgroup file: "max" or a byte count); nullopt where there is
+/// none.
+std::optional<uint64_t> readNumberFile(const char* path) {
+  std::ifstream in(path);
+  std::string word;
+  if (!(in >> word)) return std::nullopt;
+  return parseByteCount(word);
+}
+
+}  // namespace
+
+MemoryBudget hostMemoryBudget() {
+  MemoryBudget budget;
+  uint64_t available = 0;
+  std::string source;
+  {
+    std::ifstream meminfo("/proc/meminfo");
+    std::string key, unit;
+    unsigned long long kib = 0;
+    while (meminfo >> key >> kib) {
+      std::getline(meminfo, unit);
+      if (key == "MemAvailable:") {
+        available = static_cast<uint64_t>(kib) * 1024;
+        source = "MemAvailable " + formatByteCount(available);
+        break;
+      }
+    }
+  }
+  if (available == 0) {
+    const long pages = sysconf(_SC_AVPHYS_PAGES), page = sysconf(_SC_PAGESIZE);
+    if (pages > 0 && page > 0) {
+      available = static_cast<uint64_t>(pages) * static_cast<uint64_t>(page);
+      source = "available physical memory " + formatByteCount(available);
+    }
+  }
+  if (available > 0) {
+    budget.bytes = available - available / 10;
+    budget.source = source + " less a tenth left to the rest of the system";
+  }
+  // cgroup v2, then v1 (whose "no limit" is a huge number, which the min below ignores).
+  for (const auto& [limitFile, usageFile] :
+       {std::pair{"/sys/fs/cgroup/memory.max", "/sys/fs/cgroup/memory.current"},
+        std::pair{"/sys/fs/cgroup/memory/memory.limit_in_bytes",
+                  "/sys/fs/cgroup/memory/memory.usage_in_bytes"}}) {
+    const auto limit = readNumberFile(limitFile), usage = readNumberFile(usageFile);
+    if (!limit || !usage) continue;
+    const uint64_t left = *limit > *usage ? *limit - *usage : 0;
+    if (budget.bytes == 0 || left < budget.bytes) {
+      budget.bytes = left;
+      budget.source = "the cgroup memory limit " + formatByteCount(*limit) + " less " +
+                      formatByteCount(*usage) + " in use";
+    }
+    break;
+  }
+  if (const char* env = std::getenv("XIRAY_MEMORY_LIMIT"); env && *env) {
+    const auto limit = parseByteCount(env);
+    if (!limit) {
+      budget.source += "; XIRAY_MEMORY_LIMIT='" + std::string(env) +
+                       "' ignored: expected a byte count such as 512M or 8G";
+    } else if (budget.bytes == 0 || *limit < budget.bytes) {
+      budget.bytes = *limit;
+      budget.source = "XIRAY_MEMORY_LIMIT=" + std::string(env);
+    }
+  }
+  return budget;
+}
+
+std::string formatByteCount(uint64_t bytes) {
+  char text[32];
+  const double b = static_cast<double>(bytes);
+  if (bytes >= (uint64_t{1} << 30))
+    std::snprintf(text, sizeof(text), "%.1f GiB", b / (uint64_t{1} << 30));
+  else if (bytes >= (uint64_t{1} << 20))
+    std::snprintf(text, sizeof(text), "%.1f MiB", b / (uint64_t{1} << 20));
+  else if (bytes >= (uint64_t{1} << 10))
+    std::snprintf(text, sizeof(text), "%.1f KiB", b / (uint64_t{1} << 10));
+  else
+    std::snprintf(text, sizeof(text), "%llu B", static_cast<unsigned long long>(bytes));
+  return text;
+}
+
+Status checkHostMemory(uint64_t bytes, const std::string& what) {
+  const MemoryBudget budget = hostMemoryBudget();
+  if (budget.bytes == 0 || bytes <= budget.bytes) return Ok{};
+  return Error{what + " needs " + formatByteCount(bytes) + " (" + std::to_string(bytes) +
+               " bytes) of memory, but only " + formatByteCount(budget.bytes) + " (" +
+               std::to_string(budget.bytes) + " bytes) can be used (" + budget.source + ")"};
+}
 
 void RenderStatistics::add(const RenderStatistics& o) {
   rays += o.rays;
@@ -139,7 +261,22 @@ Result<Image> ReferenceRenderer::render(const Camera& camera, int width, int hei
   auto steps = resolveSteps(model_.bounds(), options.integral, tf);
   if (!steps) return Error{steps.error()};
 
-  Image image(width, height);
+  const uint64_t imageBytes = static_cast<uint64_t>(width) * height * sizeof(Rgba);
+  {
+    std::ostringstream what;
+    what << "reference render: a " << width << "x" << height << " image (" << sizeof(Rgba)
+         << " bytes per pixel)";
+    if (auto s = checkHostMemory(imageBytes, what.str()); !s) return Error{s.error()};
+  }
+  Image image;
+  try {
+    image = Image(width, height);
+  } catch (const std::bad_alloc&) {
+    std::ostringstream m;
+    m << "reference render: out of memory allocating a " << width << "x" << height
+      << " image (" << formatByteCount(imageBytes) << ")";
+    return Error{m.str()};
+  }
   const int tilesX = (width + options.tileSize - 1) / options.tileSize;
   const int tilesY = (height + options.tileSize - 1) / options.tileSize;
   const size_t tiles = static_cast<size_t>(tilesX) * tilesY;

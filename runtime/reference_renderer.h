@@ -14,6 +14,7 @@
 /// undefined on the element are skipped (transparent).
 
 #include <cstdint>
+#include <string>
 
 #include <Eigen/Core>
 
@@ -70,6 +71,26 @@ struct RenderStatistics {
   void add(const RenderStatistics& o);
 };
 
+/// How much host memory a frame may take.
+struct MemoryBudget {
+  uint64_t bytes = 0;  ///< 0: unknown (nothing could be read; the check is then skipped)
+  std::string source;  ///< where the figure comes from, for messages
+};
+
+/// Host memory this process may still allocate: nine tenths of MemAvailable (/proc/meminfo;
+/// else sysconf(_SC_AVPHYS_PAGES) pages), the tenth left to the rest of the system, capped by
+/// the cgroup's limit less its usage where one is set, and by XIRAY_MEMORY_LIMIT (bytes, or a
+/// number with a K, M or G suffix: binary units) where that is set (a value that is not one is
+/// ignored, and `source` says so).
+MemoryBudget hostMemoryBudget();
+
+/// "16.0 GiB", "512 KiB", "12 B".
+std::string formatByteCount(uint64_t bytes);
+
+/// Fails, before anything is allocated, where `bytes` exceed hostMemoryBudget(): "WHAT needs
+/// N of memory, but only M can be used (source)".
+Status checkHostMemory(uint64_t bytes, const std::string& what);
+
 /// Range of a scalar over the model, for rescaling transfer functions: the field's own range
 /// (exact for grid fields, the control-value bound for Bernstein components), [0, 1] for ξ,
 /// and for magnitudes and det J the extremes over a 5³ lattice per element.
@@ -81,7 +102,8 @@ class ReferenceRenderer {
   explicit ReferenceRenderer(const Model& model, const SegmentOptions& segmentOptions = {});
 
   /// Renders a width × height image. A transfer function with rescale = true is stretched onto
-  /// scalarFieldRange first. Fails on a bad camera, size, transfer function or step.
+  /// scalarFieldRange first. Fails on a bad camera, size, transfer function or step, and on an
+  /// image larger than the memory that can be used (checkHostMemory, 16 bytes per pixel).
   Result<Image> render(const Camera& camera, int width, int height, const ScalarFieldRef& field,
                        const TransferFunction& transferFunction, const ReferenceOptions& options,
                        RenderStatistics* statistics = nullptr) const;

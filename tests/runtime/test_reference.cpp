@@ -2,6 +2,8 @@
 #include <catch2/catch.hpp>
 
 #include <cmath>
+#include <cstdlib>
+#include <string>
 
 #include "core/builtin.h"
 #include "core/bvh.h"
@@ -259,4 +261,54 @@ TEST_CASE("reference renderer: background, statistics and rejected inputs", "[ru
   REQUIRE(!renderer.render(camera, 16, 16, *field, empty, options).ok());
   options.integral.step = -1.0;
   REQUIRE(!renderer.render(camera, 16, 16, *field, tf, options).ok());
+}
+
+TEST_CASE("reference renderer: an image larger than the memory fails before it is allocated",
+          "[runtime]") {
+  const Model model = unitCubeModel();
+  auto field = resolveScalarField(model, "linear");
+  REQUIRE(field.ok());
+  const TransferFunction tf = linearColourConstantOpacity(0.5, 0.0);
+  const ReferenceRenderer renderer(model);
+  Camera camera;
+  camera.eye = {0.5, 0.5, 4.0};
+  camera.centre = {0.5, 0.5, 0.5};
+  camera.up = {0.0, 1.0, 0.0};
+  ReferenceOptions options;
+  options.threads = 1;
+
+  // The budget is MemAvailable less a tenth, capped by the cgroup limit: never above the total.
+  const MemoryBudget budget = hostMemoryBudget();
+  CAPTURE(budget.bytes, budget.source);
+  REQUIRE(budget.bytes > 0);
+  REQUIRE(!budget.source.empty());
+
+  const char* previous = std::getenv("XIRAY_MEMORY_LIMIT");
+  const std::string saved = previous ? previous : "";
+  REQUIRE(setenv("XIRAY_MEMORY_LIMIT", "1M", 1) == 0);
+  REQUIRE(hostMemoryBudget().bytes == 1024 * 1024);
+  // 512 × 512 × 16 bytes = 4 MiB > 1 MiB: refused, naming the size and both byte counts.
+  auto refused = renderer.render(camera, 512, 512, *field, tf, options);
+  REQUIRE(setenv("XIRAY_MEMORY_LIMIT", "64K", 1) == 0);
+  // 64 × 64 × 16 = 64 KiB: exactly the budget, allowed.
+  auto fits = renderer.render(camera, 64, 64, *field, tf, options);
+  REQUIRE(setenv("XIRAY_MEMORY_LIMIT", "lots", 1) == 0);
+  const MemoryBudget ignored = hostMemoryBudget();  // not a byte count: the system's figure
+  if (previous)
+    setenv("XIRAY_MEMORY_LIMIT", saved.c_str(), 1);
+  else
+    unsetenv("XIRAY_MEMORY_LIMIT");
+
+  REQUIRE(!refused.ok());
+  CAPTURE(refused.error());
+  CHECK(refused.error().find("512x512") != std::string::npos);
+  CHECK(refused.error().find("4.0 MiB (4194304 bytes)") != std::string::npos);
+  CHECK(refused.error().find("1.0 MiB (1048576 bytes)") != std::string::npos);
+  CHECK(refused.error().find("XIRAY_MEMORY_LIMIT=1M") != std::string::npos);
+  REQUIRE(fits.ok());
+  CHECK(fits->width() == 64);
+  CHECK(ignored.source.find("XIRAY_MEMORY_LIMIT='lots' ignored") != std::string::npos);
+  CHECK(formatByteCount(16ull << 30) == "16.0 GiB");
+  CHECK(formatByteCount(1536) == "1.5 KiB");
+  CHECK(formatByteCount(12) == "12 B");
 }
