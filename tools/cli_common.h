@@ -3,13 +3,18 @@
 
 #include <cmath>
 #include <cstddef>
+#include <cstdio>
 #include <exception>
+#include <initializer_list>
 #include <optional>
 #include <sstream>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include <CLI/CLI.hpp>
+
+#include "formats/atomic_file.h"
 
 namespace xiray {
 
@@ -56,6 +61,65 @@ inline bool parseNumbers(const std::string& text, char separator, size_t count,
     }
   }
   return out.size() == count;
+}
+
+/// A number as people write it ("%g": 2, 0.5, 1e-06), for option bounds and messages.
+inline std::string formatNumber(double v) {
+  char text[32];
+  std::snprintf(text, sizeof(text), "%g", v);
+  return text;
+}
+
+/// CLI11 validators for numbers that must be finite: CLI11's own Range, PositiveNumber and
+/// NonNegativeNumber let nan and inf through and print their DBL_MAX bound in full.
+namespace cli {
+
+/// A finite number in [lo, hi] ("expected a finite number in [0, 2], found 'nan'").
+inline CLI::Validator finiteRange(double lo, double hi) {
+  const std::string bounds = "[" + formatNumber(lo) + ", " + formatNumber(hi) + "]";
+  return CLI::Validator(
+      [lo, hi, bounds](std::string& input) -> std::string {
+        double v = 0.0;
+        if (!CLI::detail::lexical_cast(input, v) || !std::isfinite(v) || v < lo || v > hi)
+          return "expected a finite number in " + bounds + ", found '" + input + "'";
+        return {};
+      },
+      "in " + bounds);
+}
+
+/// A finite number > 0, or >= 0 with `orZero`.
+inline CLI::Validator finitePositive(bool orZero = false) {
+  const std::string bound = orZero ? ">= 0" : "> 0";
+  return CLI::Validator(
+      [orZero, bound](std::string& input) -> std::string {
+        double v = 0.0;
+        if (!CLI::detail::lexical_cast(input, v) || !std::isfinite(v) || v < 0.0 ||
+            (!orZero && v == 0.0))
+          return "expected a finite number " + bound + ", found '" + input + "'";
+        return {};
+      },
+      bound);
+}
+
+inline const CLI::Validator Positive = finitePositive(false);
+inline const CLI::Validator NonNegative = finitePositive(true);
+
+}  // namespace cli
+
+/// Checks the output files of a run before any work (checkOutputPath: the folder exists and
+/// takes new files, the path is not a folder). Each output is {option, path}; empty paths are
+/// skipped. Prints "TOOL: OPTION: reason" for the first that fails and returns kExitFailure,
+/// or std::nullopt when all can be written.
+inline std::optional<int> checkOutputs(
+    const char* tool, std::initializer_list<std::pair<const char*, std::string>> outputs) {
+  for (const auto& [option, path] : outputs) {
+    if (path.empty()) continue;
+    if (auto s = checkOutputPath(path); !s) {
+      std::fprintf(stderr, "%s: %s: %s\n", tool, option, s.error().c_str());
+      return kExitFailure;
+    }
+  }
+  return std::nullopt;
 }
 
 }  // namespace xiray

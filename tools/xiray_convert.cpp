@@ -88,6 +88,8 @@ int main(int argc, char** argv) {
                                                 "' (expected .exf, .ex3, .exfile or .vtu)");
       }))
     return *code;
+  // Before the model is read: OUT can be written.
+  if (auto code = checkOutputs("xiray-convert", {{"OUT", output}})) return *code;
 
   Result<Model> model = loadModel(input);
   if (!model) {

@@ -1,8 +1,11 @@
 // xiray-precompute: proxy-ray precompute of a model (DESIGN.md §7, §8, §10) into an HDF5 cache.
-// Exit codes: 0 success, 1 failure (model, options out of range, writing), 2 usage error.
+// Exit codes: 0 success, 1 failure (model, options out of range, an output that cannot be
+// written), 2 usage error.
+#include <algorithm>
 #include <cstdio>
 #include <filesystem>
 #include <string>
+#include <utility>
 
 #include <CLI/CLI.hpp>
 
@@ -11,6 +14,7 @@
 #include "formats/proxy_cache.h"
 #include "precompute/proxy_precompute.h"
 #include "precompute/resample_grid.h"
+#include "tools/cli_common.h"
 #ifdef XIRAY_MPI
 #include <sstream>
 
@@ -55,8 +59,16 @@ void printSummary(const xiray::Model& model, const xiray::ProxyTable& t,
   std::printf("fit error      %.3g (max, ξ)\n", report.maxFitError);
   std::printf("cluster error  %.3g (max, ξ), %.3g (rms), %.3g (mean)\n", report.maxClusterError,
               report.rmsClusterError, report.meanClusterError);
-  std::printf("K              %zu (%zu k-means + %zu exact; %zu curves clustered)\n",
-              report.clusters, report.treeClusters, report.exactClusters,
+  // K = the k-means centroids + the curves stored exactly (their own centroid) + the one
+  // all-zero centroid that the valid proxies of affine elements share (where there are any).
+  const size_t shared = report.clusters - std::min(report.clusters,
+                                                   report.treeClusters + report.exactClusters);
+  std::string parts = std::to_string(report.treeClusters) + " k-means + " +
+                      std::to_string(report.exactClusters) + " exact";
+  if (shared > 0)
+    parts += " + " + std::to_string(shared) + (shared == 1 ? " zero centroid" : " zero centroids") +
+             " for the affine elements";
+  std::printf("K              %zu (%s; %zu curves clustered)\n", report.clusters, parts.c_str(),
               report.clusteredVectors);
   std::printf("cache          %s (%s)\n", out.c_str(), formatBytes(bytes).c_str());
   std::printf("seconds        %.2f tracing + %.2f clustering\n", report.traceSeconds,
@@ -121,12 +133,12 @@ int main(int argc, char** argv) {
   app.add_option("--extension", options.trace.extensionSlack,
                  "chords that leave the element are traced on through the continuation of its "
                  "map within [-s, 1+s]^3 and kept as blend neighbours (0 = invalid)")
-      ->check(CLI::Range(0.0, 2.0))
+      ->check(cli::finiteRange(0.0, 2.0))
       ->capture_default_str();
   app.add_option("--max-fit-error", options.trace.maxFitError,
                  "a proxy whose spline misses its traced curve by more than this (ξ) is invalid, "
                  "so segments near it fall back to Newton (0 = keep all)")
-      ->check(CLI::NonNegativeNumber)
+      ->check(cli::NonNegative)
       ->capture_default_str();
   app.add_option("--baseline-degree", options.trace.baselineDegree,
                  "total degree of the polynomial baseline (a per-element fit of ξ on the "
@@ -142,7 +154,7 @@ int main(int argc, char** argv) {
   app.add_option("--tolerance", options.trace.tolerance,
                  "ξ tolerance of the clustering (max error per control point) and of the "
                  "affine-element flag")
-      ->check(CLI::PositiveNumber)
+      ->check(cli::Positive)
       ->capture_default_str();
   app.add_option("--clusters", clusters,
                  "K: a number (fixed), 'auto' (smallest K within the tolerance) or 'none' "
@@ -154,7 +166,7 @@ int main(int argc, char** argv) {
       ->check(CLI::IsMember({"rms", "max"}))
       ->capture_default_str();
   app.add_option("--threads", options.threads, "worker threads (0 = all cores)")
-      ->check(CLI::NonNegativeNumber)
+      ->check(cli::NonNegative)
       ->capture_default_str();
   app.add_option("--seed", seed, "random seed of the k-means initialisation")
       ->capture_default_str();
@@ -164,7 +176,7 @@ int main(int argc, char** argv) {
   app.add_option("--candidate-limit", candidateLimit,
                  "MPI: most curves clustered on rank 0 (every s-th curve beyond it; "
                  "docs/distributed.md)")
-      ->check(CLI::PositiveNumber)
+      ->check(cli::Positive)
       ->capture_default_str();
 #endif
   try {
@@ -174,6 +186,11 @@ int main(int argc, char** argv) {
     if ((resampleSamples == 0) != resampleOut.empty())
       throw CLI::ValidationError("--resample", "--resample N and --resample-out GRID.h5 go "
                                                "together");
+    if (!out.empty() && !resampleOut.empty() &&
+        std::filesystem::path(out).lexically_normal() ==
+            std::filesystem::path(resampleOut).lexically_normal())
+      throw CLI::ValidationError("--resample-out", "'" + resampleOut + "' is the --out file "
+                                                   "too; expected two different files");
     if (clusters == "auto") {
       options.cluster.mode = ClusterMode::Auto;
     } else if (clusters == "none") {
@@ -207,6 +224,20 @@ int main(int argc, char** argv) {
   options.cluster.criterion = criterion == "max" ? ClusterCriterion::Max : ClusterCriterion::Rms;
   options.progress = !quiet;
   options.generator = "xiray-precompute " XIRAY_VERSION;
+
+  // Before the model is read and minutes of tracing start: every output can be written (with
+  // MPI every rank checks, so that all of them stop together; rank 0 alone prints).
+  for (const auto& [option, path] :
+       {std::pair{"--out", out}, std::pair{"--resample-out", resampleOut}}) {
+    if (path.empty()) continue;
+    if (auto s = checkOutputPath(path); !s) {
+#ifdef XIRAY_MPI
+      if (printing)
+#endif
+        std::fprintf(stderr, "xiray-precompute: %s: %s\n", option, s.error().c_str());
+      return kExitFailure;
+    }
+  }
 
   auto model = loadModel(modelSpec);
   // --resample: builds the grid, writes it and prints its summary; false after a message.

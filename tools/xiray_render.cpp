@@ -1,11 +1,14 @@
 // xiray-render: renders a model to a PNG (and a float image) in one of the rendering modes
 // (DESIGN.md §9, §10), or compares two images (--compare A B).
 //
-// Exit codes: 0 success, 1 runtime failure (a file that cannot be read, a render that fails),
-// 2 usage error (bad or missing options, a mode this tool does not offer).
+// Exit codes: 0 success, 1 runtime failure (a file that cannot be read, an output that cannot
+// be written, a frame larger than the memory, a render that fails), 2 usage error (bad or
+// missing options, a mode this tool does not offer).
 #include <cmath>
+#include <cstdint>
 #include <cstdio>
 #include <memory>
+#include <new>
 #include <sstream>
 #include <string>
 #include <vector>
@@ -18,6 +21,7 @@
 #include "formats/image_io.h"
 #include "formats/json_io.h"
 #include "formats/model_io.h"
+#include "runtime/reference_renderer.h"
 #include "runtime/render_session.h"
 #include "tools/cli_common.h"
 
@@ -68,6 +72,23 @@ struct RenderJob {
   Eigen::Vector3d background{0, 0, 0};
   bool progress = true;
 };
+
+/// Host memory a w × h frame takes at its peak: the float RGBA image, plus the larger of the
+/// PNG's 8-bit RGBA rows and the PFM's float RGB buffer (written one after the other).
+uint64_t frameBytes(int w, int h, const RenderRequest& r) {
+  const uint64_t pixels = static_cast<uint64_t>(w) * static_cast<uint64_t>(h);
+  const uint64_t encode = std::max<uint64_t>(r.out.empty() ? 0 : 4, r.floatOut.empty() ? 0 : 12);
+  return pixels * (sizeof(Rgba) + encode);
+}
+
+std::string frameBytesExplained(const RenderRequest& r) {
+  std::string text = std::to_string(sizeof(Rgba)) + " bytes per pixel float RGBA";
+  if (!r.floatOut.empty())
+    text += " + 12 for the PFM";
+  else if (!r.out.empty())
+    text += " + 4 for the PNG";
+  return text;
+}
 
 /// A usage problem (exit 2) or a runtime failure (exit 1).
 struct Failure {
@@ -130,7 +151,20 @@ std::optional<Failure> prepare(const RenderRequest& r, Model& model, RenderJob& 
   }
   if (!(r.fovDegrees > 0.0 && r.fovDegrees < 180.0))
     return Failure{kExitUsage, "--fov: expected degrees in (0, 180)"};
-  if (r.step < 0.0) return Failure{kExitUsage, "--step: expected a world step >= 0 (0 = default)"};
+  if (!(std::isfinite(r.step) && r.step >= 0.0))
+    return Failure{kExitUsage, "--step: expected a finite world step >= 0 (0 = default), found " +
+                                   formatNumber(r.step)};
+
+  // Before any work: every output can be written, and the frame fits into memory.
+  for (const auto& [option, path] : {std::pair{"--out", r.out}, std::pair{"--float", r.floatOut},
+                                     std::pair{"--save-camera", r.saveCamera}})
+    if (!path.empty())
+      if (auto s = checkOutputPath(path); !s)
+        return Failure{kExitFailure, std::string(option) + ": " + s.error()};
+  if (auto s = checkHostMemory(frameBytes(w, h, r), "--size " + r.size + ": the frame (" +
+                                                         frameBytesExplained(r) + ")");
+      !s)
+    return Failure{kExitFailure, s.error()};
 
   auto loaded = loadModel(r.model);
   if (!loaded) return Failure{kExitFailure, loaded.error()};
@@ -205,21 +239,24 @@ int runRender(const RenderRequest& r) {
     std::fprintf(stderr, "xiray-render: %s\n", outcome.error().c_str());
     return kExitFailure;
   }
-  // The colour is already composited over the background, so the PNG is opaque unless the
-  // accumulated opacity is asked for as its alpha channel.
-  Image png = outcome->image;
-  if (!r.keepAlpha)
-    for (auto& p : png.pixels()) p.a = 1.0f;
-  if (!r.out.empty())
-    if (auto s = writeImage(r.out, png); !s) {
-      std::fprintf(stderr, "xiray-render: %s\n", s.error().c_str());
-      return kExitFailure;
-    }
+  // The PFM holds r, g, b only; it is written first, so that the PNG's alpha can be set in
+  // place (a copy of the frame would double its memory).
   if (!r.floatOut.empty())
     if (auto s = writePfm(r.floatOut, outcome->image); !s) {
       std::fprintf(stderr, "xiray-render: %s\n", s.error().c_str());
       return kExitFailure;
     }
+  // The colour is already composited over the background, so the PNG is opaque unless the
+  // accumulated opacity is asked for as its alpha channel.
+  if (!r.out.empty()) {
+    Image& png = outcome->image;
+    if (!r.keepAlpha)
+      for (auto& p : png.pixels()) p.a = 1.0f;
+    if (auto s = writeImage(r.out, png); !s) {
+      std::fprintf(stderr, "xiray-render: %s\n", s.error().c_str());
+      return kExitFailure;
+    }
+  }
   const FrameOutcome& o = *outcome;
   if (r.json) {
     nlohmann::json j;
@@ -269,6 +306,7 @@ int runRender(const RenderRequest& r) {
 
 int runCompare(const std::vector<std::string>& files, const std::string& out, double threshold,
                double scale, bool json) {
+  if (auto code = checkOutputs("xiray-render", {{"--out", out}})) return *code;
   auto a = readImage(files[0]);
   if (!a) {
     std::fprintf(stderr, "xiray-render: %s\n", a.error().c_str());
@@ -314,6 +352,22 @@ int runCompare(const std::vector<std::string>& files, const std::string& out, do
   return kExitOk;
 }
 
+/// Runs `work`; an allocation that fails anyway (the memory check is an estimate, and other
+/// processes allocate too) ends in a message and exit 1 instead of an abort.
+template <typename Work>
+int guardMemory(Work&& work) {
+  try {
+    return work();
+  } catch (const std::bad_alloc&) {
+    const MemoryBudget budget = hostMemoryBudget();
+    std::fprintf(stderr, "xiray-render: out of memory (std::bad_alloc); %s can be used (%s): "
+                         "try a smaller --size\n",
+                 budget.bytes ? formatByteCount(budget.bytes).c_str() : "an unknown amount",
+                 budget.bytes ? budget.source.c_str() : "nothing could be read");
+    return kExitFailure;
+  }
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -351,11 +405,12 @@ int main(int argc, char** argv) {
                                      "30,20,0")
       ->excludes(cameraOpt);
   app.add_option("--up", r.up, "orbit up axis x,y,z")->capture_default_str();
-  app.add_option("--fov", r.fovDegrees, "orbit vertical field of view (degrees)")
+  app.add_option("--fov", r.fovDegrees, "orbit vertical field of view (degrees, in (0, 180))")
       ->capture_default_str();
   app.add_flag("--ortho", r.orthographic, "orthographic orbit camera");
   app.add_option("--save-camera", r.saveCamera, "write the camera used to this JSON file");
   app.add_option("--step", r.step, "world sampling step Δ (0 = bounding-box diagonal / 512)")
+      ->check(cli::NonNegative)
       ->capture_default_str();
   app.add_option("--out", r.out, "output PNG (8-bit RGBA); with --compare: the heatmap PNG");
   app.add_option("--float", r.floatOut, "output float image (PFM, RGB float32)");
@@ -363,7 +418,9 @@ int main(int argc, char** argv) {
   app.add_flag("--keep-alpha", r.keepAlpha, "write the accumulated opacity A as the PNG's alpha "
                                             "(default: opaque; the colour is composited over "
                                             "--background either way)");
-  app.add_option("--threads", r.threads, "worker threads (0 = all cores)")->capture_default_str();
+  app.add_option("--threads", r.threads, "worker threads (0 = all cores)")
+      ->check(cli::NonNegative)
+      ->capture_default_str();
   app.add_option("--background", r.background, "background colour r,g,b in [0, 1]")
       ->capture_default_str();
   app.add_option("--cache", r.cache, "proxy mode: the proxy cache (HDF5, from xiray-precompute; "
@@ -390,8 +447,10 @@ int main(int argc, char** argv) {
                                        "fraction above --threshold, heatmap to --out")
       ->expected(2);
   app.add_option("--threshold", threshold, "per-pixel error threshold for --compare")
+      ->check(cli::NonNegative)
       ->capture_default_str();
   app.add_option("--scale", scale, "error mapped to white in the heatmap (0 = the max error)")
+      ->check(cli::NonNegative)
       ->capture_default_str();
 
   try {
@@ -409,11 +468,12 @@ int main(int argc, char** argv) {
       std::fprintf(stderr, "xiray-render: --compare takes two images and no MODEL\n");
       return kExitUsage;
     }
-    if (!(threshold >= 0.0) || !(scale >= 0.0)) {
-      std::fprintf(stderr, "xiray-render: --threshold and --scale must be >= 0\n");
+    if (!(std::isfinite(threshold) && threshold >= 0.0) ||
+        !(std::isfinite(scale) && scale >= 0.0)) {
+      std::fprintf(stderr, "xiray-render: --threshold and --scale must be finite and >= 0\n");
       return kExitUsage;
     }
-    return runCompare(compare, r.out, threshold, scale, r.json);
+    return guardMemory([&] { return runCompare(compare, r.out, threshold, scale, r.json); });
   }
   if (r.model.empty()) {
     std::fprintf(stderr, "xiray-render: a MODEL is required (or --compare A B); see --help\n");
@@ -427,5 +487,5 @@ int main(int argc, char** argv) {
     std::fprintf(stderr, "xiray-render: --threads must be >= 0\n");
     return kExitUsage;
   }
-  return runRender(r);
+  return guardMemory([&] { return runRender(r); });
 }
