@@ -237,7 +237,7 @@ std::string formatProxyElementTable(const ProxyTable& t) {
         faces += std::to_string(f);
       }
     const auto& s = t.stats[e];
-    std::snprintf(line, sizeof line, "%8d %6s %11s %10.3g %10.3g %8.2f%% %9.3f %s\n", e,
+    std::snprintf(line, sizeof line, "%8d %6s %11s %10.3g %10.3g %8.2f%% %9.3f %s\n", e + 1,
                   t.affine[e] ? "yes" : "no", toString(t.baselineOf(e)), s.fitError,
                   s.clusterError,
                   100.0 * s.invalidFraction, s.seconds, faces.empty() ? "-" : faces.c_str());

@@ -87,7 +87,8 @@ Result<ProxyTable> precomputeProxyTable(const Model& model, const ProxyPrecomput
                                         ProxyPrecomputeReport* report = nullptr);
 
 /// The per-element statistics table (affine flag, fit and cluster errors, invalid fraction,
-/// seconds, degenerate faces), one line per element, as the tools print it.
+/// seconds, degenerate faces), one line per element (numbered from 1, file order), as the tools
+/// print it.
 std::string formatProxyElementTable(const ProxyTable& table);
 
 /// Current UTC time in ISO 8601 ("2026-12-13T01:02:03Z").

@@ -17,6 +17,7 @@
 #include "precompute/proxy_precompute.h"
 #include "precompute/proxy_trace.h"
 #include "precompute/proxy_validate.h"
+#include "tools/cli_common.h"
 
 namespace xiray {
 
@@ -36,6 +37,28 @@ json errorsJson(const LookupErrors& e) {
           {"segment_max_xi_error_p90", e.segmentQuantile(0.9)},
           {"segment_max_xi_error_p99", e.segmentQuantile(0.99)},
           {"fraction_within_1e-3", e.fractionWithin(1e-3)}};
+}
+
+/// Whether every error figure of `e` is finite. The max figures alone do not tell: std::max
+/// drops a nan, the means and the per-segment values keep it.
+bool finiteErrors(const LookupErrors& e) {
+  for (double v : {e.maxXi, e.meanXi, e.maxWorld, e.meanWorld, e.maxWorldRelative})
+    if (!std::isfinite(v)) return false;
+  for (float v : e.segmentMaxXi)
+    if (!std::isfinite(v)) return false;
+  return true;
+}
+
+/// "element 3, 7 and 12" (1-based), at most `shown` of them named.
+std::string elementList(const std::vector<int>& elements, size_t shown = 12) {
+  std::string text = elements.size() == 1 ? "element " : "elements ";
+  for (size_t i = 0; i < elements.size() && i < shown; ++i) {
+    if (i > 0) text += i + 1 == elements.size() ? " and " : ", ";
+    text += std::to_string(elements[i] + 1);
+  }
+  if (elements.size() > shown)
+    text += ", … (" + std::to_string(elements.size() - shown) + " more)";
+  return text;
 }
 
 void printErrors(const char* name, const LookupErrors& e) {
@@ -152,29 +175,36 @@ int inspectCacheMain(int argc, char** argv) {
   bool jsonOut = false, quiet = false;
   app.add_option("CACHE", cachePath, "proxy cache (.h5)")->required();
   app.add_option("--model", modelSpec, "the model the cache was computed for");
-  app.add_option("--validate", validate, "random entry/exit pairs per element to validate")
-      ->check(CLI::NonNegativeNumber);
-  app.add_option("--element", element, "element for --export")->check(CLI::NonNegativeNumber);
+  app.add_option("--validate", validate, "random entry/exit pairs per element to validate; "
+                                         "exit 1 where the errors are not finite")
+      ->check(cli::NonNegative);
+  app.add_option("--element", element, "element N for --export (1-based, file order, as in the "
+                                        "element table)")
+      ->check(cli::Positive);
   app.add_option("--export", exportPath, "write the element's proxy chords (.vtp)");
   app.add_option("--samples", samples, "points per exported chord")->check(CLI::Range(2, 1000));
   app.add_option("--plot", plotPath, "write a histogram of the validation errors (.png)");
   app.add_option("--seed", seed, "random seed of the validation pairs");
   app.add_option("--threads", threads, "worker threads (0 = all cores)")
-      ->check(CLI::NonNegativeNumber);
+      ->check(cli::NonNegative);
   app.add_flag("--json", jsonOut, "print every report as one JSON object");
   app.add_flag("--quiet,-q", quiet, "no progress bar");
   try {
     app.parse(argc, argv);
     if ((validate > 0 || !exportPath.empty()) && modelSpec.empty())
       throw CLI::ValidationError("--model", "--validate and --export need --model MODEL");
-    if (!exportPath.empty() && element < 0)
-      throw CLI::ValidationError("--element", "--export needs --element E");
+    if (!exportPath.empty() && element < 1)
+      throw CLI::ValidationError("--element", "--export needs --element N");
     if (!plotPath.empty() && validate == 0)
       throw CLI::ValidationError("--plot", "--plot needs --validate N");
   } catch (const CLI::ParseError& e) {
     const int code = app.exit(e);
     return code == 0 ? 0 : 2;
   }
+
+  // Before any work: the outputs can be written.
+  if (auto code = checkOutputs("xiray-inspect", {{"--export", exportPath}, {"--plot", plotPath}}))
+    return *code;
 
   Model model;
   std::string expectedHash;
@@ -198,9 +228,10 @@ int inspectCacheMain(int argc, char** argv) {
     std::fprintf(stderr, "xiray-inspect: %s\n", storage.error().c_str());
     return 1;
   }
-  if (element >= t.elementCount) {
-    std::fprintf(stderr, "xiray-inspect: --element %d: the cache has %d elements\n", element,
-                 t.elementCount);
+  if (element > t.elementCount) {
+    std::fprintf(stderr, "xiray-inspect: --element %d: expected 1..%d (the cache has %d "
+                         "elements), found %d\n",
+                 element, t.elementCount, t.elementCount, element);
     return 2;
   }
 
@@ -231,7 +262,7 @@ int inspectCacheMain(int argc, char** argv) {
     for (int f = 0; f < 6; ++f)
       if (t.degenerate[e * 6 + f]) faces.push_back(f);
     const auto& s = t.stats[e];
-    per.push_back({{"element", e}, {"affine", t.affine[e] != 0},
+    per.push_back({{"element", e + 1}, {"index", e}, {"affine", t.affine[e] != 0},
                    {"baseline", toString(t.baselineOf(e))}, {"degenerate_faces", faces},
                    {"fit_error", s.fitError}, {"cluster_error", s.clusterError},
                    {"invalid_fraction", s.invalidFraction}, {"seconds", s.seconds}});
@@ -269,6 +300,7 @@ int inspectCacheMain(int argc, char** argv) {
     std::fputs(formatProxyElementTable(t).c_str(), stdout);
   }
 
+  std::vector<int> nonFinite;  ///< elements whose validation errors are nan or inf
   if (validate > 0) {
     if (static_cast<int>(model.elements.size()) != t.elementCount) {
       std::fprintf(stderr, "xiray-inspect: the model has %zu elements, the cache %d\n",
@@ -283,7 +315,7 @@ int inspectCacheMain(int argc, char** argv) {
     const ValidationReport v = validateProxyTable(model, t, vo);
     json elements = json::array();
     for (const auto& ev : v.elements)
-      elements.push_back({{"element", ev.element}, {"drawn", ev.drawn},
+      elements.push_back({{"element", ev.element + 1}, {"index", ev.element}, {"drawn", ev.drawn},
                           {"blend", errorsJson(ev.blend)}, {"nearest", errorsJson(ev.nearest)}});
     j["validation"] = {{"pairs_per_element", validate}, {"seed", seed},
                        {"blend", errorsJson(v.blend)}, {"nearest", errorsJson(v.nearest)},
@@ -295,6 +327,10 @@ int inspectCacheMain(int argc, char** argv) {
       printErrors("blend", v.blend);
       printErrors("nearest", v.nearest);
     }
+    for (const auto& ev : v.elements)
+      if (!finiteErrors(ev.blend) || !finiteErrors(ev.nearest)) nonFinite.push_back(ev.element);
+    if (nonFinite.empty() && (!finiteErrors(v.blend) || !finiteErrors(v.nearest)))
+      nonFinite.push_back(-1);
     if (!plotPath.empty()) {
       if (auto s = writePng(plotPath, errorHistogram(v)); !s) {
         std::fprintf(stderr, "xiray-inspect: %s\n", s.error().c_str());
@@ -308,14 +344,24 @@ int inspectCacheMain(int argc, char** argv) {
     }
   }
   if (!exportPath.empty()) {
-    if (auto s = exportRays(exportPath, model, t, element, samples); !s) {
+    if (auto s = exportRays(exportPath, model, t, element - 1, samples); !s) {
       std::fprintf(stderr, "xiray-inspect: %s\n", s.error().c_str());
       return 1;
     }
-    j["export"] = {{"element", element}, {"path", exportPath}, {"samples", samples}};
+    j["export"] = {{"element", element}, {"index", element - 1}, {"path", exportPath},
+                   {"samples", samples}};
     if (!jsonOut) std::printf("exported       element %d chords to %s\n", element, exportPath.c_str());
   }
   if (jsonOut) std::printf("%s\n", j.dump(2).c_str());
+  if (!nonFinite.empty()) {
+    const bool named = nonFinite.front() >= 0;
+    std::fprintf(stderr, "xiray-inspect: validation failed: the lookup errors are not finite (nan "
+                         "or inf) %s%s; the cache holds non-finite values or does not belong to "
+                         "this model\n",
+                 named ? "in " : "over the whole model",
+                 named ? elementList(nonFinite).c_str() : "");
+    return 1;
+  }
   return 0;
 }
 

@@ -35,9 +35,14 @@ nlohmann::json toJson(const ModelSummary& s) {
                       {"max", f.hi}});
   j["fields"] = fields;
   nlohmann::json degenerate = nlohmann::json::array();
-  for (auto [e, f] : s.degenerateFaces) degenerate.push_back({{"element", e}, {"face", f}});
+  // Elements as people count them: "element" is 1-based (file order, as in the text report),
+  // "index" the 0-based position.
+  for (auto [e, f] : s.degenerateFaces)
+    degenerate.push_back({{"element", e + 1}, {"index", e}, {"face", f}});
   j["degenerate_faces"] = degenerate;
-  j["elements_nonpositive_det_j"] = s.nonPositiveJacobian;
+  nlohmann::json nonPositive = nlohmann::json::array();
+  for (int e : s.nonPositiveJacobian) nonPositive.push_back(e + 1);
+  j["elements_nonpositive_det_j"] = nonPositive;
   return j;
 }
 
