@@ -7,6 +7,8 @@ add_library(xiray_formats STATIC
   ex_basis.cpp
   ex_reader.cpp
   ex_writer.cpp
+  hdf5_integrity.cpp
+  hdf5_probe.cpp
   proxy_cache.cpp
   resample_grid_io.cpp
   model_io.cpp

@@ -5,9 +5,12 @@
 #include <algorithm>
 #include <cmath>
 #include <cstring>
+#include <functional>
 #include <memory>
+#include <utility>
 
 #include "formats/atomic_file.h"
+#include "formats/hdf5_integrity.h"
 #ifdef XIRAY_MPI
 #include "formats/proxy_cache_mpi.h"
 #endif
@@ -87,15 +90,33 @@ Handle createDataset(hid_t loc, const char* name, hid_t fileType, const std::vec
                 H5Dclose);
 }
 
+/// Where one writer's part of a cache lies: `table` holds element rows [firstRow, firstRow +
+/// table.elementCount) of totalRows and centroids [firstCentroid, firstCentroid +
+/// table.clusterCount()) of totalCentroids. A serial write holds all of both.
+struct CachePart {
+  hsize_t firstRow = 0, totalRows = 0;
+  hsize_t firstCentroid = 0, totalCentroids = 0;
+  hid_t transfer = H5P_DEFAULT;  ///< dataset transfer properties (collective MPI-IO when parallel)
+  /// The CRC-32 of a whole dataset from this writer's part of it: its CRC, its byte count and
+  /// its first row (formats/hdf5_integrity.h). Collective in a parallel write; empty (the part
+  /// is the whole) in a serial one.
+  std::function<uint32_t(uint32_t crc, uint64_t bytes, hsize_t first)> wholeChecksum;
+};
+
 /// Writes rows [first, first + rows) (along the first dimension) of a dataset of shape `dims`
-/// from `data`, through the transfer property list `transfer` (collective in a parallel file:
-/// every rank calls it, a rank with no rows too). A dataset with no values is not written.
+/// from `data`, through the part's transfer property list (collective in a parallel file:
+/// every rank calls it, a rank with no rows too), then the dataset's `crc32` attribute over all
+/// its rows. A dataset with no values gets the CRC of no bytes.
 bool writeRows(const Handle& set, hid_t memType, const std::vector<hsize_t>& dims, hsize_t first,
-               hsize_t rows, const void* data, hid_t transfer) {
+               hsize_t rows, const void* data, const CachePart& part) {
   if (!set.valid()) return false;
-  hsize_t total = 1;
+  hsize_t total = 1, rowValues = 1;
   for (hsize_t d : dims) total *= d;
-  if (total == 0) return true;
+  for (size_t i = 1; i < dims.size(); ++i) rowValues *= dims[i];
+  const uint64_t bytes = total == 0 ? 0 : rows * rowValues * H5Tget_size(memType);
+  uint32_t crc = checksumBytes(data, bytes);
+  if (part.wholeChecksum) crc = part.wholeChecksum(crc, bytes, first);
+  if (total == 0) return writeDatasetChecksum(set.get(), crc);
   Handle fileSpace(H5Dget_space(set.get()), H5Sclose);
   std::vector<hsize_t> start(dims.size(), 0), count = dims;
   start[0] = first;
@@ -114,17 +135,9 @@ bool writeRows(const Handle& set, hid_t memType, const std::vector<hsize_t>& dim
                             nullptr) < 0)
       return false;
   }
-  return H5Dwrite(set.get(), memType, memSpace.get(), fileSpace.get(), transfer, data) >= 0;
+  return H5Dwrite(set.get(), memType, memSpace.get(), fileSpace.get(), part.transfer, data) >= 0 &&
+         writeDatasetChecksum(set.get(), crc);
 }
-
-/// Where one writer's part of a cache lies: `table` holds element rows [firstRow, firstRow +
-/// table.elementCount) of totalRows and centroids [firstCentroid, firstCentroid +
-/// table.clusterCount()) of totalCentroids. A serial write holds all of both.
-struct CachePart {
-  hsize_t firstRow = 0, totalRows = 0;
-  hsize_t firstCentroid = 0, totalCentroids = 0;
-  hid_t transfer = H5P_DEFAULT;  ///< dataset transfer properties (collective MPI-IO when parallel)
-};
 
 /// Writes the attributes, groups and datasets of DESIGN.md §8 into an open file; returns the
 /// name of what could not be written, or an empty string. Every rank of a parallel write calls
@@ -159,7 +172,6 @@ std::string writeCacheContents(hid_t f, const ProxyTable& table, const CachePart
   }
   const hsize_t e = part.totalRows, p = table.pointsPerElement();
   const hsize_t first = part.firstRow, rows = table.elementCount;
-  const hid_t io = part.transfer;
   {
     Handle elements(H5Gcreate2(f, "elements", H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT), H5Gclose);
     Handle degenerate = createDataset(elements.get(), "degenerate", H5T_STD_U8LE, {e, 6});
@@ -167,16 +179,16 @@ std::string writeCacheContents(hid_t f, const ProxyTable& table, const CachePart
     Handle baseline = createDataset(elements.get(), "baseline", H5T_STD_U8LE, {e});
     Handle matrix = createDataset(elements.get(), "baseline_matrix", H5T_IEEE_F64LE, {e, 3, 3});
     if (!writeRows(degenerate, H5T_NATIVE_UINT8, {e, 6}, first, rows, table.degenerate.data(),
-                   io) ||
-        !writeRows(affine, H5T_NATIVE_UINT8, {e}, first, rows, table.affine.data(), io) ||
-        !writeRows(baseline, H5T_NATIVE_UINT8, {e}, first, rows, table.baseline.data(), io) ||
+                   part) ||
+        !writeRows(affine, H5T_NATIVE_UINT8, {e}, first, rows, table.affine.data(), part) ||
+        !writeRows(baseline, H5T_NATIVE_UINT8, {e}, first, rows, table.baseline.data(), part) ||
         !writeRows(matrix, H5T_NATIVE_DOUBLE, {e, 3, 3}, first, rows,
-                   table.baselineMatrix.data(), io))
+                   table.baselineMatrix.data(), part))
       return "/elements";
     if (table.baselineDegree > 0 || table.baselineSplineSize > 0) {
       Handle domain = createDataset(elements.get(), "baseline_domain", H5T_IEEE_F64LE, {e, 6});
       if (!writeRows(domain, H5T_NATIVE_DOUBLE, {e, 6}, first, rows, table.baselineDomain.data(),
-                     io))
+                     part))
         return "/elements";
     }
     if (table.baselineDegree > 0) {
@@ -184,7 +196,7 @@ std::string writeCacheContents(hid_t f, const ProxyTable& table, const CachePart
       Handle poly =
           createDataset(elements.get(), "baseline_polynomial", H5T_IEEE_F64LE, {e, terms, 3});
       if (!writeRows(poly, H5T_NATIVE_DOUBLE, {e, terms, 3}, first, rows,
-                     table.baselinePolynomial.data(), io))
+                     table.baselinePolynomial.data(), part))
         return "/elements";
     }
     if (table.baselineSplineSize > 0) {
@@ -192,7 +204,7 @@ std::string writeCacheContents(hid_t f, const ProxyTable& table, const CachePart
       Handle spline =
           createDataset(elements.get(), "baseline_spline", H5T_IEEE_F64LE, {e, points, 3});
       if (!writeRows(spline, H5T_NATIVE_DOUBLE, {e, points, 3}, first, rows,
-                     table.baselineSpline.data(), io))
+                     table.baselineSpline.data(), part))
         return "/elements";
     }
   }
@@ -205,10 +217,10 @@ std::string writeCacheContents(hid_t f, const ProxyTable& table, const CachePart
         narrow[i] = table.cluster[i] == kInvalidProxy ? uint16_t{0xffff}
                                                       : static_cast<uint16_t>(table.cluster[i]);
       Handle set = createDataset(proxies.get(), "cluster", H5T_STD_U16LE, {e, p, p}, {1, p, p});
-      ok = writeRows(set, H5T_NATIVE_UINT16, {e, p, p}, first, rows, narrow.data(), io);
+      ok = writeRows(set, H5T_NATIVE_UINT16, {e, p, p}, first, rows, narrow.data(), part);
     } else {
       Handle set = createDataset(proxies.get(), "cluster", H5T_STD_U32LE, {e, p, p}, {1, p, p});
-      ok = writeRows(set, H5T_NATIVE_UINT32, {e, p, p}, first, rows, table.cluster.data(), io);
+      ok = writeRows(set, H5T_NATIVE_UINT32, {e, p, p}, first, rows, table.cluster.data(), part);
     }
     const hsize_t interior = table.interiorControlPoints();
     std::vector<hsize_t> chunk;
@@ -216,7 +228,7 @@ std::string writeCacheContents(hid_t f, const ProxyTable& table, const CachePart
     Handle centroids = createDataset(proxies.get(), "centroids", H5T_IEEE_F32LE, {k, interior, 3},
                                      chunk);
     ok = ok && writeRows(centroids, H5T_NATIVE_FLOAT, {k, interior, 3}, part.firstCentroid,
-                         table.clusterCount(), table.centroids.data(), io);
+                         table.clusterCount(), table.centroids.data(), part);
     if (!ok) return "/proxies";
   }
   {
@@ -225,7 +237,7 @@ std::string writeCacheContents(hid_t f, const ProxyTable& table, const CachePart
     auto put = [&](const char* name, double ProxyElementStats::*member) {
       for (hsize_t i = 0; i < rows; ++i) column[i] = table.stats[i].*member;
       Handle set = createDataset(stats.get(), name, H5T_IEEE_F64LE, {e});
-      return writeRows(set, H5T_NATIVE_DOUBLE, {e}, first, rows, column.data(), io);
+      return writeRows(set, H5T_NATIVE_DOUBLE, {e}, first, rows, column.data(), part);
     };
     if (!put("fit_error", &ProxyElementStats::fitError) ||
         !put("cluster_error", &ProxyElementStats::clusterError) ||
@@ -240,6 +252,8 @@ std::string writeCacheContents(hid_t f, const ProxyTable& table, const CachePart
 // ---- reading -------------------------------------------------------------------------------
 
 struct Reader {
+  Reader(std::filesystem::path p, hid_t f = -1) : path(std::move(p)), file(f) {}
+
   std::filesystem::path path;
   hid_t file = -1;
 
@@ -329,14 +343,37 @@ struct Reader {
     return set;
   }
 
-  Status read(const Handle& set, const char* name, hid_t memType, void* data) const {
+  /// Reads a whole dataset in `memType` and verifies its checksum (formats/hdf5_integrity.h).
+  Status read(const Handle& set, const char* name, hid_t memType, void* data) {
     Handle space(H5Dget_space(set.get()), H5Sclose);
-    if (H5Sget_simple_extent_npoints(space.get()) == 0) return Ok{};
-    if (H5Dread(set.get(), memType, H5S_ALL, H5S_ALL, H5P_DEFAULT, data) < 0)
-      return fail("dataset " + std::string(name) +
-                  " cannot be read (truncated or corrupted file)");
+    const hssize_t n = H5Sget_simple_extent_npoints(space.get());
+    if (n > 0 && H5Dread(set.get(), memType, H5S_ALL, H5S_ALL, H5P_DEFAULT, data) < 0)
+      return fail(unreadableDataset(name, "rebuild it with xiray-precompute"));
+    const size_t bytes = static_cast<size_t>(std::max<hssize_t>(n, 0)) * H5Tget_size(memType);
+    auto state = checkDatasetChecksum(set.get(), name, data, bytes,
+                                      "rebuild it with xiray-precompute");
+    if (!state) return fail(state.error());
+    if (*state == ChecksumState::Verified) {
+      ++verified;
+    } else if (unverified++ == 0) {
+      firstUnverified = name;
+    }
     return Ok{};
   }
+
+  /// A file written with checksums has them on every dataset: one without it among others
+  /// with it is damage (a flipped byte in its attribute's header), not an older file.
+  Status requireConsistentChecksums() const {
+    if (verified > 0 && unverified > 0)
+      return fail("dataset " + firstUnverified + " has no crc32 attribute, while " +
+                  std::to_string(verified) + " other datasets have one: the file is damaged; "
+                  "rebuild it with xiray-precompute");
+    return Ok{};
+  }
+
+  int verified = 0;    ///< datasets whose checksum matched
+  int unverified = 0;  ///< datasets without a checksum (written before checksums)
+  std::string firstUnverified;
 };
 
 }  // namespace
@@ -605,6 +642,7 @@ Result<ProxyTable> readProxyCache(const std::filesystem::path& path,
     if (auto s = rd.read(*set, name, H5T_NATIVE_DOUBLE, column.data()); !s) return Error{s.error()};
     for (hsize_t i = 0; i < e; ++i) t.stats[i].*member = column[i];
   }
+  if (auto s = rd.requireConsistentChecksums(); !s) return Error{s.error()};
   XIRAY_CHECK(t.consistent());
   return t;
 }
@@ -653,6 +691,7 @@ Result<ProxyCacheStorage> proxyCacheStorage(const std::filesystem::path& path) {
     }
     d.logicalBytes = n * size;
     d.storedBytes = H5Dget_storage_size(set.get());
+    d.hasChecksum = H5Aexists(set.get(), kDatasetChecksumAttribute) > 0;
     out.datasets.push_back(d);
   }
   return out;
@@ -675,6 +714,25 @@ void broadcastString(MPI_Comm comm, std::string& text, int root) {
   MPI_Bcast(&size, 1, MPI_UINT64_T, root, comm);
   text.resize(size);
   if (size > 0) MPI_Bcast(text.data(), static_cast<int>(size), MPI_CHAR, root, comm);
+}
+
+/// Collective: the CRC-32 of a dataset whose parts (their CRC, byte count and first row) the
+/// ranks hold, combined in row order (crc32_combine), so that it equals the serial writer's.
+uint32_t wholeChecksum(MPI_Comm comm, uint32_t crc, uint64_t bytes, hsize_t firstRow) {
+  int ranks = 1;
+  MPI_Comm_size(comm, &ranks);
+  const uint64_t mine[3] = {static_cast<uint64_t>(firstRow), bytes, crc};
+  std::vector<uint64_t> all(3 * static_cast<size_t>(ranks));
+  MPI_Allgather(mine, 3, MPI_UINT64_T, all.data(), 3, MPI_UINT64_T, comm);
+  std::vector<int> order(ranks);
+  for (int r = 0; r < ranks; ++r) order[r] = r;
+  // Empty parts add nothing; the others are disjoint, so their first rows order them.
+  std::stable_sort(order.begin(), order.end(),
+                   [&](int a, int b) { return all[3 * a] < all[3 * b]; });
+  uint32_t whole = checksumBytes(nullptr, 0);
+  for (int r : order)
+    whole = combineChecksums(whole, static_cast<uint32_t>(all[3 * r + 2]), all[3 * r + 1]);
+  return whole;
 }
 
 }  // namespace
@@ -719,6 +777,9 @@ Status writeProxyCacheParallel(MPI_Comm comm, const std::filesystem::path& path,
       mine.firstCentroid = slice.firstCentroid;
       mine.totalCentroids = slice.totalCentroids;
       mine.transfer = transfer.get();
+      mine.wholeChecksum = [&](uint32_t crc, uint64_t bytes, hsize_t firstRow) {
+        return wholeChecksum(comm, crc, bytes, firstRow);
+      };
       what = writeCacheContents(file.get(), part, mine);
     }
   }  // the collective close

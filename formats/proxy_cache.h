@@ -50,6 +50,7 @@ struct ProxyCacheDatasetStorage {
   std::string type;                 ///< "uint8", "uint16", "uint32", "float32", "float64"
   uint64_t logicalBytes = 0;        ///< elements × element size
   uint64_t storedBytes = 0;         ///< bytes in the file (after compression)
+  bool hasChecksum = false;         ///< carries the crc32 attribute (formats/hdf5_integrity.h)
 };
 
 struct ProxyCacheStorage {

@@ -5,8 +5,11 @@
 #include <algorithm>
 #include <cmath>
 #include <cstring>
+#include <utility>
 
 #include "formats/atomic_file.h"
+#include "formats/hdf5_integrity.h"
+#include "formats/hdf5_probe.h"
 
 namespace xiray {
 
@@ -59,10 +62,14 @@ bool writeVolume(hid_t loc, const char* name, hid_t fileType, hid_t memType,
   H5Pset_deflate(dcpl.get(), 4);
   Hid set(H5Dcreate2(loc, name, fileType, space.get(), H5P_DEFAULT, dcpl.get(), H5P_DEFAULT),
           H5Dclose);
-  return set.valid() && H5Dwrite(set.get(), memType, H5S_ALL, H5S_ALL, H5P_DEFAULT, data) >= 0;
+  const size_t bytes = size_t(dims[0]) * dims[1] * dims[2] * H5Tget_size(memType);
+  return set.valid() && H5Dwrite(set.get(), memType, H5S_ALL, H5S_ALL, H5P_DEFAULT, data) >= 0 &&
+         writeDatasetChecksum(set.get(), checksumBytes(data, bytes));
 }
 
 struct Reader {
+  explicit Reader(std::filesystem::path p) : path(std::move(p)) {}
+
   std::filesystem::path path;
 
   Error fail(const std::string& what) const {
@@ -105,8 +112,9 @@ struct Reader {
     return Ok{};
   }
 
+  /// Reads /grid/`name` of `size` in `memType` and verifies its checksum.
   Status volume(hid_t file, const char* name, const std::array<int, 3>& size, hid_t memType,
-                H5T_class_t expectedClass, void* out) const {
+                H5T_class_t expectedClass, void* out) {
     const std::string full = std::string("/grid/") + name;
     if (H5Lexists(file, "grid", H5P_DEFAULT) <= 0 ||
         H5Lexists(file, full.c_str(), H5P_DEFAULT) <= 0)
@@ -131,9 +139,31 @@ struct Reader {
       return fail("dataset " + full + ": expected " +
                   (expectedClass == H5T_FLOAT ? "floating-point" : "integer") + " values");
     if (H5Dread(set.get(), memType, H5S_ALL, H5S_ALL, H5P_DEFAULT, out) < 0)
-      return fail("dataset " + full + " cannot be read (truncated or corrupted file)");
+      return fail(unreadableDataset(full, kRebuild));
+    const size_t bytes = size_t(dims[0]) * dims[1] * dims[2] * H5Tget_size(memType);
+    auto state = checkDatasetChecksum(set.get(), full, out, bytes, kRebuild);
+    if (!state) return fail(state.error());
+    if (*state == ChecksumState::Verified) {
+      ++verified;
+    } else if (unverified++ == 0) {
+      firstUnverified = full;
+    }
     return Ok{};
   }
+
+  /// A file written with checksums has them on every dataset (see proxy_cache.cpp).
+  Status requireConsistentChecksums() const {
+    if (verified > 0 && unverified > 0)
+      return fail("dataset " + firstUnverified + " has no crc32 attribute, while " +
+                  std::to_string(verified) + " other dataset(s) have one: the file is damaged; " +
+                  kRebuild);
+    return Ok{};
+  }
+
+  static constexpr const char* kRebuild = "rebuild it with xiray-precompute --resample";
+  int verified = 0;    ///< datasets whose checksum matched
+  int unverified = 0;  ///< datasets without a checksum (written before checksums)
+  std::string firstUnverified;
 };
 
 }  // namespace
@@ -200,7 +230,7 @@ Status writeResampleGrid(const std::filesystem::path& path, const ResampleGrid& 
 }
 
 Result<ResampleGrid> readResampleGrid(const std::filesystem::path& path,
-                                      const std::string& expectedModelHash) {
+                                      const std::string& expectedModelHash, bool* verified) {
   H5Eset_auto2(H5E_DEFAULT, nullptr, nullptr);
   Reader rd{path};
   std::error_code ec;
@@ -272,7 +302,14 @@ Result<ResampleGrid> readResampleGrid(const std::filesystem::path& path,
     if (g.inside[i] > 1)
       return rd.fail("dataset /grid/inside: expected 0 or 1, found " +
                      std::to_string(g.inside[i]) + " at voxel " + std::to_string(i));
+  if (Status s = rd.requireConsistentChecksums(); !s) return Error{s.error()};
+  if (verified) *verified = rd.unverified == 0;
   return g;
+}
+
+bool isResampleGridFile(const std::filesystem::path& path) {
+  const Hdf5Probe probe = probeHdf5File(path);
+  return probe.readable && probe.format == kResampleGridFormat;
 }
 
 }  // namespace xiray

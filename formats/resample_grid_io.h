@@ -9,6 +9,8 @@
 ///   /grid/values   [n_z, n_y, n_x] float64, shuffle + deflate, one z-slice per chunk
 ///   /grid/inside   [n_z, n_y, n_x] uint8 (1 = the voxel centre lies in an element)
 ///
+/// Every dataset carries a uint32 attribute crc32 (formats/hdf5_integrity.h), verified at load.
+///
 /// Written atomically (formats/atomic_file.h). The reader checks format, major version, model
 /// hash, shapes and types; a refusal names the file, the attribute or dataset, the expected and
 /// the found value.
@@ -61,8 +63,14 @@ struct ResampleGrid {
 Status writeResampleGrid(const std::filesystem::path& path, const ResampleGrid& grid);
 
 /// Reads and validates a grid file. With a non-empty `expectedModelHash` a grid of other
-/// geometry is refused.
+/// geometry is refused. Every dataset's crc32 checksum is verified (formats/hdf5_integrity.h);
+/// a mismatch is refused with the dataset named. A file written before checksums is read
+/// unverified: `verified`, when given, says whether the checksums were there and matched.
 Result<ResampleGrid> readResampleGrid(const std::filesystem::path& path,
-                                      const std::string& expectedModelHash = {});
+                                      const std::string& expectedModelHash = {},
+                                      bool* verified = nullptr);
+
+/// Whether `path` is an HDF5 file whose root attribute format is "xiray.resamplegrid".
+bool isResampleGridFile(const std::filesystem::path& path);
 
 }  // namespace xiray
