@@ -212,7 +212,6 @@ Status precomputeProxyCacheMpi(MPI_Comm comm, const Model& model,
   ClusterOptions co = po.cluster;
   co.tolerance = po.trace.tolerance;
   co.threads = po.threads;
-  co.repeatableSearch = true;  // so the cache does not depend on the ranks, nor on chance
   std::vector<uint32_t> assignment;
   std::vector<float> error;
   std::vector<float> centroids;  // this rank's part of the centroids

@@ -11,7 +11,7 @@
 ///    order) when there are more than candidateLimit; gathered on rank 0 in that order and
 ///    clustered there (clusterDeviations, the options' mode, criterion and seed).
 /// 2. The candidate centroids are broadcast; every rank assigns its own vectors to the nearest
-///    (assignToCentroids, the same seeded kd-trees everywhere).
+///    (assignToCentroids, the same seeded k-means search tree everywhere).
 /// 3. Auto mode: vectors that the criterion on the whole model needs become centroids of their
 ///    own, numbered in global order: Max, every error over the tolerance; Rms, every error
 ///    over the largest threshold T for which the squares of the errors ≤ T sum to at most

@@ -21,21 +21,18 @@ double vectorError(const float* a, const float* b, int dim) {
   return std::sqrt(worst);
 }
 
-/// Nearest centroid of every vector, approximately: a search of FLANN's randomised kd-trees,
-/// or with `repeatable` of a hierarchical k-means tree over the centroids, built from FLANN's
-/// generator seeded with `seed`, which gives the same assignment on every run and process.
+/// Nearest centroid of every vector, approximately: a search of a hierarchical k-means tree
+/// over the centroids, built from FLANN's generator seeded with `seed`, which gives the same
+/// assignment on every run and process (see proxy_cluster.h).
 void nearestCentroids(const std::vector<float>& data, int dim, const std::vector<float>& centroids,
-                      int threads, bool repeatable, unsigned seed,
-                      std::vector<uint32_t>& assignment) {
+                      int threads, unsigned seed, std::vector<uint32_t>& assignment) {
   const size_t n = data.size() / dim, k = centroids.size() / dim;
   assignment.assign(n, 0);
   if (k <= 1) return;
   flann::Matrix<float> centres(const_cast<float*>(centroids.data()), k, dim);
-  if (repeatable) flann::seed_random(seed);
+  flann::seed_random(seed);
   flann::Index<flann::L2<float>> index(
-      centres, repeatable ? flann::IndexParams(flann::KMeansIndexParams(
-                                16, 7, flann::FLANN_CENTERS_KMEANSPP))
-                          : flann::IndexParams(flann::KDTreeIndexParams(4)));
+      centres, flann::KMeansIndexParams(16, 7, flann::FLANN_CENTERS_KMEANSPP));
   index.buildIndex();
   std::vector<int> nearest(n);
   std::vector<float> distances(n);
@@ -62,12 +59,12 @@ void assignmentErrors(const std::vector<float>& data, int dim, const std::vector
         vectorError(&data[i * dim], &centroids[assignment[i] * dim], dim));
 }
 
-/// Assigns every vector to a near centroid (approximate kd-tree search), replaces each
+/// Assigns every vector to a near centroid (approximate, seeded search), replaces each
 /// centroid by the mean of its members and records the errors.
 void assignAndUpdate(const std::vector<float>& data, int dim, std::vector<float>& centroids,
-                     int threads, bool repeatable, unsigned seed, ClusterOutcome& out) {
+                     int threads, unsigned seed, ClusterOutcome& out) {
   const size_t n = data.size() / dim, k = centroids.size() / dim;
-  nearestCentroids(data, dim, centroids, threads, repeatable, seed, out.assignment);
+  nearestCentroids(data, dim, centroids, threads, seed, out.assignment);
   std::vector<double> sum(k * dim, 0.0);
   std::vector<size_t> count(k, 0);
   for (size_t i = 0; i < n; ++i) {
@@ -87,13 +84,13 @@ void assignAndUpdate(const std::vector<float>& data, int dim, std::vector<float>
 /// vector over the tolerance (Max), or the largest errors until the RMS error meets it (Rms).
 ClusterOutcome cut(flann::KMeansIndex<flann::L2<float>>& tree, const std::vector<float>& data,
                    int dim, size_t clusters, bool augment, ClusterCriterion criterion,
-                   double tolerance, int threads, bool repeatable, unsigned seed) {
+                   double tolerance, int threads, unsigned seed) {
   ClusterOutcome out;
   std::vector<float> centres(clusters * dim);
   flann::Matrix<float> m(centres.data(), clusters, dim);
   const int got = tree.getClusterCenters(m);
   centres.resize(static_cast<size_t>(got) * dim);
-  assignAndUpdate(data, dim, centres, threads, repeatable, seed, out);
+  assignAndUpdate(data, dim, centres, threads, seed, out);
   out.treeClusters = got;
   const size_t n = data.size() / dim;
   auto makeExact = [&](size_t i) {
@@ -143,7 +140,7 @@ void assignToCentroids(const std::vector<float>& data, int dim, const std::vecto
                        std::vector<float>& error) {
   XIRAY_CHECK(dim > 0 && dim % 3 == 0 && data.size() % dim == 0 && centroids.size() % dim == 0);
   XIRAY_CHECK(data.empty() || !centroids.empty());
-  nearestCentroids(data, dim, centroids, threads, true, seed, assignment);
+  nearestCentroids(data, dim, centroids, threads, seed, assignment);
   assignmentErrors(data, dim, centroids, assignment, error);
 }
 
@@ -171,7 +168,7 @@ ClusterOutcome clusterDeviations(const std::vector<float>& data, int dim,
   if (options.mode == ClusterMode::Fixed) {
     XIRAY_CHECK(options.clusters >= 1);
     out = cut(tree, data, dim, std::min(options.clusters, n), false, options.criterion,
-              options.tolerance, options.threads, options.repeatableSearch, options.seed);
+              options.tolerance, options.threads, options.seed);
     summarise(out);
     return out;
   }
@@ -184,7 +181,7 @@ ClusterOutcome clusterDeviations(const std::vector<float>& data, int dim,
     const size_t asked = std::min(request == 65536 ? size_t{65535} : request, n);
     ClusterOutcome candidate =
         cut(tree, data, dim, asked, true, options.criterion, options.tolerance, options.threads,
-            options.repeatableSearch, options.seed);
+            options.seed);
     const size_t k = candidate.centroids.size() / dim;
     const bool exhausted = candidate.treeClusters <= previous || asked >= n;
     const bool done = candidate.exactClusters == 0;

@@ -3,6 +3,12 @@
 /// (flann::KMeansIndex, a cut of its tree at K clusters), nearest-centroid assignment and one
 /// centroid update (mean of the members).
 ///
+/// Repeatable: the nearest-centroid search is a hierarchical k-means tree over the centroids
+/// built from FLANN's generator seeded with the options' seed (FLANN's randomised kd-trees are
+/// not used: Debian's FLANN shuffles them from std::random_device, which no seed reaches), and
+/// the searches run in parallel over fixed chunks of vectors, each writing only its own
+/// results, so the outcome does not depend on the threads' order either.
+///
 /// The error of a vector is the largest distance (ξ units, Euclidean per control point) between
 /// its control points and its centroid's. Automatic K (ClusterMode::Auto) meets the tolerance
 /// under one of two criteria by adding, to a cut of the tree, vectors as centroids of their
@@ -31,15 +37,12 @@ struct ClusterOptions {
   ClusterCriterion criterion = ClusterCriterion::Rms;
   size_t clusters = 0;      ///< requested K for Fixed
   double tolerance = 1e-3;  ///< ξ units, for Auto (see the criteria above)
-  unsigned seed = 1;        ///< FLANN's random centre initialisation
+  /// FLANN's random centre initialisation (flann::seed_random before every index is built):
+  /// equal inputs and seed give equal results on every run, thread count and process.
+  unsigned seed = 1;
   int branching = 16;       ///< k-means tree branching factor
   int iterations = 7;       ///< k-means iterations per tree node
   int threads = 0;          ///< threads of the nearest-centroid search (0 = all cores)
-  /// Nearest-centroid search (approximate either way): false, FLANN's randomised kd-trees
-  /// (Debian's FLANN shuffles them from std::random_device, so the seed does not make runs
-  /// repeat); true, a hierarchical k-means tree over the centroids built from the seed, and
-  /// equal inputs and seed give equal results (the MPI precompute).
-  bool repeatableSearch = false;
 };
 
 struct ClusterOutcome {
@@ -61,8 +64,7 @@ ClusterOutcome clusterDeviations(const std::vector<float>& data, int dim,
                                  const ClusterOptions& options);
 
 /// Assigns each of n vectors of `dim` floats to a near one of the K fixed `centroids` (the
-/// search of ClusterOptions::repeatableSearch with `seed`, so equal inputs give equal
-/// assignments on every run and process) and writes the error of every vector against its
+/// seeded search above, so equal inputs give equal assignments on every run and process) and writes the error of every vector against its
 /// centroid (see above). Nothing is updated.
 void assignToCentroids(const std::vector<float>& data, int dim, const std::vector<float>& centroids,
                        int threads, unsigned seed, std::vector<uint32_t>& assignment,
