@@ -80,8 +80,9 @@ xiray_test_executable(xiray_tests_resample
   SOURCES
     precompute/test_resample_grid.cpp
     tools/test_xiray_render_cli.cpp
+    formats/test_cache_integrity.cpp
   LIBS xiray_precompute xiray_formats xiray_core hdf5::hdf5)
-add_dependencies(xiray_tests_resample xiray-render)
+add_dependencies(xiray_tests_resample xiray-render xiray-inspect)
 
 xiray_test_executable(xiray_tests_bench
   SOURCES

@@ -2,6 +2,8 @@
 // degenerate faces and clustering.
 #include <catch2/catch.hpp>
 
+#include <filesystem>
+#include <map>
 #include <numbers>
 #include <random>
 
@@ -12,7 +14,10 @@
 #include "precompute/proxy_trace.h"
 #include "precompute/proxy_validate.h"
 #include "core/builtin.h"
+#include "formats/model_io.h"
+#include "formats/proxy_cache.h"
 #include "tests/core/geometry_models.h"
+#include "tests/formats/hdf5_test_util.h"
 #include "tests/core/test_elements.h"
 
 using namespace xiray;
@@ -501,4 +506,77 @@ TEST_CASE("Heart, default precompute: blend max ξ error within 1e-3, no fallbac
   CHECK(v.blend.fallbackRate() == 0.0);
   CHECK(v.blend.maxXi <= 1e-3);
   CHECK(v.blend.meanXi < 1e-5);
+}
+
+namespace {
+
+/// Two precomputes of `model` with `options`, on 1 and on 2 threads, each written to a cache:
+/// the tables and every dataset's crc32 agree, except /stats/seconds (wall-clock timings,
+/// docs/formats.md). The run must cluster (FLANN): at least `minTreeClusters` from the tree.
+void requireRepeatable(const Model& model, ProxyPrecomputeOptions options, const std::string& name,
+                       size_t minTreeClusters) {
+  options.progress = false;
+  std::vector<ProxyTable> tables;
+  std::vector<std::map<std::string, uint32_t>> sums;
+  for (int threads : {1, 2}) {
+    options.threads = threads;
+    ProxyPrecomputeReport report;
+    auto t = precomputeProxyTable(model, options, &report);
+    REQUIRE(t.ok());
+    CAPTURE(name, threads, report.clusteredVectors, report.treeClusters, report.clusters);
+    REQUIRE(report.clusteredVectors > 1000);
+    REQUIRE(report.treeClusters >= minTreeClusters);
+    REQUIRE(report.clusters > report.treeClusters / 2);
+    const auto path = std::filesystem::path(XIRAY_BINARY_DIR) /
+                      ("test_repeatable_" + name + "_" + std::to_string(threads) + ".h5");
+    REQUIRE(writeProxyCache(path, *t).ok());
+    sums.push_back(xiray::testing::datasetChecksums(path));
+    tables.push_back(std::move(*t));
+    std::filesystem::remove(path);
+  }
+  const ProxyTable &a = tables[0], &b = tables[1];
+  CHECK(a.cluster == b.cluster);
+  CHECK(a.centroids == b.centroids);
+  CHECK(a.baselineSpline == b.baselineSpline);
+  CHECK(a.baselinePolynomial == b.baselinePolynomial);
+  for (size_t e = 0; e < a.stats.size(); ++e) {
+    CHECK(a.stats[e].fitError == b.stats[e].fitError);
+    CHECK(a.stats[e].clusterError == b.stats[e].clusterError);
+  }
+  REQUIRE(sums[0].size() >= 10);
+  REQUIRE(sums[0].size() == sums[1].size());
+  for (const auto& [dataset, crc] : sums[0]) {
+    if (dataset == "/stats/seconds") continue;
+    CAPTURE(name, dataset);
+    REQUIRE(sums[1].count(dataset) == 1);
+    CHECK(crc == sums[1].at(dataset));
+  }
+}
+
+}  // namespace
+
+TEST_CASE("Precompute is repeatable: heart, ξ-chord baselines (clustered by FLANN)",
+          "[precompute]") {
+  // No fitted baseline: δ is the whole curvature, so every non-affine element's proxies are
+  // clustered, and the k-means tree and the nearest-centroid search both run.
+  ProxyPrecomputeOptions o;
+  o.trace.facePoints = 3;
+  o.trace.baselineDegree = 0;
+  o.trace.baselineSpline = 0;
+  requireRepeatable(makeBuiltinModel("heart").value(), o, "heart_chord", 16);
+}
+
+TEST_CASE("Precompute is repeatable: heart, default options", "[precompute][slow]") {
+  requireRepeatable(makeBuiltinModel("heart").value(), ProxyPrecomputeOptions{}, "heart", 16);
+}
+
+TEST_CASE("Precompute is repeatable: cap_lv_16 (EX files)", "[precompute][slow]") {
+  const auto dir = std::filesystem::path(XIRAY_TEST_DATA_DIR) / "ex" / "cap_lv_16";
+  auto model = loadModel((dir / "heartmodel.exnode").string() + "," +
+                         (dir / "globalhermiteparam.exelem").string());
+  if (!model) FAIL(model.error());
+  ProxyPrecomputeOptions o;
+  o.trace.baselineDegree = 0;
+  o.trace.baselineSpline = 0;
+  requireRepeatable(*model, o, "cap_lv_16", 16);
 }
