@@ -479,7 +479,7 @@ ProxyTable tongueSizeTable() {
 
 }  // namespace
 
-TEST_CASE("Load-time cost of the checksum verification", "[.bench-checksum]") {
+TEST_CASE("Load-time cost of the checksum verification", "[.bench-checksum][slow]") {
   auto readCache = [](const fs::path& p) { return readProxyCache(p).ok(); };
   auto readGrid = [](const fs::path& p) { return readResampleGrid(p).ok(); };
   const Model heart = makeBuiltinModel("heart").value();
