@@ -81,6 +81,7 @@ xiray_test_executable(xiray_tests_resample
     precompute/test_resample_grid.cpp
     tools/test_xiray_render_cli.cpp
     tools/test_cli_outputs.cpp
+    formats/test_cache_integrity.cpp
   LIBS xiray_precompute xiray_formats xiray_core hdf5::hdf5)
 add_dependencies(xiray_tests_resample xiray-render xiray-precompute xiray-convert xiray-inspect)
 
