@@ -264,7 +264,7 @@ struct Reader {
     for (size_t i = 0; i < values.size(); ++i)
       if (!std::isfinite(values[i]))
         return fail(std::string("dataset ") + dataset + ": expected finite values, found " +
-                    std::to_string(values[i]) + " in element " + std::to_string(i / perElement));
+                    std::to_string(values[i]) + " in element " + std::to_string(i / perElement + 1));
     return Ok{};
   }
   Error fail(const std::string& what) const {
@@ -528,11 +528,11 @@ Result<ProxyTable> readProxyCache(const std::filesystem::path& path,
                          std::to_string(i) + "], found " + std::to_string(int(t.baseline[i])));
         if (t.baseline[i] == static_cast<uint8_t>(ProxyBaseline::Polynomial) &&
             t.baselineDegree == 0)
-          return rd.fail("dataset /elements/baseline: element " + std::to_string(i) +
+          return rd.fail("dataset /elements/baseline: element " + std::to_string(i + 1) +
                          " has the polynomial baseline, but /params/baseline_degree is 0");
         if (t.baseline[i] == static_cast<uint8_t>(ProxyBaseline::Spline) &&
             t.baselineSplineSize == 0)
-          return rd.fail("dataset /elements/baseline: element " + std::to_string(i) +
+          return rd.fail("dataset /elements/baseline: element " + std::to_string(i + 1) +
                          " has the spline baseline, but /params/baseline_spline is 0");
       }
     }
@@ -552,7 +552,7 @@ Result<ProxyTable> readProxyCache(const std::filesystem::path& path,
         if (!std::isfinite(v) || (fitted && i % 6 >= 3 && !(v > 0.0)))
           return rd.fail("dataset /elements/baseline_domain: expected finite centres and "
                          "positive half widths, found " + std::to_string(v) + " in element " +
-                         std::to_string(i / 6));
+                         std::to_string(i / 6 + 1));
       }
     }
     if (t.baselineSplineSize > 0) {

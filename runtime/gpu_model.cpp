@@ -84,7 +84,7 @@ Result<GpuModelData> packModel(const Model& model, const ScalarFieldRef* field) 
     const Degrees& p = element.degrees();
     if (p[0] > int(gpu::kMaxGpuDegree) || p[1] > int(gpu::kMaxGpuDegree) ||
         p[2] > int(gpu::kMaxGpuDegree))
-      return Error{"GPU packer, model '" + model.name + "', element " + std::to_string(e) +
+      return Error{"GPU packer, model '" + model.name + "', element " + std::to_string(e + 1) +
                    ": expected degrees <= 3, found " + std::to_string(p[0]) + "," +
                    std::to_string(p[1]) + "," + std::to_string(p[2])};
     gpu::GpuElement g;

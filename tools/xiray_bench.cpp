@@ -881,6 +881,16 @@ int runBench(const BenchRequest& r) {
     return kExitFailure;
   }
   const fs::path dir = r.out;
+  // Every output is checked before the first frame: the report folder accepts files, and a
+  // --cache that is to be written can be.
+  std::vector<fs::path> outputs = {dir / "report.md"};
+  if (!r.cache.empty() && !fs::exists(r.cache)) outputs.push_back(r.cache);
+  for (const fs::path& output : outputs) {
+    if (auto s = checkOutputPath(output); !s) {
+      std::fprintf(stderr, "xiray-bench: %s\n", s.error().c_str());
+      return kExitFailure;
+    }
+  }
   const bool wantProxy = std::any_of(p.columns.begin(), p.columns.end(), [](const Column& c) {
     return c.mode == RenderMode::Proxy;
   });

@@ -176,6 +176,20 @@ TEST_CASE("xiray-bench: usage errors exit 2, an unreadable model exits 1", "[gpu
   CHECK(run(benchTool().string() + " builtin:heart 2> /dev/null") == 2);  // no --out
   CHECK(run(base + " /nonexistent/model.exfile --sizes 8 --modes reference 2> /dev/null") == 1);
   CHECK(run(benchTool().string() + " --help > /dev/null") == 0);
+  // An output that cannot be written fails before any precompute or frame (even for root:
+  // /proc accepts no new file), naming the path; the report folder itself is checked too.
+  const std::string log = out + "_log.txt";
+  CHECK(run(benchTool().string() + " --out " + out +
+            " builtin:heart --sizes 8 --modes reference,proxy --cache /proc/xiray.h5 2> " + log) ==
+        1);
+  std::ifstream in(log);
+  const std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  CAPTURE(text);
+  CHECK(text.find("/proc/xiray.h5") != std::string::npos);
+  CHECK(text.find("precomputing") == std::string::npos);
+  CHECK(run(benchTool().string() + " --quiet --out /proc/xiray_bench builtin:heart --sizes 8 "
+            "--modes reference 2> /dev/null") == 1);
+  fs::remove(log);
   fs::remove_all(out);
 }
 
