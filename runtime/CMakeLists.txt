@@ -2,6 +2,7 @@ add_library(xiray_runtime STATIC
   vulkan_context.cpp
   gpu_buffers.cpp
   gpu_pipeline.cpp
+  pipeline_cache.cpp
   gpu_timestamps.cpp
   gpu_model.cpp
   shader_library.cpp
@@ -13,7 +14,7 @@ add_library(xiray_runtime STATIC
   render_session.cpp
 )
 target_link_libraries(xiray_runtime PUBLIC xiray_core xiray_formats xiray_precompute Vulkan::Vulkan
-  nlohmann_json::nlohmann_json)
+  nlohmann_json::nlohmann_json ZLIB::ZLIB)
 
 # SPIR-V compiled at build time and embedded (cmake/EmbedSpirv.cmake): file|name[|DEFINE].
 include(${CMAKE_SOURCE_DIR}/cmake/EmbedSpirv.cmake)

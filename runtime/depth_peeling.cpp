@@ -203,7 +203,7 @@ Result<VkPipeline> createPeelPipeline(const VulkanContext& ctx, VkRenderPass pas
   info.renderPass = pass;
   VkPipeline pipeline = VK_NULL_HANDLE;
   const VkResult r =
-      vkCreateGraphicsPipelines(ctx.device(), VK_NULL_HANDLE, 1, &info, nullptr, &pipeline);
+      vkCreateGraphicsPipelines(ctx.device(), ctx.pipelineCache(), 1, &info, nullptr, &pipeline);
   vkDestroyShaderModule(ctx.device(), *vert, nullptr);
   vkDestroyShaderModule(ctx.device(), *frag, nullptr);
   if (Status s = vkCheck(r, std::string("vkCreateGraphicsPipelines ") + fragmentShader); !s)

@@ -138,7 +138,7 @@ Result<ComputeKernel> ComputeKernel::create(const VulkanContext& ctx, const std:
   info.stage.pName = "main";
   info.layout = k.resources_.layout();
   const VkResult result =
-      vkCreateComputePipelines(k.device_, VK_NULL_HANDLE, 1, &info, nullptr, &k.pipeline_);
+      vkCreateComputePipelines(k.device_, ctx.pipelineCache(), 1, &info, nullptr, &k.pipeline_);
   vkDestroyShaderModule(k.device_, *module, nullptr);
   if (Status s = vkCheck(result, "vkCreateComputePipelines '" + shaderName + "'"); !s)
     return Error{s.error()};

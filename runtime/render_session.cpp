@@ -93,9 +93,11 @@ void RenderSession::setField(ScalarFieldRef field) {
   renderers_->proxy.reset();
   // A grid file holds one field; a built grid is rebuilt for the new one.
   renderers_->resample.reset();
-  setupSeconds_.erase(RenderMode::Direct);
-  setupSeconds_.erase(RenderMode::Proxy);
-  setupSeconds_.erase(RenderMode::Resample);
+  for (RenderMode m : {RenderMode::Direct, RenderMode::Proxy, RenderMode::Resample}) {
+    setupSeconds_.erase(m);
+    warmupSeconds_.erase(m);
+  }
+  warmed_.clear();  // new pipelines compile again
 }
 
 Status RenderSession::ensureContext() {
@@ -117,6 +119,11 @@ Status RenderSession::ensureContext() {
 double RenderSession::setupSeconds(RenderMode mode) const {
   auto it = setupSeconds_.find(mode);
   return it == setupSeconds_.end() ? 0.0 : it->second;
+}
+
+double RenderSession::warmupSeconds(RenderMode mode) const {
+  auto it = warmupSeconds_.find(mode);
+  return it == warmupSeconds_.end() ? 0.0 : it->second;
 }
 
 Status RenderSession::prepare(RenderMode mode) {
@@ -190,13 +197,27 @@ Result<FrameOutcome> RenderSession::render(RenderMode mode, const FrameSettings&
     return Error{std::string("double precision: the ") + toString(mode) +
                  " mode has float shaders only (double is offered by direct and reference)"};
   if (auto s = prepare(mode); !s) return Error{s.error()};
-  Result<FrameOutcome> out = Error{"unreachable"};
-  switch (mode) {
-    case RenderMode::Reference: out = renderReference(settings); break;
-    case RenderMode::Direct: out = renderDirect(settings); break;
-    case RenderMode::Proxy: out = renderProxy(settings); break;
-    case RenderMode::Resample: out = renderResample(settings); break;
+  const auto frame = [&](const FrameSettings& s) -> Result<FrameOutcome> {
+    switch (mode) {
+      case RenderMode::Reference: return renderReference(s);
+      case RenderMode::Direct: return renderDirect(s);
+      case RenderMode::Proxy: return renderProxy(s);
+      case RenderMode::Resample: return renderResample(s);
+    }
+    return Error{"unreachable"};
+  };
+  const auto key = std::make_tuple(mode, settings.doublePrecision, settings.lookup);
+  if (mode != RenderMode::Reference && !warmed_.count(key)) {
+    FrameSettings small = settings;
+    small.width = small.height = 16;
+    const auto start = std::chrono::steady_clock::now();
+    if (auto w = frame(small); !w) return Error{w.error()};
+    const double seconds = secondsSince(start);
+    warmupSeconds_[mode] += seconds;
+    setupSeconds_[mode] += seconds;
+    warmed_.insert(key);
   }
+  Result<FrameOutcome> out = frame(settings);
   if (out) out->mode = mode;
   return out;
 }

@@ -10,7 +10,9 @@
 #include <map>
 #include <memory>
 #include <optional>
+#include <set>
 #include <string>
+#include <tuple>
 #include <utility>
 #include <vector>
 
@@ -89,9 +91,14 @@ class RenderSession {
   /// Renders one frame in `mode`.
   Result<FrameOutcome> render(RenderMode mode, const FrameSettings& settings);
 
-  /// Seconds spent in prepare(mode) so far (0 before): the mode's one-off cost. For resample
-  /// with a built grid, gridBuildSeconds() is the part spent building it.
+  /// Seconds spent in prepare(mode) and in warm-up frames so far (0 before): the mode's
+  /// one-off cost. For resample with a built grid, gridBuildSeconds() is the part spent
+  /// building it; warmupSeconds(mode) is the part spent in warm-up frames.
   double setupSeconds(RenderMode mode) const;
+  /// The first GPU frame of each (mode, precision, lookup) renders a 16×16 warm-up frame with
+  /// the same settings before the real one: drivers that compile shaders on first use (Mesa
+  /// lavapipe JITs them in the first dispatch) do it there, not inside the timed frame.
+  double warmupSeconds(RenderMode mode) const;
   double gridBuildSeconds() const { return gridBuildSeconds_; }
 
   /// Switches the field; the renderers that depend on it are rebuilt on next use.
@@ -119,6 +126,8 @@ class RenderSession {
   std::optional<ProxyTable> proxyTable_;
   std::unique_ptr<Renderers> renderers_;
   std::map<RenderMode, double> setupSeconds_;
+  std::map<RenderMode, double> warmupSeconds_;
+  std::set<std::tuple<RenderMode, bool, ProxyLookupMode>> warmed_;
   double gridBuildSeconds_ = 0.0;
 };
 

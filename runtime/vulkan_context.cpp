@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cctype>
+#include <cstdio>
 #include <cstdlib>
 #include <cstring>
 #include <sstream>
@@ -255,10 +256,18 @@ VulkanContextBuilder& VulkanContextBuilder::requirePresentation(SurfaceFactory c
   surfaceFactory_ = std::move(createSurface);
   return *this;
 }
+VulkanContextBuilder& VulkanContextBuilder::setPipelineCachePath(std::filesystem::path path) {
+  pipelineCachePath_ = std::move(path);
+  return *this;
+}
 VulkanContextBuilder& VulkanContextBuilder::fromEnvironment() {
   if (const char* name = std::getenv("XIRAY_VULKAN_DEVICE"); name && *name) deviceName_ = name;
   if (const char* v = std::getenv("XIRAY_VULKAN_VALIDATION"); v && std::strcmp(v, "1") == 0)
     requestValidation_ = true;
+  if (const char* v = std::getenv("XIRAY_PIPELINE_CACHE"); v && *v)
+    pipelineCachePath_ = std::strcmp(v, "off") == 0 || std::strcmp(v, "0") == 0
+                             ? std::filesystem::path()
+                             : std::filesystem::path(v);
   return *this;
 }
 
@@ -385,12 +394,26 @@ Result<std::unique_ptr<VulkanContext>> VulkanContextBuilder::build() const {
                          "vkCreateCommandPool");
       !s)
     return Error{s.error()};
+
+  Result<PipelineCache> cache = PipelineCache::open(
+      ctx->device_, ctx->properties_,
+      pipelineCachePath_ ? *pipelineCachePath_ : defaultPipelineCachePath(ctx->properties_));
+  if (!cache) return Error{cache.error()};
+  if (cache->warning()) std::fprintf(stderr, "xiray: warning: %s\n", cache->note().c_str());
+  ctx->pipelineCache_ = std::make_unique<PipelineCache>(std::move(*cache));
   return ctx;
 }
 
 VulkanContext::~VulkanContext() {
   if (device_) {
     vkDeviceWaitIdle(device_);
+    if (pipelineCache_) {
+      // What this run compiled is kept for the next one; failing to keep it is no error.
+      if (Status s = pipelineCache_->save(); !s)
+        std::fprintf(stderr, "xiray: warning: the pipeline cache was not saved: %s\n",
+                     s.error().c_str());
+      pipelineCache_.reset();
+    }
     if (commandPool_) vkDestroyCommandPool(device_, commandPool_, nullptr);
     vkDestroyDevice(device_, nullptr);
   }

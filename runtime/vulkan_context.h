@@ -12,14 +12,17 @@
 /// what was asked for and what was found.
 
 #include <cstdint>
+#include <filesystem>
 #include <functional>
 #include <memory>
+#include <optional>
 #include <string>
 #include <vector>
 
 #include <vulkan/vulkan.h>
 
 #include "core/result.h"
+#include "runtime/pipeline_cache.h"
 
 namespace xiray {
 
@@ -65,7 +68,11 @@ class VulkanContextBuilder {
   /// Fail unless the device has shaderFloat64 (double-precision shaders); it is enabled
   /// whenever the device has it, required or not.
   VulkanContextBuilder& requireShaderFloat64(bool require = true);
-  /// Reads XIRAY_VULKAN_DEVICE (device name) and XIRAY_VULKAN_VALIDATION (1 = request).
+  /// The pipeline cache file (runtime/pipeline_cache.h); empty = in memory only. Default: the
+  /// device's file in the user's cache folder (defaultPipelineCachePath).
+  VulkanContextBuilder& setPipelineCachePath(std::filesystem::path path);
+  /// Reads XIRAY_VULKAN_DEVICE (device name), XIRAY_VULKAN_VALIDATION (1 = request) and
+  /// XIRAY_PIPELINE_CACHE (a file, or "off" for none).
   VulkanContextBuilder& fromEnvironment();
   /// Enables these instance extensions too (e.g. glfwGetRequiredInstanceExtensions for a
   /// window); build() fails naming an extension the loader does not offer.
@@ -90,6 +97,7 @@ class VulkanContextBuilder {
   std::vector<std::string> instanceExtensions_;
   std::vector<std::string> deviceExtensions_;
   SurfaceFactory surfaceFactory_;
+  std::optional<std::filesystem::path> pipelineCachePath_;
 };
 
 /// Owns every Vulkan object it creates; not copyable or movable (hold it by unique_ptr).
@@ -123,6 +131,10 @@ class VulkanContext {
   VkSurfaceKHR surface() const { return surface_; }
   /// "llvmpipe (LLVM 15.0.6, 256 bits) (CPU, Vulkan 1.3.230)".
   std::string describe() const;
+  /// The pipeline cache every pipeline is created with; saved to its file when the context
+  /// is destroyed (runtime/pipeline_cache.h).
+  VkPipelineCache pipelineCache() const { return pipelineCache_->handle(); }
+  const PipelineCache& pipelineCacheFile() const { return *pipelineCache_; }
 
   /// Memory type index with the bits of `typeBits` and all of `properties`.
   Result<uint32_t> findMemoryType(uint32_t typeBits, VkMemoryPropertyFlags properties) const;
@@ -146,6 +158,7 @@ class VulkanContext {
   uint32_t queueFamily_ = 0;
   VkCommandPool commandPool_ = VK_NULL_HANDLE;
   VkSurfaceKHR surface_ = VK_NULL_HANDLE;
+  std::unique_ptr<PipelineCache> pipelineCache_;
   VkPhysicalDeviceProperties properties_{};
   std::string deviceName_;
   uint32_t timestampValidBits_ = 0;

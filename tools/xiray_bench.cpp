@@ -357,7 +357,9 @@ std::string reportMarkdown(const BenchRun& run) {
   md << "Measured " << run.date << " on " << run.cpu << " (" << run.threads << " threads)"
      << (run.device.empty() ? std::string() : "; Vulkan device " + run.device) << ".\n";
   md << "Each cell: " << r.warmup << " warm-up frame" << (r.warmup == 1 ? "" : "s")
-     << ", then the median of " << r.repeat << " frame" << (r.repeat == 1 ? "" : "s") << ".";
+     << ", then the median of " << r.repeat << " frame" << (r.repeat == 1 ? "" : "s")
+     << "; before the first frame of a GPU mode, a 16×16 frame compiles its shaders (counted "
+        "with the one-off costs).";
   if (std::any_of(p.columns.begin(), p.columns.end(),
                   [](const Column& c) { return c.mode == RenderMode::Proxy; })) {
     md << " Proxy cache: `" << run.cacheUsed << "`"
@@ -538,24 +540,26 @@ std::string reportMarkdown(const BenchRun& run) {
         md << "| Reference renderer setup | " << general(s.setupSeconds, 3) << " |\n";
         break;
       case RenderMode::Direct:
-        md << "| Direct: upload and pipelines | " << general(s.setupSeconds, 3) << " |\n";
+        md << "| Direct: upload, pipelines and the warm-up frame | " << general(s.setupSeconds, 3)
+           << " |\n";
         break;
       case RenderMode::Proxy:
-        md << "| Proxy: cache read, upload and pipelines | " << general(s.setupSeconds, 3)
-           << " |\n";
+        md << "| Proxy: cache read, upload, pipelines and the warm-up frame | "
+           << general(s.setupSeconds, 3) << " |\n";
         break;
       case RenderMode::Resample:
         if (s.gridFile.empty()) {
           md << "| Resampling " << c.resampleN << "³: grid build | "
              << general(s.gridBuildSeconds, 4) << " |\n";
-          md << "| Resampling " << c.resampleN << "³: upload and pipelines | "
+          md << "| Resampling " << c.resampleN << "³: upload, pipelines and the warm-up frame | "
              << general(std::max(0.0, s.setupSeconds - s.gridBuildSeconds), 3) << " |\n";
         } else {
           md << "| Resampling " << c.resampleN << "³: grid build"
              << (s.gridBuiltNow ? "" : " (by an earlier run, into the --grid-dir file)") << " | "
              << (s.gridBuildSeconds > 0 ? general(s.gridBuildSeconds, 4) : std::string("–"))
              << " |\n";
-          md << "| Resampling " << c.resampleN << "³: grid file read, upload and pipelines | "
+          md << "| Resampling " << c.resampleN
+             << "³: grid file read, upload, pipelines and the warm-up frame | "
              << general(s.setupSeconds, 3) << " |\n";
         }
         break;
@@ -1069,6 +1073,9 @@ int runBench(const BenchRequest& r) {
       }
       run.cells.push_back(std::move(cell));
     }
+    // The session's warm-up frame (shader compilation) ran inside the first render: a one-off
+    // cost, counted with the setup, not in any frame.
+    run.summaries[ci].setupSeconds = s->setupSeconds(col.mode);
     run.summaries[ci].peakRssMiB = peakRssMiB();
   }
 

@@ -268,6 +268,8 @@ int runRender(const RenderRequest& r) {
     j["height"] = job.height;
     j["precision"] = r.mode == "reference" || fs.doublePrecision ? "double" : "float";
     j["seconds"] = o.seconds;
+    j["setupSeconds"] = session.setupSeconds(job.mode);
+    j["warmupSeconds"] = session.warmupSeconds(job.mode);
     if (!o.device.empty()) j["device"] = o.device;
     for (const auto& [name, value] : o.counters) j[name] = value;
     nlohmann::json gpu = nlohmann::json::object();
@@ -299,6 +301,11 @@ int runRender(const RenderRequest& r) {
       }
     }
     if (!o.device.empty()) line += " on " + o.device;
+    // The one-off costs, apart from the frame: context, upload, cache read or grid build, and
+    // the warm-up frame in which the driver compiles the shaders.
+    std::snprintf(text, sizeof(text), "; setup %.3f s (warm-up frame %.3f s)",
+                  session.setupSeconds(job.mode), session.warmupSeconds(job.mode));
+    line += text;
     std::printf("%s\n", line.c_str());
   }
   return kExitOk;

@@ -2,13 +2,23 @@
 // offers (lavapipe here). No device = failure, never a skip.
 #include <algorithm>
 #include <cctype>
+#include <cstdio>
+#include <cstdlib>
 #include <cstring>
+#include <filesystem>
+#include <fstream>
+#include <iterator>
+#include <span>
+#include <vector>
 
 #include <catch2/catch.hpp>
 
 #include "runtime/gpu_buffers.h"
+#include "runtime/gpu_pipeline.h"
+#include "runtime/pipeline_cache.h"
 #include "runtime/gpu_timestamps.h"
 #include "runtime/shader_library.h"
+#include "shaders/shared/peel.h"
 #include "tests/runtime/differential_runner.h"
 #include "tests/runtime/gpu_test_context.h"
 
@@ -150,4 +160,148 @@ TEST_CASE("Vulkan context: timestamp queries time a compute pass", "[gpu]") {
   const double t = double(float(double(count - 1) / count));
   REQUIRE(out[(count - 1) * gpu::kDiffOutputStride + 3] == Approx(t * t * t).epsilon(1e-6));
   test::requireNoValidationErrors(ctx);
+}
+
+namespace {
+
+std::vector<uint8_t> readBytes(const std::filesystem::path& p) {
+  std::ifstream in(p, std::ios::binary);
+  return {std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>()};
+}
+
+void writeBytes(const std::filesystem::path& p, const std::vector<uint8_t>& bytes) {
+  std::ofstream(p, std::ios::binary).write(reinterpret_cast<const char*>(bytes.data()),
+                                           std::streamsize(bytes.size()));
+}
+
+/// A context of its own on the test device, with `path` as its pipeline cache file; one kernel
+/// is created so that the cache has something to hold.
+std::unique_ptr<VulkanContext> contextWithCache(const std::filesystem::path& path) {
+  auto ctx = VulkanContextBuilder()
+                 .setApplicationName("xiray_tests_gpu")
+                 .fromEnvironment()
+                 .setPipelineCachePath(path)
+                 .build();
+  if (!ctx) FAIL(ctx.error());
+  const ResourceBinding bindings[] = {{gpu::kBindingPeelPrevIds, VK_DESCRIPTOR_TYPE_STORAGE_IMAGE},
+                                      {gpu::kBindingPeelPrevXiS, VK_DESCRIPTOR_TYPE_STORAGE_IMAGE},
+                                      {gpu::kBindingLayerIds, VK_DESCRIPTOR_TYPE_STORAGE_IMAGE},
+                                      {gpu::kBindingLayerXiS, VK_DESCRIPTOR_TYPE_STORAGE_IMAGE}};
+  auto kernel = ComputeKernel::create(**ctx, "peel_advance", bindings, 0);
+  if (!kernel) FAIL(kernel.error());
+  return std::move(*ctx);
+}
+
+}  // namespace
+
+TEST_CASE("Pipeline cache: written at the end, read back, per device", "[gpu]") {
+  const auto dir = std::filesystem::temp_directory_path() / "xiray_pipeline_cache";
+  std::filesystem::remove_all(dir);
+  const auto path = dir / "sub" / "pipelines.bin";
+  VkPhysicalDeviceProperties properties{};
+  {
+    auto ctx = contextWithCache(path);
+    properties = ctx->properties();
+    CHECK(ctx->pipelineCache() != VK_NULL_HANDLE);
+    CHECK_FALSE(ctx->pipelineCacheFile().warning());
+    CHECK(ctx->pipelineCacheFile().note().find("no file yet") != std::string::npos);
+  }
+  REQUIRE(std::filesystem::exists(path));  // the folder was created, the file written
+  const std::vector<uint8_t> file = readBytes(path);
+  REQUIRE(file.size() >= 20 + 32);
+  CHECK(std::string(file.begin(), file.begin() + 8) == "XIRAYPC1");
+  const std::span<const uint8_t> data(file.data() + 20, file.size() - 20);
+  CHECK(pipelineCacheMismatch(data, properties).empty());
+  CHECK(encodePipelineCacheFile(data) == file);
+  {
+    auto ctx = contextWithCache(path);
+    CHECK_FALSE(ctx->pipelineCacheFile().warning());
+    CAPTURE(ctx->pipelineCacheFile().note());
+    CHECK(ctx->pipelineCacheFile().note().find("loaded " + std::to_string(data.size()) +
+                                               " bytes") != std::string::npos);
+  }
+  // The default file names the device and the driver.
+  const std::string name = defaultPipelineCachePath(properties).filename().string();
+  char vendor[16];
+  std::snprintf(vendor, sizeof vendor, "%08x", properties.vendorID);
+  CHECK(name.find(std::string("pipelines-") + vendor) == 0);
+  std::filesystem::remove_all(dir);
+}
+
+TEST_CASE("Pipeline cache: a corrupt or foreign file is ignored with a warning and rebuilt",
+          "[gpu]") {
+  const auto dir = std::filesystem::temp_directory_path() / "xiray_pipeline_cache_bad";
+  std::filesystem::remove_all(dir);
+  std::filesystem::create_directories(dir);
+  const auto path = dir / "pipelines.bin";
+  VkPhysicalDeviceProperties properties{};
+  { properties = contextWithCache(path)->properties(); }
+  const std::vector<uint8_t> good = readBytes(path);
+  REQUIRE(good.size() > 20);
+  const std::vector<uint8_t> driverData(good.begin() + 20, good.end());
+
+  std::vector<uint8_t> flipped = good;
+  flipped.back() ^= 0x5a;
+  std::vector<uint8_t> foreign = driverData;
+  foreign[16] ^= 0xff;  // another pipelineCacheUUID
+  std::vector<uint8_t> otherVendor = driverData;
+  otherVendor[8] ^= 0x01;
+  struct Case {
+    const char* what;
+    std::vector<uint8_t> bytes;
+    const char* reason;
+  };
+  const std::vector<Case> cases = {
+      {"empty", {}, "not an xiray pipeline cache"},
+      {"random bytes", std::vector<uint8_t>(300, 0xab), "not an xiray pipeline cache"},
+      {"truncated", std::vector<uint8_t>(good.begin(), good.end() - 3), "truncated"},
+      {"a flipped byte", flipped, "damaged: stored crc32"},
+      {"another driver's UUID", encodePipelineCacheFile(foreign), "another device or driver"},
+      {"another vendor", encodePipelineCacheFile(otherVendor), "another device or driver"},
+      {"a raw Vulkan blob", driverData, "not an xiray pipeline cache"},
+  };
+  for (const Case& c : cases) {
+    CAPTURE(c.what);
+    writeBytes(path, c.bytes);
+    {
+      auto ctx = contextWithCache(path);
+      CAPTURE(ctx->pipelineCacheFile().note());
+      CHECK(ctx->pipelineCacheFile().warning());
+      CHECK(ctx->pipelineCacheFile().note().find("ignored pipeline cache") != std::string::npos);
+      CHECK(ctx->pipelineCacheFile().note().find(c.reason) != std::string::npos);
+    }
+    // Rewritten as a valid file for this device at the end.
+    const std::vector<uint8_t> again = readBytes(path);
+    REQUIRE(again.size() > 20);
+    CHECK(std::string(again.begin(), again.begin() + 8) == "XIRAYPC1");
+    CHECK(pipelineCacheMismatch(std::span<const uint8_t>(again.data() + 20, again.size() - 20),
+                                properties)
+              .empty());
+  }
+  std::filesystem::remove_all(dir);
+}
+
+TEST_CASE("Pipeline cache: XIRAY_PIPELINE_CACHE=off keeps it in memory", "[gpu]") {
+  const auto dir = std::filesystem::temp_directory_path() / "xiray_pipeline_cache_off";
+  std::filesystem::remove_all(dir);
+  ::setenv("XDG_CACHE_HOME", dir.c_str(), 1);
+  ::setenv("XIRAY_PIPELINE_CACHE", "off", 1);
+  {
+    auto ctx = VulkanContextBuilder().fromEnvironment().build();
+    if (!ctx) FAIL(ctx.error());
+    CHECK((*ctx)->pipelineCacheFile().note() == "in memory only");
+    CHECK((*ctx)->pipelineCache() != VK_NULL_HANDLE);
+  }
+  ::unsetenv("XIRAY_PIPELINE_CACHE");
+  // (The driver may keep its own shader cache there, e.g. Mesa's mesa_shader_cache.)
+  CHECK_FALSE(std::filesystem::exists(dir / "xiray"));
+  {
+    // Without the variable, the default file lands in $XDG_CACHE_HOME/xiray.
+    auto ctx = VulkanContextBuilder().fromEnvironment().build();
+    if (!ctx) FAIL(ctx.error());
+    CHECK((*ctx)->pipelineCacheFile().path().parent_path() == dir / "xiray");
+  }
+  CHECK(std::filesystem::exists(dir / "xiray"));
+  ::unsetenv("XDG_CACHE_HOME");
+  std::filesystem::remove_all(dir);
 }
