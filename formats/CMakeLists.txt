@@ -9,6 +9,7 @@ add_library(xiray_formats STATIC
   ex_writer.cpp
   proxy_cache.cpp
   resample_grid_io.cpp
+  resample_grid_build.cpp
   model_io.cpp
 )
 target_link_libraries(xiray_formats PUBLIC xiray_core)

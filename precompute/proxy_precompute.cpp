@@ -4,22 +4,13 @@
 
 #include <algorithm>
 #include <chrono>
-#include <ctime>
 
 #include "core/model_hash.h"
 #include "core/parallel.h"
 #include "core/progress.h"
+#include "core/timestamp.h"
 
 namespace xiray {
-
-std::string isoTimestampUtc() {
-  const std::time_t now = std::time(nullptr);
-  std::tm tm{};
-  gmtime_r(&now, &tm);
-  char text[32];
-  std::strftime(text, sizeof(text), "%Y-%m-%dT%H:%M:%SZ", &tm);
-  return text;
-}
 
 Status checkProxyPrecomputeOptions(const Model& model, const ProxyPrecomputeOptions& options) {
   const ProxyTraceOptions& to = options.trace;

@@ -90,7 +90,4 @@ Result<ProxyTable> precomputeProxyTable(const Model& model, const ProxyPrecomput
 /// seconds, degenerate faces), one line per element, as the tools print it.
 std::string formatProxyElementTable(const ProxyTable& table);
 
-/// Current UTC time in ISO 8601 ("2026-12-13T01:02:03Z").
-std::string isoTimestampUtc();
-
 }  // namespace xiray

@@ -12,7 +12,7 @@ add_library(xiray_runtime STATIC
   reference_renderer.cpp
   render_session.cpp
 )
-target_link_libraries(xiray_runtime PUBLIC xiray_core xiray_formats xiray_precompute Vulkan::Vulkan
+target_link_libraries(xiray_runtime PUBLIC xiray_core xiray_formats Vulkan::Vulkan
   nlohmann_json::nlohmann_json)
 
 # SPIR-V compiled at build time and embedded (cmake/EmbedSpirv.cmake): file|name[|DEFINE].

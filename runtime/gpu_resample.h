@@ -1,6 +1,6 @@
 #pragma once
 /// The `resample` mode (DESIGN.md §9): the world grid of formats/resample_grid_io.h (built once
-/// by precompute/resample_grid.h, Newton per voxel) ray cast as a 3-D texture with hardware
+/// by formats/resample_grid_build.h, Newton per voxel) ray cast as a 3-D texture with hardware
 /// trilinear filtering. No peeling and no Newton at render time. Samples are the world points
 /// s_k = k·Δ of core/integral.h inside the grid's box, composited with the same twins
 /// (shaders/integral.glsl, transfer_function.glsl) as every mode; a sample counts as inside

@@ -67,6 +67,7 @@ xiray_test_executable(xiray_tests_gpu
     runtime/test_vulkan_proxy.cpp
     runtime/test_vulkan_resample.cpp
   LIBS xiray_runtime xiray_core)
+# The runtime does not link the precompute; the proxy tests build their tables with it.
 target_link_libraries(xiray_tests_gpu PRIVATE xiray_precompute)
 
 xiray_test_executable(xiray_tests_proxy

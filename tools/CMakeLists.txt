@@ -6,7 +6,6 @@ target_link_libraries(xiray-precompute PRIVATE xiray_precompute xiray_formats CL
 target_compile_definitions(xiray-precompute PRIVATE XIRAY_VERSION="${PROJECT_VERSION}")
 add_executable(xiray-render xiray_render.cpp)
 target_link_libraries(xiray-render PRIVATE xiray_runtime xiray_formats CLI11::CLI11 nlohmann_json::nlohmann_json)
-target_link_libraries(xiray-render PRIVATE xiray_precompute)
 add_executable(xiray-convert xiray_convert.cpp)
 target_link_libraries(xiray-convert PRIVATE xiray_formats CLI11::CLI11)
 add_executable(xiray-bench xiray_bench.cpp bench_plot.cpp)

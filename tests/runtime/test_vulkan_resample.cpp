@@ -1,5 +1,5 @@
 // The `resample` mode on the Vulkan device (lavapipe here): the world grid built by
-// precompute/resample_grid.h, ray cast with hardware trilinear filtering, against the CPU
+// formats/resample_grid_build.h, ray cast with hardware trilinear filtering, against the CPU
 // reference renderer on builtin:heart (same camera, field, transfer function and sample
 // positions; the difference is the grid's resolution of the field and of the boundary).
 #include <chrono>
@@ -10,7 +10,7 @@
 #include "core/builtin.h"
 #include "core/camera.h"
 #include "core/image.h"
-#include "precompute/resample_grid.h"
+#include "formats/resample_grid_build.h"
 #include "runtime/gpu_resample.h"
 #include "runtime/reference_renderer.h"
 #include "tests/runtime/gpu_test_context.h"
