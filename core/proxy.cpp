@@ -5,7 +5,7 @@
 
 #include "core/check.h"
 #include "core/element.h"
-#include "core/proxy_math.h"
+#include "shaders/shared/proxy_math.h"
 
 namespace xiray {
 
@@ -16,7 +16,7 @@ bool ProxyTable::consistent() const {
   if (baselineSplineSize != 0 && (baselineSplineSize < kProxyMinBaselineSpline ||
                                   baselineSplineSize > kProxyMaxBaselineSpline))
     return false;
-  const size_t terms = baselineDegree > 0 ? proxyPolynomialTerms(baselineDegree) : 0;
+  const size_t terms = proxyBaselineTerms(baselineDegree);
   const size_t spline = static_cast<size_t>(baselineSplineSize) * baselineSplineSize *
                         baselineSplineSize;
   const size_t domainSize = baselineDegree > 0 || baselineSplineSize > 0 ? e * 6 : 0;

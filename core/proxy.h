@@ -1,7 +1,8 @@
 #pragma once
 /// The proxy-ray table in memory and its CPU lookup (DESIGN.md §7; Bock et al., TVCG 2012;
 /// seed paper §3.4). Plain data, mirrored by the GPU buffers; the lookup arithmetic is single
-/// source with the shaders in core/proxy_math.h.
+/// source with the shaders in shaders/shared/proxy_math.h, and shaders/proxy.glsl is the GLSL
+/// twin of the lookup (lookupProxyCurve, catmullRom, proxyDeviation, proxyXi).
 ///
 /// Per element, each non-degenerate face carries a k×k grid of points (u_a, v_b) =
 /// (a/(k−1), b/(k−1)), point index p = f·k² + b·k + a, P = 6k² points. A proxy is an ordered
@@ -21,13 +22,15 @@
 
 #include <Eigen/Core>
 
+#include "shaders/shared/proxy_math.h"
+
 namespace xiray {
 
 class Element;
 
 /// What a segment's deviation δ(t) is measured from, per element. With x(t) = x_in +
 /// t(x_out − x_in) and q(x) the coordinates of x in the element's coordinate system
-/// (core/proxy_math.h coordinatesFromWorld):
+/// (shaders/shared/proxy_math.h coordinatesFromWorld):
 /// - XiChord: b(t) = ξ_in + t(ξ_out − ξ_in) (DESIGN.md §7);
 /// - Coordinates: b(t) = ξ_in + M(q(x(t)) − q_in) + t[(ξ_out − ξ_in) − M(q_out − q_in)], with M
 ///   the least-squares affine fit of ξ as a function of q over the element
@@ -52,10 +55,10 @@ inline constexpr int kProxyMinBaselineSpline = 4;
 inline constexpr int kProxyMaxBaselineSpline = 16;
 /// Largest total degree of the polynomial baseline (GPU: shaders/shared/proxy.h).
 inline constexpr int kProxyMaxBaselineDegree = 6;
-/// Terms T(d) = (d+1)(d+2)(d+3)/6 of a trivariate polynomial of total degree d.
-inline constexpr int proxyPolynomialTerms(int degree) {
-  return (degree + 1) * (degree + 2) * (degree + 3) / 6;
-}
+/// Terms T(d) = (d+1)(d+2)(d+3)/6 of a trivariate polynomial of total degree d, and T(d) or 0
+/// for a table of baseline degree d (0 = none); shared with the shaders.
+using pm::proxyBaselineTerms;
+using pm::proxyPolynomialTerms;
 
 /// G(q) = Σ c_abc T_a(z0) T_b(z1) T_c(z2) over a + b + c ≤ d (Chebyshev polynomials of the
 /// first kind, terms ordered a, then b, then c ascending), z = (q − centre) / halfWidth, with q
@@ -63,7 +66,8 @@ inline constexpr int proxyPolynomialTerms(int degree) {
 /// is bounded by 1 on the element's box, so float evaluation on the GPU loses nothing to
 /// cancellation.
 /// With splineSize = n > 0 instead, G(q) = Σ c_ijk N_i(z0) N_j(z1) N_k(z2) with N the uniform
-/// cubic B-splines of n control points on [−1, 1] (core/proxy_math.h proxySplineInterval).
+/// cubic B-splines of n control points on [−1, 1] (shaders/shared/proxy_math.h
+/// proxySplineInterval).
 struct ProxyBaselinePolynomial {
   int degree = 0;      ///< Chebyshev: total degree (0 for a spline)
   int splineSize = 0;  ///< B-spline: control points per axis (0 for a Chebyshev polynomial)
@@ -225,7 +229,7 @@ Eigen::Matrix3d proxyBaselineMatrix(const Element& element);
 /// A segment's baseline b(t), set up once per segment from its end points (ξ and world).
 struct ProxySegmentBaseline {
   ProxyBaseline kind = ProxyBaseline::XiChord;
-  int coordinates = 0;  ///< core/proxy_math.h XR_COORDINATES_*
+  int coordinates = 0;  ///< shaders/shared/proxy_math.h XR_COORDINATES_*
   double focus = 1.0;
   Eigen::Matrix3d matrix = Eigen::Matrix3d::Zero();
   Eigen::Vector3d xiIn{0, 0, 0};
@@ -259,7 +263,7 @@ Eigen::Vector3d proxyXi(const ProxyCurve& curve, const ProxySegmentBaseline& bas
                         const Eigen::Vector3d& x);
 
 /// Uniform Catmull-Rom spline through values[0..count−1] (three components each) at
-/// t_i = i/(count−1), phantom end points by reflection (core/proxy_math.h).
+/// t_i = i/(count−1), phantom end points by reflection (shaders/shared/proxy_math.h).
 Eigen::Vector3d catmullRom(const Eigen::Vector3d* values, int count, double t);
 
 }  // namespace xiray

@@ -8,7 +8,7 @@
 
 #include "core/check.h"
 #include "core/faces.h"
-#include "core/proxy_math.h"
+#include "shaders/shared/proxy_math.h"
 
 namespace xiray {
 

@@ -55,8 +55,7 @@ Result<GpuProxyTable> GpuProxyTable::upload(const VulkanContext& ctx, const Prox
   // polynomial coefficients, then n³ spline control points.
   std::vector<float> poly(4, 0.0f);
   if (table.baselineDegree > 0 || table.baselineSplineSize > 0) {
-    const size_t terms =
-        table.baselineDegree > 0 ? proxyPolynomialTerms(table.baselineDegree) : 0;
+    const size_t terms = proxyBaselineTerms(table.baselineDegree);
     const size_t n = table.baselineSplineSize, points = n * n * n;
     const size_t stride = 2 + terms + points;
     poly.assign(static_cast<size_t>(table.elementCount) * stride * 4, 0.0f);

@@ -1,7 +1,7 @@
 // Proxy-ray lookup (DESIGN.md §7 "Runtime lookup"): line-parallel twin of xiray::lookupProxyCurve,
 // xiray::catmullRom, xiray::proxyDeviation and xiray::proxyXi (core/proxy.cpp), float. The
-// arithmetic (grid cells, bilinear and Catmull-Rom weights) is single source in
-// core/proxy_math.h. Declares the proxy-table buffers of shaders/shared/proxy.h.
+// arithmetic (grid cells, bilinear and Catmull-Rom weights, term counts) is single source in
+// shaders/shared/proxy_math.h. Declares the proxy-table buffers of shaders/shared/proxy.h.
 // One deliberate difference: loops over the control polygon run over the constant
 // kProxyMaxControlPoints and test the actual count, so that the local array is only ever
 // indexed by constants after unrolling (a variable index into a local array is lowered to
@@ -10,7 +10,7 @@
 #define XIRAY_PROXY_GLSL
 
 #include "shared/proxy.h"
-#include "../core/proxy_math.h"
+#include "shared/proxy_math.h"
 
 layout(std430, set = 0, binding = kBindingProxyAffine) readonly buffer ProxyAffine {
   uint proxyAffine[];
@@ -56,11 +56,11 @@ struct ProxySegmentBaseline {
 vec3 proxyPolynomialEvaluate(uint base, int degree, vec3 q) {
   vec3 z = (q - proxyPolynomials[base].xyz) / proxyPolynomials[base + 1u].xyz;
   uint first = base + 2u;
-  int terms = (degree + 1) * (degree + 2) * (degree + 3) / 6;
+  int terms = proxyPolynomialTerms(degree);
   vec3 outer1 = vec3(0.0), outer2 = vec3(0.0), result = vec3(0.0);
   for (int a = degree; a >= 0; --a) {
     int m = degree - a;
-    int offset = terms - (m + 1) * (m + 2) * (m + 3) / 6;
+    int offset = terms - proxyPolynomialTerms(m);
     vec3 middle1 = vec3(0.0), middle2 = vec3(0.0), sumB = vec3(0.0);
     for (int b = m; b >= 0; --b) {
       uint row = first + uint(offset + b * (m + 1) - b * (b - 1) / 2);
@@ -122,8 +122,8 @@ vec3 proxySplineEvaluate(uint base, uint first, int n, vec3 q) {
 vec3 proxyBaselineG(ProxySegmentBaseline b, vec3 q) {
 #ifndef XIRAY_PROXY_POLYNOMIAL_ONLY
   if (b.kind == kProxyBaselineSpline) {
-    int terms = b.degree > 0 ? (b.degree + 1) * (b.degree + 2) * (b.degree + 3) / 6 : 0;
-    return proxySplineEvaluate(b.polynomial, b.polynomial + 2u + uint(terms), b.spline, q);
+    uint first = b.polynomial + 2u + uint(proxyBaselineTerms(b.degree));
+    return proxySplineEvaluate(b.polynomial, first, b.spline, q);
   }
 #endif
 #ifndef XIRAY_PROXY_SPLINE_ONLY
@@ -172,8 +172,7 @@ ProxySegmentBaseline proxySegmentBaseline(uint e, int coordinates, float focus, 
   if (b.kind == kProxyBaselinePolynomial || b.kind == kProxyBaselineSpline) {
     // q of the world end points (C++ takes the element's own coordinates at ξ_in, ξ_out; the
     // two differ only on the coordinates' axis, where no segment ends).
-    int terms = degree > 0 ? (degree + 1) * (degree + 2) * (degree + 3) / 6 : 0;
-    b.polynomial = e * uint(2 + terms + spline * spline * spline);
+    b.polynomial = e * uint(2 + proxyBaselineTerms(degree) + spline * spline * spline);
     b.centre = proxyPolynomials[b.polynomial].xyz;
     float thetaRef = a >= 0 ? b.centre[a] : 0.0;
     b.qIn = proxyCoordinatesOf(coordinates, focus, xIn, thetaRef);

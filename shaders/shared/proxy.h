@@ -83,7 +83,7 @@ struct ProxyPush {
 /// One segment of the lookup test: ids = (element, faceIn, faceOut, lookup mode),
 /// uv = (u_in, v_in, u_out, v_out), t = four curve parameters; the segment's world end points
 /// in xIn.xyz, xOut.xyz, with xIn.w = the focus and xOut.w = the coordinate system code
-/// (core/proxy_math.h XR_COORDINATES_*) as a float.
+/// (shaders/shared/proxy_math.h XR_COORDINATES_*) as a float.
 struct ProxyLookupItem {
   uvec4 ids;
   vec4 uv;

@@ -5,7 +5,7 @@
 
 #include "core/element.h"
 #include "core/proxy.h"
-#include "core/proxy_math.h"
+#include "shaders/shared/proxy_math.h"
 
 using namespace xiray;
 

@@ -1,11 +1,11 @@
-#ifndef XIRAY_CORE_PROXY_MATH_H
-#define XIRAY_CORE_PROXY_MATH_H
-// Proxy-ray lookup arithmetic (DESIGN.md §7), single source for C++ (core/proxy.cpp) and GLSL
-// (the proxy-mode shaders include this file after `#extension GL_GOOGLE_include_directive`).
-// Written in the GLSL ∩ C++ subset: scalar int / XR_REAL arithmetic, floor and clamp, output
-// parameters through XR_OUT(T); XR_FN marks functions (inline in C++). XR_REAL is double in
-// C++ and float in GLSL unless the shader defines it (e.g. as double where shaderFloat64 is
-// used) before including this file.
+#ifndef XIRAY_SHADERS_SHARED_PROXY_MATH_H
+#define XIRAY_SHADERS_SHARED_PROXY_MATH_H
+// Proxy-ray lookup arithmetic (DESIGN.md §7), single source for C++ (core/proxy.cpp,
+// precompute/proxy_trace.cpp) and GLSL (shaders/proxy.glsl). Written in the GLSL ∩ C++ subset:
+// scalar int / XR_REAL arithmetic, floor and clamp, output parameters through XR_OUT(T);
+// XR_FN marks functions (inline in C++), XR_CONSTEXPR_FN those C++ also needs at compile time
+// (array sizes). XR_REAL is double in C++ and float in GLSL unless the shader defines it (e.g.
+// as double where shaderFloat64 is used) before including this file.
 
 #ifdef __cplusplus
 #include <algorithm>
@@ -20,14 +20,27 @@ using std::max;
 #define XR_REAL double
 #define XR_OUT(T) T&
 #define XR_FN inline
+#define XR_CONSTEXPR_FN constexpr
 #else
 #ifndef XR_REAL
 #define XR_REAL float
 #endif
 #define XR_OUT(T) out T
 #define XR_FN
+#define XR_CONSTEXPR_FN
 #define XR_ATAN2(y, x) atan(y, x)
 #endif
+
+// Terms T(d) = (d+1)(d+2)(d+3)/6 of a trivariate polynomial of total degree d.
+XR_CONSTEXPR_FN int proxyPolynomialTerms(int degree) {
+  return (degree + 1) * (degree + 2) * (degree + 3) / 6;
+}
+
+// Coefficient vectors per element of a table whose polynomial baselines have degree d: T(d),
+// or none where d = 0 (the table holds no polynomial baseline).
+XR_CONSTEXPR_FN int proxyBaselineTerms(int degree) {
+  return degree > 0 ? proxyPolynomialTerms(degree) : 0;
+}
 
 // Index of face grid point (a, b) on face f with k×k points: p = f·k² + b·k + a.
 XR_FN int proxyPointIndex(int face, int a, int b, int k) { return face * k * k + b * k + a; }
@@ -162,4 +175,4 @@ XR_FN void coordinatesFromWorld(int type, XR_REAL focus, XR_REAL x, XR_REAL y, X
 }  // namespace xiray::pm
 #endif
 
-#endif  // XIRAY_CORE_PROXY_MATH_H
+#endif  // XIRAY_SHADERS_SHARED_PROXY_MATH_H
