@@ -12,8 +12,9 @@
 ///   C += (1 − A)·α'·c,  A += (1 − A)·α'
 /// and the ray stops once A ≥ 0.995. The pixel is C + (1 − A)·background, with alpha A.
 ///
-/// compositeSample and correctedOpacity have GLSL twins (written line for line, same names)
-/// for the GPU modes; keep them in step.
+/// compositeSample, correctedOpacity, rayTerminated and firstSampleIndex have GLSL twins in
+/// shaders/integral.glsl (written line for line, same names) for the GPU modes; keep them in
+/// step. The termination opacity is shaders/shared/integral.h's, shared by both.
 
 #include <algorithm>
 #include <cmath>
@@ -24,11 +25,12 @@
 #include "core/element.h"
 #include "core/result.h"
 #include "core/transfer_function.h"
+#include "shaders/shared/integral.h"
 
 namespace xiray {
 
-/// Opacity at which a ray stops (DESIGN.md §6).
-inline constexpr double kTerminationOpacity = 0.995;
+/// Opacity at which a ray stops (DESIGN.md §6), 0.995.
+using gpu::kTerminationOpacity;
 /// Default step and reference step: bounding-box diagonal / kDefaultStepDivisor.
 inline constexpr double kDefaultStepDivisor = 512.0;
 

@@ -6,6 +6,8 @@
 #include <Eigen/LU>
 #include <Eigen/SVD>
 
+#include "shaders/shared/newton_options.h"
+
 namespace xiray {
 
 const char* toString(InverseStatus status) {
@@ -22,7 +24,7 @@ bool solveJacobian(const Eigen::Matrix3d& j, const Eigen::Vector3d& rhs, Eigen::
   const double scale = j.cwiseAbs().maxCoeff();
   if (!(scale > 0.0) || !std::isfinite(scale)) return false;
   const double det = j.determinant();
-  if (std::abs(det) > 1e-8 * scale * scale * scale) {
+  if (std::abs(det) > gpu::kDoubleDetRelative * scale * scale * scale) {
     delta = j.inverse() * rhs;
     return true;
   }
@@ -30,7 +32,8 @@ bool solveJacobian(const Eigen::Matrix3d& j, const Eigen::Vector3d& rhs, Eigen::
   Eigen::JacobiSVD<Eigen::Matrix3d> svd(j, Eigen::ComputeFullU | Eigen::ComputeFullV);
   const Eigen::Vector3d s = svd.singularValues();
   Eigen::Vector3d utr = svd.matrixU().transpose() * rhs;
-  for (int i = 0; i < 3; ++i) utr[i] = s[i] > 1e-12 * s[0] ? utr[i] / s[i] : 0.0;
+  for (int i = 0; i < 3; ++i)
+    utr[i] = s[i] > gpu::kDoubleSingularRelative * s[0] ? utr[i] / s[i] : 0.0;
   delta = svd.matrixV() * utr;
   return true;
 }
@@ -110,7 +113,7 @@ InverseResult inverseMap(const Element& element, const Eigen::Vector3d& target,
     Eigen::Matrix3d jTry;
     double rTry = 0.0;
     bool accepted = false;
-    for (int h = 0; h < 10; ++h, lambda *= 0.5) {
+    for (int h = 0; h < gpu::kNewtonHalvings; ++h, lambda *= 0.5) {
       xiTry = clampBox(result.xi + lambda * delta);
       element.worldAndJacobian(xiTry, xTry, jTry);
       rTry = (xTry - target).norm();
@@ -120,7 +123,7 @@ InverseResult inverseMap(const Element& element, const Eigen::Vector3d& target,
       }
     }
     result.iterations = it + 1;
-    if (!accepted || (xiTry - result.xi).cwiseAbs().maxCoeff() < 1e-15) {
+    if (!accepted || (xiTry - result.xi).cwiseAbs().maxCoeff() < gpu::kNewtonStallStep) {
       if (converged) break;  // polishing found nothing better
       // Stalled short of the tolerance: on the box boundary this is the projection of a point
       // that lies outside; in the interior Newton gave up.

@@ -12,6 +12,9 @@
 /// Inside. What is not: an element that is strongly curved may send Newton from a poor seed to
 /// the boundary, where a point that is inside can be reported `Outside`; seeding from the best
 /// of a 3³ grid (the default) makes this rare, and callers may retry from other seeds.
+///
+/// GLSL twin: shaders/newton.glsl (solveJacobian, predictXi, inverseMap); the singularity
+/// cut-offs and the step control (halvings, stall) of both are shaders/shared/newton_options.h.
 
 #include <Eigen/Core>
 

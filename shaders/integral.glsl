@@ -1,12 +1,12 @@
 // The rendering integral (DESIGN.md §6): line-parallel twins of correctedOpacity,
 // compositeSample, rayTerminated and firstSampleIndex in core/integral.h (colours in float;
-// sample positions in REAL: float, or double with XIRAY_DOUBLE).
+// sample positions in REAL: float, or double with XIRAY_DOUBLE). kTerminationOpacity is
+// shaders/shared/integral.h's, shared with the C++.
 #ifndef XIRAY_INTEGRAL_GLSL
 #define XIRAY_INTEGRAL_GLSL
 
 #include "real.glsl"
-
-const float kTerminationOpacity = 0.995;
+#include "shared/integral.h"
 
 float correctedOpacity(float alpha, float stepRatio) {
   return 1.0 - pow(1.0 - clamp(alpha, 0.0, 1.0), stepRatio);

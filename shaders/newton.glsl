@@ -115,14 +115,14 @@ int newtonStep(uint e, VEC3 target, REAL lo, REAL hi, bool converged, inout VEC3
                inout VEC3 x, inout MAT3 j, inout REAL r, out VEC3 delta) {
   if (!solveJacobian(j, target - x, delta)) return kStepSingular;
   REAL lambda = REAL(1);
-  for (int h = 0; h < 10; ++h, lambda *= REAL(0.5)) {
+  for (int h = 0; h < kNewtonHalvings; ++h, lambda *= REAL(0.5)) {
     VEC3 xiTry = clamp(xi + lambda * delta, VEC3(lo), VEC3(hi));
     VEC3 xTry;
     MAT3 jTry;
     worldAndJacobian(e, xiTry, xTry, jTry);
     REAL rTry = length(xTry - target);
     if (rTry < r || (rTry <= r && !converged)) {
-      if (all(lessThan(abs(xiTry - xi), VEC3(1e-15)))) return kStepStalled;
+      if (all(lessThan(abs(xiTry - xi), VEC3(kNewtonStallStep)))) return kStepStalled;
       xi = xiTry;
       x = xTry;
       j = jTry;

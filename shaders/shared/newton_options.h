@@ -1,7 +1,8 @@
 #ifndef XIRAY_SHADERS_SHARED_NEWTON_OPTIONS_H
 #define XIRAY_SHADERS_SHARED_NEWTON_OPTIONS_H
-/// Newton inverse-map options and statuses on the GPU: the twin of core/newton.h
-/// (NewtonOptions, InitialGuess, InverseStatus), read by shaders/newton.glsl.
+/// Newton inverse-map options, statuses and cut-offs: the GPU twin of core/newton.h
+/// (NewtonOptions, InitialGuess, InverseStatus), read by shaders/newton.glsl; the cut-offs and
+/// the step control below are also core/newton.cpp's.
 
 #include "common.h"
 
@@ -24,7 +25,8 @@ XIRAY_CONST(float, kFloatResidualTolerance, 1e-5f);
 
 /// solveJacobian: J is inverted in closed form where |det J| > k·(max |J_ij|)³, otherwise the
 /// truncated pseudo-inverse drops singular values below k'·s_max. The double values are
-/// core/newton.cpp's; float needs larger ones (rounding of float J is ~1e-7 relative).
+/// core/newton.cpp's and the XIRAY_DOUBLE kernels'; float needs larger ones (rounding of float
+/// J is ~1e-7 relative).
 XIRAY_CONST(float, kFloatDetRelative, 1e-5f);
 XIRAY_CONST(float, kFloatSingularRelative, 1e-3f);
 #ifdef __cplusplus
@@ -45,6 +47,12 @@ struct GpuNewtonOptions {
   float pad1;
   float pad2;
 };
+
+/// inverseMap's damped step tries λ = 1, ½, … (kNewtonHalvings values) until |F| does not grow;
+/// Newton has stalled when none does or the accepted step moves no component of ξ by
+/// kNewtonStallStep or more (a float on the GPU, in either precision).
+XIRAY_CONST(int, kNewtonHalvings, 10);
+XIRAY_CONST_REAL(kNewtonStallStep, 1e-15);
 
 XIRAY_GPU_END
 
