@@ -4,6 +4,9 @@
 /// B_i^p(t) = C(p,i) t^i (1-t)^(p-i), i = 0..p, t ∈ [0,1]. A tensor-product Bernstein
 /// volume holds control values P[i][j][k] (each with `components` entries) and evaluates
 /// f(ξ) = Σ B_i^p1(ξ1) B_j^p2(ξ2) B_k^p3(ξ3) P_ijk. Evaluation never allocates.
+///
+/// GLSL twins: shaders/bernstein.glsl (bernstein, bernsteinWithDerivative) and
+/// shaders/element.glsl (BernsteinVolume::evaluate, evaluateWithGradient).
 
 #include <array>
 #include <span>

@@ -5,6 +5,7 @@
 /// camera's rays start at the eye; an orthographic camera's rays start on the plane through
 /// the eye perpendicular to the view direction. Sample positions along a ray are measured
 /// from that origin (core/integral.h), so every rendering mode samples the same world points.
+/// GLSL twin of Camera::rayAt: shaders/camera.glsl.
 
 #include <Eigen/Core>
 

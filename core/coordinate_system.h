@@ -7,6 +7,7 @@
 /// - ProlateSpheroidal (λ, μ, θ; focus d): x = d cosh λ cos μ, y = d sinh λ sin μ cos θ,
 ///   z = d sinh λ sin μ sin θ.
 /// Angles are in radians.
+/// GLSL twin of toCartesian and toCartesianWithJacobian: shaders/element.glsl.
 
 #include <string>
 

@@ -1,6 +1,7 @@
 #pragma once
 /// The canonical element (DESIGN.md §2, §3): a tensor-product Bernstein volume holding the
 /// geometry components of its coordinate system, X(ξ) = toCartesian(Σ B P).
+/// GLSL twin of worldFromXi and worldAndJacobian: shaders/element.glsl.
 
 #include <string>
 

@@ -3,6 +3,7 @@
 /// volume (own degrees, scalar or vector) or a grid field (an n1×n2×n3 lattice of samples over
 /// the element's ξ-cube, interpolated trilinearly). Derived fields (ξ1, ξ2, ξ3, det J, vector
 /// magnitude and components) need no data and are reached through ScalarFieldRef.
+/// GLSL twin of evaluateScalar and evaluateGrid: shaders/grid_field.glsl.
 
 #include <array>
 #include <string>

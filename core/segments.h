@@ -23,6 +23,7 @@
 ///
 /// Tested against brute-force point-location marching (tests/core/test_segments.cpp) on random,
 /// grazing and corner/edge rays through the built-in heart and tongue.
+/// GLSL twin of the Newton hit refinement (RaySegmenter::newtonHit): shaders/face_hit.glsl.
 /// Limitations: a ray that grazes a curved face so closely that Newton finds only one of the two
 /// nearby roots can lose a segment much shorter than a seed cell; a ray lying in a face
 /// (measure zero) gives an arbitrary one of the two elements or none. Cost grows with oblique

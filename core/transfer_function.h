@@ -6,6 +6,7 @@
 /// ParaView). Colours are linear in [0, 1]; a is the opacity of one *reference step* Δref
 /// (world units) and is corrected to the actual step by α' = 1 − (1 − α)^(Δ/Δref)
 /// (core/integral.h). The JSON format is in docs/transfer-functions.md.
+/// GLSL twin of TransferFunction::lookup: shaders/transfer_function.glsl.
 
 #include <string>
 #include <vector>
