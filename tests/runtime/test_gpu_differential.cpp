@@ -1,8 +1,9 @@
-// Differential tests of the GLSL twins of core functions (STYLE.md "C++ and GLSL"): seeded
-// inputs, face points, the heart's collapsed apex (near-singular J) and points outside,
-// dispatched on the Vulkan device (lavapipe here) through shaders/differential.comp, compared
-// with core/bernstein.h, core/coordinate_system.h, core/element.h, core/newton.h and
-// core/field.h at stated tolerances, in float and (where the device has shaderFloat64) double.
+// Differential tests of the GLSL twins of core functions (docs/conventions.md "C++ and
+// GLSL"): seeded inputs, face points, the heart's collapsed apex (near-singular J) and points
+// outside, dispatched on the Vulkan device (lavapipe here) through shaders/differential.comp,
+// compared with core/bernstein.h, core/coordinate_system.h, core/element.h, core/newton.h and
+// core/field.h at stated tolerances, in float and double (a device without shaderFloat64
+// fails).
 #include <algorithm>
 #include <random>
 
@@ -80,9 +81,16 @@ Eigen::Matrix3d rowMajor(const double* p) {
   return Eigen::Map<const Eigen::Matrix<double, 3, 3, Eigen::RowMajor>>(p);
 }
 
+/// Float and double. The double half belongs to every test: on a device without shaderFloat64
+/// the test fails (after its float half) rather than passing on the float half alone.
 std::vector<Precision> precisions(const VulkanContext& ctx) {
   std::vector<Precision> p{kFloat};
-  if (ctx.hasShaderFloat64()) p.push_back(kDouble);
+  if (ctx.hasShaderFloat64())
+    p.push_back(kDouble);
+  else
+    FAIL_CHECK("the test device " << ctx.deviceName()
+                                  << " has no shaderFloat64: the double half cannot run "
+                                     "(lavapipe has it)");
   return p;
 }
 
