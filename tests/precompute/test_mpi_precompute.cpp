@@ -17,11 +17,13 @@
 #include <fstream>
 #include <sstream>
 #include <thread>
+#include <vector>
 
 #include "core/proxy.h"
 #include "formats/model_io.h"
 #include "formats/proxy_cache.h"
 #include "precompute/mpi_precompute.h"
+#include "precompute/proxy_cluster.h"
 #include "precompute/proxy_precompute.h"
 
 using namespace xiray;
@@ -142,13 +144,15 @@ void requireSameContent(const fs::path& pathA, const fs::path& pathB) {
   }
 }
 
-double vectorError(const float* a, const float* b, int dim) {
-  double worst = 0.0;
-  for (int i = 0; i < dim; i += 3) {
-    const double dx = a[i] - b[i], dy = a[i + 1] - b[i + 1], dz = a[i + 2] - b[i + 2];
-    worst = std::max(worst, dx * dx + dy * dy + dz * dz);
-  }
-  return std::sqrt(worst);
+/// The error of a deviation vector against a centroid as the clustering measures it
+/// (precompute/proxy_cluster.h): assignToCentroids with that centroid alone, which assigns
+/// without a search.
+float centroidError(const float* vector, const float* centroid, int dim) {
+  const std::vector<float> data(vector, vector + dim), centroids(centroid, centroid + dim);
+  std::vector<uint32_t> assignment;
+  std::vector<float> error;
+  assignToCentroids(data, dim, centroids, 1, 0, assignment, error);
+  return error.front();
 }
 
 enum class Expect { Rms, Max, Exact, Fixed, AllAffine };
@@ -197,8 +201,8 @@ void requireSound(const fs::path& path, const Model& model, int facePoints, Expe
         continue;
       }
       if (ep.affine) continue;
-      const double err = static_cast<float>(
-          vectorError(&ep.control[q * dim], &t.centroids[static_cast<size_t>(c) * dim], dim));
+      const double err =
+          centroidError(&ep.control[q * dim], &t.centroids[static_cast<size_t>(c) * dim], dim);
       elementWorst = std::max(elementWorst, err);
       squares += err * err;
       worst = std::max(worst, err);
