@@ -76,8 +76,8 @@ TEST_CASE("Newton predictor gives a first-order guess along a ray", "[core]") {
   const Eigen::Vector3d predicted = predictXi(el, xi, dx);
   const InverseResult exact = inverseMap(el, x + dx);
   REQUIRE(exact.status == InverseStatus::Inside);
-  // First order: the error is O(|Δx|²), far below |Δξ| ~ 1e-3.
-  CHECK((predicted - exact.xi).norm() < 1e-4);
+  // First order: the error is O(|Δx|²) (measured 1.4e-6), far below |Δξ| ~ 1e-3.
+  CHECK((predicted - exact.xi).norm() < 4e-6);
   NewtonOptions given;
   given.initialGuess = InitialGuess::Given;
   const InverseResult fromPredictor = inverseMap(el, x + dx, given, predicted);

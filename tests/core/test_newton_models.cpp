@@ -82,7 +82,8 @@ TEST_CASE("Newton round trips on the built-in heart (10,000 points, every elemen
   const RoundTrips s = roundTrips(heart, 10000, 1234);
   CAPTURE(s.total, s.back, s.worstXi, s.status[0], s.status[1], s.status[2], s.status[3]);
   CHECK(s.back >= 9990);  // ≥ 99.9 % back Inside within 1e-10 (max-norm ξ)
-  CHECK(s.worstXi <= 1e-6);
+  // Polishing takes every Inside point to rounding (measured 6e-15).
+  CHECK(s.worstXi <= 1e-13);
 }
 
 TEST_CASE("Newton round trips next to the collapsed heart apex", "[core]") {
@@ -100,7 +101,7 @@ TEST_CASE("Newton round trips on the built-in tongue (10,000 points)", "[core]")
   const RoundTrips s = roundTrips(tongue, 10000, 4321);
   CAPTURE(s.total, s.back, s.worstXi, s.status[0], s.status[1], s.status[2], s.status[3]);
   CHECK(s.back >= 9990);
-  CHECK(s.worstXi <= 1e-6);
+  CHECK(s.worstXi <= 1e-13);  // measured 1.1e-14
 }
 
 TEST_CASE("Newton never reports points outside a built-in element as Inside", "[core]") {

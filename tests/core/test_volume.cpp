@@ -80,10 +80,11 @@ TEST_CASE("volume: built-in heart by Gauss quadrature against a fine-grid estima
   const double m32 = midpointVolume(heart, 32);
   const double richardson = (4.0 * m32 - m16) / 3.0;
   CAPTURE(v4, v6, m16, m32, richardson);
-  // Gauss converges: 4 and 6 points agree to 1e-8 relative.
-  CHECK(std::abs(v4 - v6) <= 1e-8 * v6);
+  // Gauss converges: 4 and 6 points agree to 3e-10 relative (measured 8.5e-11); Richardson
+  // to 2e-9 (measured 7.9e-10).
+  CHECK(std::abs(v4 - v6) <= 3e-10 * v6);
   CHECK(std::abs(m32 - v6) <= 1e-5 * v6);
-  CHECK(std::abs(richardson - v6) <= 1e-8 * v6);
+  CHECK(std::abs(richardson - v6) <= 2e-9 * v6);
   // The midpoint error shrinks by ~4 from 16 to 32 cells (it really is O(h²) convergence to v6).
   const double ratio = (m16 - v6) / (m32 - v6);
   CAPTURE(ratio);

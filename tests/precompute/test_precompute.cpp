@@ -444,7 +444,7 @@ TEST_CASE("On the heart the polynomial baseline leaves δ below the tolerance, a
     CAPTURE(e, ep.rmsDeviationXiChord, ep.rmsDeviationCoordinates, ep.rmsDeviationPolynomial,
             ep.maxDeviation, ep.polynomialResidual);
     CHECK(ep.baseline == ProxyBaseline::Polynomial);
-    CHECK(ep.rmsDeviationPolynomial < 1e-2 * ep.rmsDeviationXiChord);
+    CHECK(ep.rmsDeviationPolynomial < 1e-3 * ep.rmsDeviationXiChord);  // measured 2.8e-4
     CHECK(ep.maxDeviation < 1e-3);
     CHECK(ep.affine);
     CHECK(ep.polynomialResidual < 5e-4);

@@ -26,8 +26,10 @@ struct Precision {
   double xi;        // Newton ξ agreement on well-conditioned points
   double residual;  // Newton |X(ξ_gpu) − x| / diameter on near-singular points
 };
-constexpr Precision kFloat{false, 2e-6, 2e-5, 2e-4, 1e-4};
-constexpr Precision kDouble{true, 1e-14, 1e-12, 1e-8, 1e-10};
+// Measured on lavapipe: float 3.1e-7, 1.4e-6, 3.4e-6, 1.8e-5; double 0, 7.8e-16, 7.5e-15,
+// 5.2e-16.
+constexpr Precision kFloat{false, 2e-6, 4e-6, 1e-5, 1e-4};
+constexpr Precision kDouble{true, 1e-14, 1e-14, 1e-12, 1e-13};
 
 // A cylindrical-polar element: r = 1 + ξ1, θ = 0.8·ξ2 + 0.1·ξ3, z = ξ3 + 0.1·ξ1 (trilinear).
 Element cylindricalElement() {
@@ -332,7 +334,7 @@ TEST_CASE("GPU differential: trilinear grid field", "[gpu]") {
       for (int a = 0; a < 3; ++a) err = std::max(err, std::abs(o[1 + a] - gradient[a]) / (20 * scale));
     }
     CAPTURE(err);
-    REQUIRE(err <= 2e-6);
+    REQUIRE(err <= 5e-7);  // measured 1.4e-7 (float), 4.1e-8 (double)
   }
   test::requireNoValidationErrors(ctx);
 }

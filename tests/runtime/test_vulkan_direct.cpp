@@ -49,9 +49,10 @@ void checkDirectAgainstReference(VulkanContext& ctx, const Model& model, const C
               (long long)stats.newtonFailures, stats.peel.layers);
   // Stated thresholds (float Newton; the peeling's flat-triangle silhouettes, where a grazing
   // ray may gain or lose a thin sliver, dominate): RMSE over RGBA <= 0.02 and at most 1 % of
-  // the pixels off by more than 0.05 in some channel.
+  // the pixels off by more than 0.05 in some channel; Newton fails on at most 0.01 % of the
+  // samples (measured 0.005 % at most).
   REQUIRE(stats.samples > 10000);
-  REQUIRE(stats.newtonFailures <= stats.samples / 1000);
+  REQUIRE(stats.newtonFailures <= stats.samples / 10000);
   // Newton from the ray-coherence predictor: about 1.4 iterations per sample on the CPU.
   CAPTURE(stats.newtonIterations);
   REQUIRE(stats.newtonIterations >= stats.samples / 2);
@@ -155,11 +156,11 @@ TEST_CASE("Direct mode in double precision matches the reference", "[gpu]") {
               size, size, f.rmse, meanF, (long long)fs.newtonFailures, d.rmse, meanD,
               (long long)ds.newtonFailures, interior);
   // Stated: on the heart float Newton is already at the image's float rounding in the
-  // interior (measured 1.7e-8 for both), so double must match that, be no worse over the whole
-  // image, take the same samples (within 0.01 %: silhouette samples whose entry waits in
-  // float) and fail Newton only there.
+  // interior (measured 1.7e-8 for both), so double must match that (within 5e-8), be no worse
+  // over the whole image, take the same samples (within 0.01 %: silhouette samples whose entry
+  // waits in float) and fail Newton only there.
   CHECK(interior > 1000);
-  CHECK(meanD <= 1e-6);
+  CHECK(meanD <= 5e-8);
   CHECK(d.rmse <= f.rmse + 1e-4);
   CHECK(ds.samples > 10000);
   CHECK(std::abs(double(ds.samples - fs.samples)) <= 1e-4 * double(fs.samples));

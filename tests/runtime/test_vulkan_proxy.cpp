@@ -263,9 +263,10 @@ LookupCounts compareLookups(const ProxyTable& source, uint32_t seed) {
     const gpu::ProxyLookupResult& r = results[n];
     CAPTURE(n, it.ids.x, it.ids.y, it.ids.z, it.ids.w, it.uv.x, it.uv.y, it.uv.z, it.uv.w,
             curve.validWeight, r.info.y);
-    // float vs double weights: the kind may differ only right at the ½ threshold.
-    REQUIRE(std::abs(r.info.y - curve.validWeight) <= 1e-5);
-    if (std::abs(curve.validWeight - 0.5) < 1e-5) continue;
+    // float vs double weights (measured 2.4e-7): the kind may differ only right at the ½
+    // threshold.
+    REQUIRE(std::abs(r.info.y - curve.validWeight) <= 1e-6);
+    if (std::abs(curve.validWeight - 0.5) < 1e-6) continue;
     REQUIRE(int(r.info.x) == int(curve.kind));
     ++counts.kinds[int(curve.kind)];
     if (curve.kind == ProxyCurveKind::Fallback) continue;
@@ -373,13 +374,14 @@ TEST_CASE("Proxy mode: 128² heart matches the CPU reference; blend beats neares
   REQUIRE(e.blendStats.segments > 1000);
   REQUIRE(e.blendStats.peelMs > 0.0);
   REQUIRE(e.blendStats.integrateMs > 0.0);
-  // Stated thresholds (k = 5, C = 8, K = 4096, float; measured 0.012, 0.07 %, 5 %): RMSE over
-  // RGBA <= 0.02 (direct: 0.011; the peeling's silhouettes dominate both) and at most 1 % of
-  // the pixels off by more than 0.05 in some channel; fallbacks below 15 % of the segments
-  // (the heart's invalid proxies: the collapsed apex and chords that leave the element).
-  REQUIRE(e.blend.rmse <= 0.02);
-  REQUIRE(e.blend.fractionAboveThreshold <= 0.01);
-  REQUIRE(e.blendStats.fallbackFraction() < 0.15);
+  // Stated thresholds (k = 5, C = 8, K = 4096, float; measured RMSE 0.0016, 1 pixel, 0.7 %
+  // fallback): RMSE over RGBA <= 0.003 (the peeling's silhouettes dominate, as for direct)
+  // and at most 3 of the 16,384 pixels off by more than 0.05 in some channel; fallbacks below
+  // 1.5 % of the segments (the heart's invalid proxies: the collapsed apex and chords that
+  // leave the element).
+  REQUIRE(e.blend.rmse <= 0.003);
+  REQUIRE(e.blend.fractionAboveThreshold <= 2e-4);
+  REQUIRE(e.blendStats.fallbackFraction() < 0.015);
   // (c) the blend is closer to the reference than the seed's nearest proxy.
   REQUIRE(e.blend.rmse < e.nearest.rmse);
   test::requireNoValidationErrors(ctx);
@@ -397,7 +399,7 @@ TEST_CASE("Proxy mode: with the fitted baselines the 128² heart is as close as 
   // (measured: blend and direct RMSE 0.0014 each; the ξ-chord/coordinate table's 0.0016).
   REQUIRE(e.blend.rmse <= 1.1 * e.direct.rmse);
   REQUIRE(e.nearest.rmse <= 1.1 * e.direct.rmse);
-  REQUIRE(e.blendStats.fallbackFraction() < 0.02);
+  REQUIRE(e.blendStats.fallbackFraction() < 0.003);  // measured 0.11 %
   test::requireNoValidationErrors(ctx);
 }
 
@@ -449,12 +451,12 @@ TEST_CASE("Proxy mode: 64² tongue:2 matches the CPU reference; blend beats near
           e.direct.rmse, e.blendStats.segments, e.blendStats.fallbackSegments,
           e.blendStats.samples);
   REQUIRE(e.blendStats.samples > 10000);
-  // Stated thresholds (k = 5, C = 8, K = 4096, float; measured RMSE 0.0002, max 0.003,
-  // 0.7 % fallback): RMSE <= 0.002, no pixel off by more than 0.05, fallbacks below 5 % (the
-  // tongue has no collapsed faces).
-  REQUIRE(e.blend.rmse <= 0.002);
+  // Stated thresholds (k = 5, C = 8, K = 4096, float; measured RMSE 0.00015, no fallback):
+  // RMSE <= 0.0004, no pixel off by more than 0.05, fallbacks below 0.5 % (the tongue has no
+  // collapsed faces).
+  REQUIRE(e.blend.rmse <= 0.0004);
   REQUIRE(e.blend.fractionAboveThreshold == 0.0);
-  REQUIRE(e.blendStats.fallbackFraction() < 0.05);
+  REQUIRE(e.blendStats.fallbackFraction() < 0.005);
   REQUIRE(e.blend.rmse < e.nearest.rmse);
   test::requireNoValidationErrors(ctx);
 }
@@ -464,7 +466,8 @@ TEST_CASE("Proxy mode: 64² full builtin:tongue matches the CPU reference", "[gp
   const ModeErrors e = renderAndCompare(tongueModel("tongue"), "fibre_grid", "cool-warm", 64);
   CAPTURE(e.blend.rmse, e.blend.maxAbsError, e.blend.fractionAboveThreshold, e.nearest.rmse,
           e.blendStats.fallbackSegments, e.blendStats.segments);
-  // Stated thresholds as for tongue:2 (measured RMSE 0.0001, max 0.002, 0.8 % fallback).
+  // Stated thresholds (measured RMSE 0.0001, max 0.002, 0.8 % fallback): RMSE <= 0.002, no
+  // pixel off by more than 0.05, fallbacks below 5 %.
   REQUIRE(e.blend.rmse <= 0.002);
   REQUIRE(e.blend.fractionAboveThreshold == 0.0);
   REQUIRE(e.blendStats.fallbackFraction() < 0.05);
