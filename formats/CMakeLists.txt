@@ -11,6 +11,7 @@ add_library(xiray_formats STATIC
   hdf5_probe.cpp
   proxy_cache.cpp
   resample_grid_io.cpp
+  resample_grid_build.cpp
   model_io.cpp
 )
 target_link_libraries(xiray_formats PUBLIC xiray_core)

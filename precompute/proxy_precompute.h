@@ -91,7 +91,4 @@ Result<ProxyTable> precomputeProxyTable(const Model& model, const ProxyPrecomput
 /// print it.
 std::string formatProxyElementTable(const ProxyTable& table);
 
-/// Current UTC time in ISO 8601 ("2026-12-13T01:02:03Z").
-std::string isoTimestampUtc();
-
 }  // namespace xiray
