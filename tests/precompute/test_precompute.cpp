@@ -512,7 +512,8 @@ namespace {
 
 /// Two precomputes of `model` with `options`, on 1 and on 2 threads, each written to a cache:
 /// the tables and every dataset's crc32 agree, except /stats/seconds (wall-clock timings,
-/// docs/formats.md). The run must cluster (FLANN): at least `minTreeClusters` from the tree.
+/// docs/formats.md). With `minTreeClusters` > 0 the run must cluster (FLANN): at least that many
+/// clusters from the tree.
 void requireRepeatable(const Model& model, ProxyPrecomputeOptions options, const std::string& name,
                        size_t minTreeClusters) {
   options.progress = false;
@@ -524,9 +525,11 @@ void requireRepeatable(const Model& model, ProxyPrecomputeOptions options, const
     auto t = precomputeProxyTable(model, options, &report);
     REQUIRE(t.ok());
     CAPTURE(name, threads, report.clusteredVectors, report.treeClusters, report.clusters);
-    REQUIRE(report.clusteredVectors > 1000);
-    REQUIRE(report.treeClusters >= minTreeClusters);
-    REQUIRE(report.clusters > report.treeClusters / 2);
+    if (minTreeClusters > 0) {
+      REQUIRE(report.clusteredVectors > 1000);
+      REQUIRE(report.treeClusters >= minTreeClusters);
+      REQUIRE(report.clusters > report.treeClusters / 2);
+    }
     const auto path = std::filesystem::path(XIRAY_BINARY_DIR) /
                       ("test_repeatable_" + name + "_" + std::to_string(threads) + ".h5");
     REQUIRE(writeProxyCache(path, *t).ok());
@@ -567,7 +570,9 @@ TEST_CASE("Precompute is repeatable: heart, ξ-chord baselines (clustered by FLA
 }
 
 TEST_CASE("Precompute is repeatable: heart, default options", "[precompute][slow]") {
-  requireRepeatable(makeBuiltinModel("heart").value(), ProxyPrecomputeOptions{}, "heart", 16);
+  // Every element of the heart is affine under the default fitted baselines (docs/proxy-rays.md):
+  // nothing is clustered, and the fits themselves must repeat.
+  requireRepeatable(makeBuiltinModel("heart").value(), ProxyPrecomputeOptions{}, "heart", 0);
 }
 
 TEST_CASE("Precompute is repeatable: cap_lv_16 (EX files)", "[precompute][slow]") {
@@ -575,8 +580,6 @@ TEST_CASE("Precompute is repeatable: cap_lv_16 (EX files)", "[precompute][slow]"
   auto model = loadModel((dir / "heartmodel.exnode").string() + "," +
                          (dir / "globalhermiteparam.exelem").string());
   if (!model) FAIL(model.error());
-  ProxyPrecomputeOptions o;
-  o.trace.baselineDegree = 0;
-  o.trace.baselineSpline = 0;
-  requireRepeatable(*model, o, "cap_lv_16", 16);
+  // Default options: cap_lv_16's elements are not affine, so its proxies are clustered.
+  requireRepeatable(*model, ProxyPrecomputeOptions{}, "cap_lv_16", 16);
 }
