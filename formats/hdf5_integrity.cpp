@@ -81,6 +81,26 @@ Result<ChecksumState> checkDatasetChecksum(hid_t dataset, const std::string& nam
   return ChecksumState::Verified;
 }
 
+Status ChecksumTally::check(hid_t dataset, const std::string& name, const void* data,
+                           size_t bytes) {
+  auto state = checkDatasetChecksum(dataset, name, data, bytes, rebuild_);
+  if (!state) return Error{state.error()};
+  if (*state == ChecksumState::Verified) {
+    ++verified_;
+  } else if (unverified_++ == 0) {
+    firstUnverified_ = name;
+  }
+  return Ok{};
+}
+
+Status ChecksumTally::requireConsistent() const {
+  if (verified_ > 0 && unverified_ > 0)
+    return Error{"dataset " + firstUnverified_ + " has no crc32 attribute, while " +
+                 std::to_string(verified_) + " other dataset(s) have one: the file is damaged; " +
+                 rebuild_};
+  return Ok{};
+}
+
 std::string hdf5ErrorMessage() {
   const hid_t stack = H5Eget_current_stack();
   if (stack < 0) return {};

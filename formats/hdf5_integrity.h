@@ -16,6 +16,7 @@
 #include <cstddef>
 #include <cstdint>
 #include <string>
+#include <utility>
 
 #include "core/result.h"
 
@@ -47,6 +48,29 @@ enum class ChecksumState {
 Result<ChecksumState> checkDatasetChecksum(hid_t dataset, const std::string& name,
                                            const void* data, size_t bytes,
                                            const std::string& rebuild);
+
+/// The checksums of one file's datasets as its reader meets them: check() verifies each
+/// dataset just read (checkDatasetChecksum) and counts it, requireConsistent() refuses a file
+/// that has checksums on some datasets but not on others.
+class ChecksumTally {
+ public:
+  /// `rebuild` ends every refusal, e.g. "rebuild it with xiray-precompute".
+  explicit ChecksumTally(std::string rebuild) : rebuild_(std::move(rebuild)) {}
+  Status check(hid_t dataset, const std::string& name, const void* data, size_t bytes);
+  /// A file written with checksums has them on every dataset: one without it among others
+  /// with it is damage (a flipped byte in its attribute's header), not an older file. The
+  /// error text is without the file's name, which the caller prefixes.
+  Status requireConsistent() const;
+  /// No dataset met so far lacked its checksum.
+  bool allVerified() const { return unverified_ == 0; }
+  const std::string& rebuild() const { return rebuild_; }
+
+ private:
+  std::string rebuild_;
+  int verified_ = 0;    ///< datasets whose checksum matched
+  int unverified_ = 0;  ///< datasets without a checksum (written before checksums)
+  std::string firstUnverified_;
+};
 
 /// The innermost (most specific) message of the current HDF5 error stack, e.g. "truncated
 /// file: eof = 96, …" or "filter returned failure during read"; "" when there is none. Call it

@@ -348,32 +348,18 @@ struct Reader {
     Handle space(H5Dget_space(set.get()), H5Sclose);
     const hssize_t n = H5Sget_simple_extent_npoints(space.get());
     if (n > 0 && H5Dread(set.get(), memType, H5S_ALL, H5S_ALL, H5P_DEFAULT, data) < 0)
-      return fail(unreadableDataset(name, "rebuild it with xiray-precompute"));
+      return fail(unreadableDataset(name, checksums.rebuild()));
     const size_t bytes = static_cast<size_t>(std::max<hssize_t>(n, 0)) * H5Tget_size(memType);
-    auto state = checkDatasetChecksum(set.get(), name, data, bytes,
-                                      "rebuild it with xiray-precompute");
-    if (!state) return fail(state.error());
-    if (*state == ChecksumState::Verified) {
-      ++verified;
-    } else if (unverified++ == 0) {
-      firstUnverified = name;
-    }
+    if (Status s = checksums.check(set.get(), name, data, bytes); !s) return fail(s.error());
     return Ok{};
   }
 
-  /// A file written with checksums has them on every dataset: one without it among others
-  /// with it is damage (a flipped byte in its attribute's header), not an older file.
   Status requireConsistentChecksums() const {
-    if (verified > 0 && unverified > 0)
-      return fail("dataset " + firstUnverified + " has no crc32 attribute, while " +
-                  std::to_string(verified) + " other datasets have one: the file is damaged; "
-                  "rebuild it with xiray-precompute");
+    if (Status s = checksums.requireConsistent(); !s) return fail(s.error());
     return Ok{};
   }
 
-  int verified = 0;    ///< datasets whose checksum matched
-  int unverified = 0;  ///< datasets without a checksum (written before checksums)
-  std::string firstUnverified;
+  ChecksumTally checksums{"rebuild it with xiray-precompute"};
 };
 
 }  // namespace

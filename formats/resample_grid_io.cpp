@@ -139,31 +139,18 @@ struct Reader {
       return fail("dataset " + full + ": expected " +
                   (expectedClass == H5T_FLOAT ? "floating-point" : "integer") + " values");
     if (H5Dread(set.get(), memType, H5S_ALL, H5S_ALL, H5P_DEFAULT, out) < 0)
-      return fail(unreadableDataset(full, kRebuild));
+      return fail(unreadableDataset(full, checksums.rebuild()));
     const size_t bytes = size_t(dims[0]) * dims[1] * dims[2] * H5Tget_size(memType);
-    auto state = checkDatasetChecksum(set.get(), full, out, bytes, kRebuild);
-    if (!state) return fail(state.error());
-    if (*state == ChecksumState::Verified) {
-      ++verified;
-    } else if (unverified++ == 0) {
-      firstUnverified = full;
-    }
+    if (Status s = checksums.check(set.get(), full, out, bytes); !s) return fail(s.error());
     return Ok{};
   }
 
-  /// A file written with checksums has them on every dataset (see proxy_cache.cpp).
   Status requireConsistentChecksums() const {
-    if (verified > 0 && unverified > 0)
-      return fail("dataset " + firstUnverified + " has no crc32 attribute, while " +
-                  std::to_string(verified) + " other dataset(s) have one: the file is damaged; " +
-                  kRebuild);
+    if (Status s = checksums.requireConsistent(); !s) return fail(s.error());
     return Ok{};
   }
 
-  static constexpr const char* kRebuild = "rebuild it with xiray-precompute --resample";
-  int verified = 0;    ///< datasets whose checksum matched
-  int unverified = 0;  ///< datasets without a checksum (written before checksums)
-  std::string firstUnverified;
+  ChecksumTally checksums{"rebuild it with xiray-precompute --resample"};
 };
 
 }  // namespace
@@ -303,7 +290,7 @@ Result<ResampleGrid> readResampleGrid(const std::filesystem::path& path,
       return rd.fail("dataset /grid/inside: expected 0 or 1, found " +
                      std::to_string(g.inside[i]) + " at voxel " + std::to_string(i));
   if (Status s = rd.requireConsistentChecksums(); !s) return Error{s.error()};
-  if (verified) *verified = rd.unverified == 0;
+  if (verified) *verified = rd.checksums.allVerified();
   return g;
 }
 

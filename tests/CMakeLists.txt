@@ -104,7 +104,7 @@ if(XIRAY_MPI)
   xiray_test_executable(xiray_tests_mpi
     SOURCES
       precompute/test_mpi_precompute.cpp
-    LIBS xiray_precompute xiray_formats xiray_core)
+    LIBS xiray_precompute xiray_formats xiray_core hdf5::hdf5)
   target_compile_definitions(xiray_tests_mpi PRIVATE
     XIRAY_PRECOMPUTE_EXE="$<TARGET_FILE:xiray-precompute>")
   add_dependencies(xiray_tests_mpi xiray-precompute)

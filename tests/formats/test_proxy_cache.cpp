@@ -178,7 +178,8 @@ TEST_CASE("Proxy cache reader refuses wrong version, hash, truncation and indice
     REQUIRE_FALSE(r.ok());
     CAPTURE(r.error());
     CHECK(r.error().find(p.string()) != std::string::npos);
-    CHECK(r.error().find("element 3 has the polynomial baseline, but /params/baseline_degree is "
+    // Messages number elements from 1: index 3 is element 4.
+    CHECK(r.error().find("element 4 has the polynomial baseline, but /params/baseline_degree is "
                          "0") != std::string::npos);
   }
   SECTION("spline baseline without a size") {
@@ -188,7 +189,7 @@ TEST_CASE("Proxy cache reader refuses wrong version, hash, truncation and indice
     auto r = readProxyCache(p);
     REQUIRE_FALSE(r.ok());
     CAPTURE(r.error());
-    CHECK(r.error().find("element 4 has the spline baseline, but /params/baseline_spline is 0") !=
+    CHECK(r.error().find("element 5 has the spline baseline, but /params/baseline_spline is 0") !=
           std::string::npos);
   }
   SECTION("spline size out of range") {

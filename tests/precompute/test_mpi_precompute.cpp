@@ -25,6 +25,7 @@
 #include "precompute/mpi_precompute.h"
 #include "precompute/proxy_cluster.h"
 #include "precompute/proxy_precompute.h"
+#include "tests/formats/hdf5_test_util.h"
 
 using namespace xiray;
 namespace fs = std::filesystem;
@@ -318,6 +319,53 @@ TEST_CASE("2 MPI ranks write the cache that 1 rank writes", "[precompute]") {
   }
 }
 
+TEST_CASE("The serial precompute and 2 MPI ranks agree but for the final assignment",
+          "[precompute]") {
+  // The serial path (precomputeProxyTable + writeProxyCache, what the non-MPI build runs) and
+  // the MPI path agree dataset by dataset (crc32 of the values, tests/formats/hdf5_test_util.h),
+  // wall-clock timings aside, with one documented exception (docs/distributed.md): when every
+  // curve is a candidate (here) both cluster the same curves into the same centroids, but the
+  // MPI path then assigns every curve afresh to its nearest final centroid, where the serial
+  // one keeps the assignment of its k-means cut. So /proxies/cluster and /stats/cluster_error
+  // differ; each path alone is repeatable (test_precompute.cpp, the 1- and 2-rank case above).
+  const fs::path dir = scratch("serial_mpi");
+  auto model = loadModel("builtin:heart");
+  REQUIRE(model);
+  ProxyPrecomputeOptions options;
+  options.trace.facePoints = 3;
+  options.trace.baselineDegree = 0;
+  options.trace.baselineSpline = 0;
+  options.threads = 1;
+  options.progress = false;
+  ProxyPrecomputeReport report;
+  auto table = precomputeProxyTable(*model, options, &report);
+  REQUIRE(table);
+  REQUIRE(report.clusteredVectors > 1000);
+  REQUIRE(writeProxyCache(dir / "serial.h5", *table));
+  const Run two = precompute(2,
+                             "builtin:heart --face-points 3 --baseline-degree 0 "
+                             "--baseline-spline 0 --quiet --threads 1 -o " +
+                                 (dir / "mpi.h5").string(),
+                             dir / "mpi.log");
+  CAPTURE(two.output);
+  REQUIRE(two.code == 0);
+  const auto serial = xiray::testing::datasetChecksums(dir / "serial.h5");
+  const auto mpi = xiray::testing::datasetChecksums(dir / "mpi.h5");
+  REQUIRE(serial.size() >= 10);
+  REQUIRE(serial.size() == mpi.size());
+  for (const auto& [dataset, crc] : serial) {
+    if (dataset == "/stats/seconds" || dataset == "/proxies/cluster" ||
+        dataset == "/stats/cluster_error")
+      continue;
+    CAPTURE(dataset);
+    REQUIRE(mpi.count(dataset) == 1);
+    CHECK(crc == mpi.at(dataset));
+  }
+  // The MPI assignment meets the same criterion: every proxy indexes a centroid within the
+  // cluster errors it reports.
+  requireSound(dir / "mpi.h5", *model, 3, Expect::Rms, 0);
+}
+
 TEST_CASE("A failing MPI run fails with a message and leaves no cache", "[precompute]") {
   SECTION("the cache folder does not exist") {
     const fs::path dir = scratch("unwritable");
@@ -326,8 +374,10 @@ TEST_CASE("A failing MPI run fails with a message and leaves no cache", "[precom
                              dir / "run.log");
     CAPTURE(r.output);
     CHECK(r.code == 1);
-    CHECK(r.output.find("proxy cache '" + out.string() + "'") != std::string::npos);
-    CHECK(r.output.find("cannot write file") != std::string::npos);
+    // Refused before any tracing, by the output check every rank runs (formats/atomic_file.h).
+    CHECK(r.output.find("cannot write '" + out.string() + "'") != std::string::npos);
+    CHECK(r.output.find("does not exist") != std::string::npos);
+    CHECK(r.output.find("tracing") == std::string::npos);
     CHECK(!fs::exists(out));
   }
   SECTION("the model cannot be loaded: every rank fails, one message") {
