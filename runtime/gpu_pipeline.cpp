@@ -121,7 +121,8 @@ void PipelineResources::bind(VkCommandBuffer cmd, VkPipelineBindPoint point,
 
 Result<ComputeKernel> ComputeKernel::create(const VulkanContext& ctx, const std::string& shaderName,
                                             std::span<const ResourceBinding> bindings,
-                                            uint32_t pushConstantBytes) {
+                                            uint32_t pushConstantBytes,
+                                            std::span<const Specialisation> specialisations) {
   ComputeKernel k;
   k.device_ = ctx.device();
   Result<PipelineResources> resources =
@@ -136,6 +137,16 @@ Result<ComputeKernel> ComputeKernel::create(const VulkanContext& ctx, const std:
   info.stage.stage = VK_SHADER_STAGE_COMPUTE_BIT;
   info.stage.module = *module;
   info.stage.pName = "main";
+  std::vector<VkSpecializationMapEntry> entries;
+  std::vector<uint32_t> values;
+  for (const Specialisation& sp : specialisations) {
+    entries.push_back({sp.id, static_cast<uint32_t>(values.size() * sizeof(uint32_t)),
+                       sizeof(uint32_t)});
+    values.push_back(sp.value);
+  }
+  VkSpecializationInfo specialisation{static_cast<uint32_t>(entries.size()), entries.data(),
+                                      values.size() * sizeof(uint32_t), values.data()};
+  if (!entries.empty()) info.stage.pSpecializationInfo = &specialisation;
   info.layout = k.resources_.layout();
   const VkResult result =
       vkCreateComputePipelines(k.device_, ctx.pipelineCache(), 1, &info, nullptr, &k.pipeline_);

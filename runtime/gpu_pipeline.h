@@ -58,13 +58,23 @@ class PipelineResources {
   uint32_t pushBytes_ = 0;
 };
 
+/// One specialisation constant of a kernel: the 32-bit `value` of `layout(constant_id = id)`
+/// (shaders/shared/specialization.h). Constants a shader does not declare are ignored.
+struct Specialisation {
+  uint32_t id = 0;
+  uint32_t value = 0;
+};
+
 /// A compute pipeline from an embedded shader with its resources.
 class ComputeKernel {
  public:
   ComputeKernel() = default;
+  /// The pipeline of `shaderName` with `specialisations` fixed at creation (VkSpecializationInfo;
+  /// the shader's defaults for the constants not listed).
   static Result<ComputeKernel> create(const VulkanContext& ctx, const std::string& shaderName,
                                       std::span<const ResourceBinding> bindings,
-                                      uint32_t pushConstantBytes);
+                                      uint32_t pushConstantBytes,
+                                      std::span<const Specialisation> specialisations = {});
   ~ComputeKernel();
   ComputeKernel(ComputeKernel&& o) noexcept;
   ComputeKernel& operator=(ComputeKernel&& o) noexcept;
