@@ -31,7 +31,5 @@ xiray_embed_spirv(TARGET xiray_runtime
     direct.comp|direct_d|XIRAY_DOUBLE
     resample.comp|resample
     proxy.comp|proxy
-    proxy.comp|proxy_polynomial|XIRAY_PROXY_POLYNOMIAL_ONLY
-    proxy.comp|proxy_spline|XIRAY_PROXY_SPLINE_ONLY
     proxy.comp|proxy_lookup|XIRAY_PROXY_LOOKUP_TEST
 )

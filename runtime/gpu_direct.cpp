@@ -98,7 +98,11 @@ Result<std::unique_ptr<DirectRenderer>> DirectRenderer::create(const VulkanConte
   bindings.push_back({gpu::kBindingDirectState, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER});
   bindings.push_back({gpu::kBindingTransferFunction, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER});
   bindings.push_back({gpu::kBindingDirectCounters, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER});
-  Result<ComputeKernel> k = ComputeKernel::create(ctx, "direct", bindings, sizeof(gpu::DirectPush));
+  // Specialised to the model's coordinate system and field kind where all elements share them
+  // (shaders/shared/specialization.h); the double variant's elements are the same.
+  const std::vector<Specialisation>& specialisations = r->peeler_->modelBuffers().specialisations;
+  Result<ComputeKernel> k = ComputeKernel::create(ctx, "direct", bindings,
+                                                  sizeof(gpu::DirectPush), specialisations);
   if (!k) return Error{"direct mode: " + k.error()};
   r->kernel_ = std::move(*k);
   r->peeler_->modelBuffers().bindTo(r->kernel_.resources());
@@ -109,7 +113,7 @@ Result<std::unique_ptr<DirectRenderer>> DirectRenderer::create(const VulkanConte
     Result<GpuModelBuffers> buffers = GpuModelBuffers::upload(ctx, *data, true);
     if (!buffers) return Error{"direct mode (double): " + buffers.error()};
     Result<ComputeKernel> kd =
-        ComputeKernel::create(ctx, "direct_d", bindings, sizeof(gpu::DirectPush));
+        ComputeKernel::create(ctx, "direct_d", bindings, sizeof(gpu::DirectPush), specialisations);
     if (!kd) return Error{"direct mode (double): " + kd.error()};
     r->doubleBuffers_ = std::move(*buffers);
     r->kernelDouble_ = std::move(*kd);

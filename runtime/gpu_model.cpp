@@ -114,6 +114,21 @@ Result<GpuModelData> packModel(const Model& model, const ScalarFieldRef* field) 
   return out;
 }
 
+std::vector<Specialisation> modelSpecialisations(std::span<const gpu::GpuElement> elements) {
+  gpu::uint coordinates = gpu::kSpecGeneric, fieldKind = gpu::kSpecGeneric;
+  bool mixedCoordinates = false, mixedFields = false;
+  for (size_t e = 0; e < elements.size(); ++e) {
+    const gpu::GpuElement& g = elements[e];
+    if (e == 0) coordinates = g.degrees.w;
+    mixedCoordinates = mixedCoordinates || g.degrees.w != coordinates;
+    if (g.offsets.y == gpu::kNoField) continue;
+    if (fieldKind == gpu::kSpecGeneric) fieldKind = g.offsets.z;
+    mixedFields = mixedFields || g.offsets.z != fieldKind;
+  }
+  return {{gpu::kSpecCoordinates, mixedCoordinates ? gpu::kSpecGeneric : coordinates},
+          {gpu::kSpecFieldKind, mixedFields ? gpu::kSpecGeneric : fieldKind}};
+}
+
 Result<GpuModelBuffers> GpuModelBuffers::upload(const VulkanContext& ctx, const GpuModelData& data,
                                                 bool doublePrecision) {
   auto storage = [&](auto span) { return GpuBuffer::fromSpan(ctx, span); };
@@ -128,7 +143,7 @@ Result<GpuModelBuffers> GpuModelBuffers::upload(const VulkanContext& ctx, const 
   for (const Result<GpuBuffer>* r : {&elements, &control, &scalars, &field})
     if (!*r) return Error{"GPU model buffers: " + r->error()};
   return GpuModelBuffers{std::move(*elements), std::move(*control), std::move(*scalars),
-                         std::move(*field)};
+                         std::move(*field), modelSpecialisations(data.elements)};
 }
 
 void GpuModelBuffers::bindTo(const PipelineResources& resources) const {

@@ -2,6 +2,7 @@
 /// The packer from xiray::Model to the GPU element layout of shaders/shared/element_layout.h,
 /// and the buffers that hold it on a device.
 
+#include <span>
 #include <vector>
 
 #include "core/field.h"
@@ -10,6 +11,7 @@
 #include "runtime/gpu_buffers.h"
 #include "runtime/gpu_pipeline.h"
 #include "shaders/shared/element_layout.h"
+#include "shaders/shared/specialization.h"
 
 namespace xiray {
 
@@ -30,9 +32,17 @@ struct GpuModelData {
 /// shaders/shared/element_layout.h). The error names the field.
 Result<GpuModelData> packModel(const Model& model, const ScalarFieldRef* field = nullptr);
 
+/// The model-wide specialisation constants of the kernels that evaluate these elements
+/// (shaders/shared/specialization.h): kSpecCoordinates = the coordinate system when every
+/// element has the same, kSpecFieldKind = the field kind when every element with a field has
+/// the same (generic when none has one); kSpecGeneric (read per element) otherwise.
+std::vector<Specialisation> modelSpecialisations(std::span<const gpu::GpuElement> elements);
+
 /// The packed arrays on a device, in float or double (as the shader variant reads them).
 struct GpuModelBuffers {
   GpuBuffer elements, controlPoints, elementScalars, fieldValues;
+  /// modelSpecialisations of the packed elements, for the kernels bound to these buffers.
+  std::vector<Specialisation> specialisations;
 
   static Result<GpuModelBuffers> upload(const VulkanContext& ctx, const GpuModelData& data,
                                         bool doublePrecision);

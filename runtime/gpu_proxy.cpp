@@ -8,6 +8,7 @@
 #include "runtime/gpu_direct.h"
 #include "runtime/reference_renderer.h"
 #include "shaders/shared/proxy.h"
+#include "shaders/shared/specialization.h"
 
 namespace xiray {
 
@@ -122,6 +123,25 @@ Result<std::unique_ptr<ProxyRenderer>> ProxyRenderer::create(const VulkanContext
   Result<std::unique_ptr<DepthPeeler>> peeler = DepthPeeler::create(ctx, model, peeling, &field);
   if (!peeler) return Error{"proxy mode: " + peeler.error()};
   r->peeler_ = std::move(*peeler);
+  // Specialised to the forms of fitted baseline the table holds (shaders/proxy.glsl
+  // proxyBaselineG): on top of the model's coordinate system and field kind
+  // (modelSpecialisations); the lookup mode is added per kernel (kernelFor).
+  uint32_t forms = 0;
+  for (uint8_t b : proxyTable.baseline) {
+    if (b == static_cast<uint8_t>(ProxyBaseline::Polynomial)) forms |= gpu::kSpecFormPolynomial;
+    if (b == static_cast<uint8_t>(ProxyBaseline::Spline)) forms |= gpu::kSpecFormSpline;
+  }
+  r->specialisations_ = r->peeler_->modelBuffers().specialisations;
+  r->specialisations_.push_back({gpu::kSpecProxyBaselineForms, forms});
+  // The blend kernel now (the default lookup); the nearest one when a frame asks for it.
+  if (Result<const ComputeKernel*> k = r->kernelFor(gpu::kProxyLookupBlend); !k)
+    return Error{k.error()};
+  return r;
+}
+
+Result<const ComputeKernel*> ProxyRenderer::kernelFor(uint32_t lookup) {
+  ComputeKernel& kernel = kernels_[lookup];
+  if (hasKernel_[lookup]) return &kernel;
   std::vector<ResourceBinding> bindings(std::begin(kElementBindings), std::end(kElementBindings));
   bindings.insert(bindings.end(), std::begin(kProxyTableBindings), std::end(kProxyTableBindings));
   bindings.push_back({gpu::kBindingLayerIds, VK_DESCRIPTOR_TYPE_STORAGE_IMAGE});
@@ -129,29 +149,28 @@ Result<std::unique_ptr<ProxyRenderer>> ProxyRenderer::create(const VulkanContext
   bindings.push_back({gpu::kBindingDirectState, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER});
   bindings.push_back({gpu::kBindingTransferFunction, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER});
   bindings.push_back({gpu::kBindingDirectCounters, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER});
-  // The kernel variant with only the fitted baseline forms the table holds (shaders/proxy.glsl
-  // proxyBaselineG): both, the spline alone, or the polynomial alone (also for none).
-  bool polynomial = false, spline = false;
-  for (uint8_t b : proxyTable.baseline) {
-    polynomial = polynomial || b == static_cast<uint8_t>(ProxyBaseline::Polynomial);
-    spline = spline || b == static_cast<uint8_t>(ProxyBaseline::Spline);
-  }
-  const char* variant = polynomial && spline ? "proxy" : spline ? "proxy_spline"
-                                                                : "proxy_polynomial";
-  Result<ComputeKernel> k = ComputeKernel::create(ctx, variant, bindings, sizeof(gpu::ProxyPush));
+  std::vector<Specialisation> specialisations = specialisations_;
+  specialisations.push_back({gpu::kSpecProxyLookup, lookup});
+  Result<ComputeKernel> k =
+      ComputeKernel::create(ctx_, "proxy", bindings, sizeof(gpu::ProxyPush), specialisations);
   if (!k) return Error{"proxy mode: " + k.error()};
-  r->kernel_ = std::move(*k);
-  r->peeler_->modelBuffers().bindTo(r->kernel_.resources());
-  r->table_.bindTo(r->kernel_.resources());
-  return r;
+  kernel = std::move(*k);
+  peeler_->modelBuffers().bindTo(kernel.resources());
+  table_.bindTo(kernel.resources());
+  hasKernel_[lookup] = true;
+  return &kernel;
 }
 
 Result<Image> ProxyRenderer::render(const Camera& camera, int width, int height,
                                     const TransferFunction& transferFunction,
                                     const ProxyOptions& options, ProxyStatistics* statistics) {
+  const uint32_t lookup = options.lookup == ProxyLookupMode::Nearest ? gpu::kProxyLookupNearest
+                                                                      : gpu::kProxyLookupBlend;
+  Result<const ComputeKernel*> kernel = kernelFor(lookup);
+  if (!kernel) return Error{kernel.error()};
   Result<PeeledFrame> frame = preparePeeledFrame(ctx_, model_, field_, transferFunction,
                                                  options.integral, width, height,
-                                                 gpu::kProxyCounterCount, kernel_, "proxy mode");
+                                                 gpu::kProxyCounterCount, **kernel, "proxy mode");
   if (!frame) return Error{frame.error()};
 
   gpu::ProxyPush push{};
@@ -159,8 +178,7 @@ Result<Image> ProxyRenderer::render(const Camera& camera, int width, int height,
   push.step = float(frame->steps.step);
   push.stepRatio = float(frame->steps.stepRatio);
   push.transferPointCount = gpu::uint(frame->transferFunction.points.size());
-  push.lookupMode = options.lookup == ProxyLookupMode::Nearest ? gpu::kProxyLookupNearest
-                                                               : gpu::kProxyLookupBlend;
+  push.lookupMode = lookup;  // also the kernel's specialisation
   push.facePoints = gpu::uint(table_.facePoints);
   push.controlPoints = gpu::uint(table_.controlPoints);
   push.clusterCount = table_.clusterCount;
@@ -169,7 +187,7 @@ Result<Image> ProxyRenderer::render(const Camera& camera, int width, int height,
   push.xiSlack = float(options.xiSlack);
   push.baselineDegree = gpu::uint(table_.baselineDegree);
   push.baselineSpline = gpu::uint(table_.baselineSpline);
-  PeeledLayerConsumer consumer(kernel_, &push, width, height, frame->counters,
+  PeeledLayerConsumer consumer(**kernel, &push, width, height, frame->counters,
                                gpu::kProxyCounterCount);
   Result<PeelStatistics> peel = peeler_->peel(camera, width, height, consumer);
   if (!peel) return Error{"proxy mode: " + peel.error()};

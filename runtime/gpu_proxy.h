@@ -15,6 +15,7 @@
 
 #include <cstdint>
 #include <memory>
+#include <vector>
 
 #include <Eigen/Core>
 
@@ -107,12 +108,18 @@ class ProxyRenderer {
 
  private:
   ProxyRenderer(const VulkanContext& ctx, const Model& model) : ctx_(ctx), model_(model) {}
+  /// The kernel specialised to lookup mode `lookup` (kProxyLookup*), created on first use.
+  Result<const ComputeKernel*> kernelFor(uint32_t lookup);
   const VulkanContext& ctx_;
   const Model& model_;
   ScalarFieldRef field_;
   std::unique_ptr<DepthPeeler> peeler_;
   GpuProxyTable table_;
-  ComputeKernel kernel_;
+  /// The model's and the table's specialisations (shaders/shared/specialization.h).
+  std::vector<Specialisation> specialisations_;
+  /// Per lookup mode (kProxyLookupBlend, kProxyLookupNearest): its kernel, once created.
+  ComputeKernel kernels_[2];
+  bool hasKernel_[2] = {false, false};
 };
 
 }  // namespace xiray

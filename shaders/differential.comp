@@ -60,7 +60,7 @@ void main() {
   } else if (push.function == kDiffConversion) {
     VEC3 x;
     MAT3 dxdq;
-    toCartesianWithJacobian(elements[e].degrees.w, elementScalars[e].x, a, x, dxdq);
+    toCartesianWithJacobian(elementCoordinateSystem(e), elementScalars[e].x, a, x, dxdq);
     writeVec(out0, 0, x);
     writeMatrix(out0, 3, dxdq);
   } else if (push.function == kDiffWorldJacobian) {

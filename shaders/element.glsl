@@ -2,12 +2,26 @@
 // (core/bernstein.cpp), CoordinateSystem::toCartesian/toCartesianWithJacobian
 // (core/coordinate_system.cpp) and Element::worldFromXi/worldAndJacobian (core/element.cpp).
 // The including shader declares the buffers of shaders/shared/element_layout.h as
-// `elements`, `controlPoints` and `elementScalars`.
+// `elements`, `controlPoints` and `elementScalars`, and the specialisation constants
+// kModelCoordinates and kModelFieldKind (element_buffers.glsl).
 // Matrices are GLSL column-major: m[c][r] is row r, column c; J[a] = ∂X/∂ξ_a.
 #ifndef XIRAY_ELEMENT_GLSL
 #define XIRAY_ELEMENT_GLSL
 
 #include "bernstein.glsl"
+
+// Element e's coordinate system (kCoordinate*): the model's when it is specialised to one
+// (the driver then drops the other systems' code), else the element's.
+uint elementCoordinateSystem(uint e) {
+  if (kModelCoordinates != kSpecGeneric) return kModelCoordinates;
+  return elements[e].degrees.w;
+}
+
+// The field kind (kField*) of element `el`, which has a field: the model's when specialised.
+uint elementFieldKind(GpuElement el) {
+  if (kModelFieldKind != kSpecGeneric) return kModelFieldKind;
+  return el.offsets.z;
+}
 
 // q(ξ): the coordinate-system components.
 VEC3 elementComponents(uint e, VEC3 xi) {
@@ -91,14 +105,14 @@ void toCartesianWithJacobian(uint system, REAL focus, VEC3 q, out VEC3 x, out MA
 }
 
 VEC3 worldFromXi(uint e, VEC3 xi) {
-  return toCartesian(elements[e].degrees.w, elementScalars[e].x, elementComponents(e, xi));
+  return toCartesian(elementCoordinateSystem(e), elementScalars[e].x, elementComponents(e, xi));
 }
 
 void worldAndJacobian(uint e, VEC3 xi, out VEC3 x, out MAT3 jacobian) {
   VEC3 q;
   MAT3 dqdxi;
   elementComponentsWithGradient(e, xi, q, dqdxi);
-  uint system = elements[e].degrees.w;
+  uint system = elementCoordinateSystem(e);
   if (system == kCoordinateRectangular) {
     x = q;
     jacobian = dqdxi;

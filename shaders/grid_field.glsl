@@ -2,7 +2,9 @@
 // xiray::evaluateScalar (core/field.cpp) for every kind the packer (runtime/gpu_model.cpp)
 // writes; gridFieldWithGradient is the line-parallel twin of xiray::evaluateGrid for one stored
 // component. The including shader declares `elements`, `controlPoints` and `fieldValues`
-// (element_buffers.glsl) and includes element.glsl before this file.
+// (element_buffers.glsl) and includes element.glsl before this file. The kind of an element's
+// field comes from elementFieldKind (element.glsl): with a model specialised to one kind
+// (kModelFieldKind) only that kind's code remains.
 #ifndef XIRAY_GRID_FIELD_GLSL
 #define XIRAY_GRID_FIELD_GLSL
 
@@ -14,7 +16,7 @@ bool gridFieldWithGradient(uint e, VEC3 xi, out REAL value, out VEC3 gradient) {
   value = REAL(0);
   gradient = VEC3(0);
   GpuElement el = elements[e];
-  if (el.offsets.y == kNoField || el.offsets.z != kFieldGrid) return false;
+  if (el.offsets.y == kNoField || elementFieldKind(el) != kFieldGrid) return false;
   ivec3 n = ivec3(el.fieldSize.xyz);
   ivec3 i0;
   VEC3 f, scale;
@@ -46,11 +48,12 @@ bool fieldValue(uint e, VEC3 xi, out REAL value) {
   value = REAL(0);
   GpuElement el = elements[e];
   if (el.offsets.y == kNoField) return false;
-  if (el.offsets.z == kFieldXi) {
+  uint kind = elementFieldKind(el);
+  if (kind == kFieldXi) {
     value = xi[el.offsets.w];
     return true;
   }
-  if (el.offsets.z == kFieldDetJ) {
+  if (kind == kFieldDetJ) {
     VEC3 x;
     MAT3 jacobian;
     worldAndJacobian(e, xi, x, jacobian);
@@ -61,7 +64,7 @@ bool fieldValue(uint e, VEC3 xi, out REAL value) {
   ivec3 n = ivec3(el.fieldSize.xyz);
   REAL acc[9];
   for (uint c = 0u; c < w; ++c) acc[c] = REAL(0);
-  if (el.offsets.z == kFieldGrid) {
+  if (kind == kFieldGrid) {
     ivec3 i0;
     VEC3 f;
     for (int a = 0; a < 3; ++a) {

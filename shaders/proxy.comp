@@ -110,7 +110,7 @@ void integrateSegment(uint e, vec3 o, vec3 d, uint faceIn, vec3 xiIn, float sIn,
   } else {
     float span = sOut - sIn;
     ProxySegmentBaseline baseline =
-        proxySegmentBaseline(e, int(elements[e].degrees.w), float(elementScalars[e].x),
+        proxySegmentBaseline(e, int(elementCoordinateSystem(e)), float(elementScalars[e].x),
                              int(push.baselineDegree), int(push.baselineSpline), xiIn, xiOut,
                              o + sIn * d, o + sOut * d);
     for (int k = firstSampleIndex(sIn, push.step);; ++k) {

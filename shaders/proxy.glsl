@@ -6,11 +6,21 @@
 // kProxyMaxControlPoints and test the actual count, so that the local array is only ever
 // indexed by constants after unrolling (a variable index into a local array is lowered to
 // scratch memory or a branch ladder by most drivers, lavapipe included).
+// Two specialisation constants (shaders/shared/specialization.h; runtime/gpu_proxy.cpp sets
+// them from the table and the frame's lookup mode) remove the code a table does not use.
 #ifndef XIRAY_PROXY_GLSL
 #define XIRAY_PROXY_GLSL
 
 #include "shared/proxy.h"
 #include "shared/proxy_math.h"
+#include "shared/specialization.h"
+
+// The lookup mode (kProxyLookup*) of every segment, or kSpecGeneric: lookupProxyCurve's `mode`.
+layout(constant_id = kSpecProxyLookup) const uint kTableLookup = kSpecGeneric;
+// The fitted baseline forms the table holds (kSpecForm* bits; generic: both).
+layout(constant_id = kSpecProxyBaselineForms) const uint kTableBaselineForms = kSpecGeneric;
+const bool kTableHasPolynomial = (kTableBaselineForms & kSpecFormPolynomial) != 0u;
+const bool kTableHasSpline = (kTableBaselineForms & kSpecFormSpline) != 0u;
 
 layout(std430, set = 0, binding = kBindingProxyAffine) readonly buffer ProxyAffine {
   uint proxyAffine[];
@@ -115,22 +125,22 @@ vec3 proxySplineEvaluate(uint base, uint first, int n, vec3 q) {
   return sum;
 }
 
-// G of the segment's baseline (Polynomial or Spline) at q. With XIRAY_PROXY_POLYNOMIAL_ONLY or
-// XIRAY_PROXY_SPLINE_ONLY only one form is compiled in (the variants proxy_polynomial and
-// proxy_spline, which runtime/gpu_proxy.cpp picks for a table that holds only that form): on
-// lavapipe a sample loop that holds both runs about 30 % slower than one that holds either.
+// G of the segment's baseline (Polynomial or Spline) at q. Only the forms the table holds are
+// kept (kTableBaselineForms, specialised by runtime/gpu_proxy.cpp): on lavapipe a sample loop
+// that holds both runs about 30 % slower than one that holds either.
 vec3 proxyBaselineG(ProxySegmentBaseline b, vec3 q) {
-#ifndef XIRAY_PROXY_POLYNOMIAL_ONLY
-  if (b.kind == kProxyBaselineSpline) {
+  if (kTableHasSpline && (!kTableHasPolynomial || b.kind == kProxyBaselineSpline)) {
     uint first = b.polynomial + 2u + uint(proxyBaselineTerms(b.degree));
     return proxySplineEvaluate(b.polynomial, first, b.spline, q);
   }
-#endif
-#ifndef XIRAY_PROXY_SPLINE_ONLY
-  return proxyPolynomialEvaluate(b.polynomial, b.degree, q);
-#else
+  if (kTableHasPolynomial) return proxyPolynomialEvaluate(b.polynomial, b.degree, q);
   return vec3(0.0);
-#endif
+}
+
+// Whether the baseline is one of the fitted forms (Polynomial or Spline) the table holds.
+bool proxyFittedBaseline(uint kind) {
+  return (kTableHasPolynomial && kind == kProxyBaselinePolynomial) ||
+         (kTableHasSpline && kind == kProxyBaselineSpline);
 }
 
 // The component of q that is an angle (unwrapped), or -1 (angleComponent in core/proxy.cpp).
@@ -169,7 +179,7 @@ ProxySegmentBaseline proxySegmentBaseline(uint e, int coordinates, float focus, 
   b.correctionOut = vec3(0.0);
   if (b.kind == kProxyBaselineXiChord) return b;
   int a = proxyAngleComponent(coordinates);
-  if (b.kind == kProxyBaselinePolynomial || b.kind == kProxyBaselineSpline) {
+  if (proxyFittedBaseline(b.kind)) {
     // q of the world end points (C++ takes the element's own coordinates at ξ_in, ξ_out; the
     // two differ only on the coordinates' axis, where no segment ends).
     b.polynomial = e * uint(2 + proxyBaselineTerms(degree) + spline * spline * spline);
@@ -191,7 +201,7 @@ ProxySegmentBaseline proxySegmentBaseline(uint e, int coordinates, float focus, 
 vec3 proxyBaselineXi(ProxySegmentBaseline b, float t, vec3 x) {
   if (b.kind == kProxyBaselineXiChord) return b.xiIn + t * b.rest;
   int a = proxyAngleComponent(b.coordinates);
-  if (b.kind == kProxyBaselinePolynomial || b.kind == kProxyBaselineSpline) {
+  if (proxyFittedBaseline(b.kind)) {
     if (t <= 0.0) return b.xiIn;
     if (t >= 1.0) return b.xiIn + b.rest;
     vec3 qp = proxyCoordinatesOf(b.coordinates, b.focus, x, a >= 0 ? b.centre[a] : 0.0);
@@ -234,7 +244,8 @@ void proxyCornerStencil(int face, vec2 uv, int k, out int points[4], out float w
   points[3] = proxyPointIndex(face, a0 + 1, b0 + 1, k);
 }
 
-// xiray::lookupProxyCurve for element e with k face points and C control points.
+// xiray::lookupProxyCurve for element e with k face points and C control points; `mode` is
+// kTableLookup's where that is specialised.
 ProxyCurve lookupProxyCurve(uint e, int faceIn, vec2 uvIn, int faceOut, vec2 uvOut, int k,
                             int controlPoints, uint mode) {
   ProxyCurve curve;
@@ -242,6 +253,7 @@ ProxyCurve lookupProxyCurve(uint e, int faceIn, vec2 uvIn, int faceOut, vec2 uvO
   int c = controlPoints;
   curve.controlPoints = c;
   curve.validWeight = 0.0;
+  if (kTableLookup != kSpecGeneric) mode = kTableLookup;
   for (int i = 0; i < kProxyMaxControlPoints; ++i) curve.control[i] = vec3(0.0);
   int interior = c - 2;
   // An affine element's baseline serves any chord inside it, whatever its proxies' validity.

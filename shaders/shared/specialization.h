@@ -1,0 +1,38 @@
+#ifndef XIRAY_SHADERS_SHARED_SPECIALIZATION_H
+#define XIRAY_SHADERS_SHARED_SPECIALIZATION_H
+/// Specialisation constants of the peeled modes' kernels (shaders/direct.comp,
+/// shaders/proxy.comp; docs/benchmarks.md "Specialised kernels"): properties that are the same
+/// for a whole model or table are fixed when the pipeline is created
+/// (VkSpecializationInfo, runtime/gpu_pipeline.h ComputeKernel::create), so that the driver
+/// folds them and drops the code of the other cases (lavapipe runs an untaken branch as a
+/// masked one, at the full cost). Every constant has a generic value, kSpecGeneric, under
+/// which the shader reads the property at run time (per element from the buffers, or from the
+/// push constants); kernels that are created without specialisations get it.
+/// Chosen by runtime/gpu_model.cpp modelSpecialisations (coordinates, field kind) and
+/// runtime/gpu_proxy.cpp (lookup mode, baseline forms).
+
+#include "common.h"
+
+XIRAY_GPU_BEGIN
+
+/// The value that keeps a constant's run-time path.
+XIRAY_CONST(uint, kSpecGeneric, 0xffffffffu);
+
+/// constant_id of the coordinate system every element has (kCoordinate*,
+/// shaders/shared/element_layout.h), read from GpuElement::degrees.w when generic.
+XIRAY_CONST(uint, kSpecCoordinates, 0u);
+/// constant_id of the field kind every element with a field has (kField*), read from
+/// GpuElement::offsets.z when generic. Elements without a field (kNoField) stay per element.
+XIRAY_CONST(uint, kSpecFieldKind, 1u);
+/// constant_id of the proxy lookup mode (kProxyLookup*, shaders/shared/proxy.h), the
+/// caller's argument (ProxyPush::lookupMode, ProxyLookupItem) when generic.
+XIRAY_CONST(uint, kSpecProxyLookup, 2u);
+/// constant_id of the fitted baseline forms a proxy table holds, a mask of the two bits
+/// below (generic: both). Elements of other baselines (ξ-chord, coordinates) are unaffected.
+XIRAY_CONST(uint, kSpecProxyBaselineForms, 3u);
+XIRAY_CONST(uint, kSpecFormPolynomial, 1u);
+XIRAY_CONST(uint, kSpecFormSpline, 2u);
+
+XIRAY_GPU_END
+
+#endif
