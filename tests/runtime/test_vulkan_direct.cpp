@@ -4,6 +4,9 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <span>
+#include <utility>
+#include <vector>
 
 #include <catch2/catch.hpp>
 
@@ -11,6 +14,7 @@
 #include "core/camera.h"
 #include "core/image.h"
 #include "runtime/gpu_direct.h"
+#include "runtime/gpu_model.h"
 #include "runtime/reference_renderer.h"
 #include "tests/runtime/gpu_test_context.h"
 
@@ -68,7 +72,73 @@ Camera testCamera(const Model& model) {
   return orbitCamera(model.bounds(), orbit);
 }
 
+// builtin:heart (prolate spheroidal) and builtin:tongue:2 (rectangular cartesian, moved beside
+// the heart) in one model without fields: no single coordinate system to specialise to.
+Model mixedCoordinateModel() {
+  Result<Model> heart = makeBuiltinModel("heart");
+  Result<Model> tongue = makeBuiltinModel("tongue:2");
+  REQUIRE(heart.ok());
+  REQUIRE(tongue.ok());
+  Model mixed;
+  mixed.name = "heart+tongue:2";
+  mixed.elements = heart->elements;
+  const double shift = heart->bounds().hi.x() - tongue->bounds().lo.x() + 10.0;
+  for (const Element& e : tongue->elements) {
+    BernsteinVolume geometry = e.geometry();
+    std::span<double> c = geometry.coeffs();
+    for (size_t n = 0; n < c.size(); n += 3) c[n] += shift;
+    mixed.elements.emplace_back(e.coordinates(), std::move(geometry));
+  }
+  return mixed;
+}
+
+// modelSpecialisations of `model` with the field `spec` as (coordinates, field kind).
+std::pair<uint32_t, uint32_t> specialisationsOf(const Model& model, const char* spec) {
+  Result<ScalarFieldRef> field = resolveScalarField(model, spec);
+  REQUIRE(field.ok());
+  Result<GpuModelData> data = packModel(model, &*field);
+  REQUIRE(data.ok());
+  const std::vector<Specialisation> s = modelSpecialisations(data->elements);
+  REQUIRE(s.size() == 2);
+  REQUIRE(s[0].id == gpu::kSpecCoordinates);
+  REQUIRE(s[1].id == gpu::kSpecFieldKind);
+  return {s[0].value, s[1].value};
+}
+
 }  // namespace
+
+TEST_CASE("Kernel specialisations: the model's coordinate system and field kind, generic when "
+          "elements differ", "[gpu]") {
+  Result<Model> heart = makeBuiltinModel("heart");
+  Result<Model> tongue = makeBuiltinModel("tongue:2");
+  REQUIRE(heart.ok());
+  REQUIRE(tongue.ok());
+  using P = std::pair<uint32_t, uint32_t>;
+  CHECK(specialisationsOf(*heart, "radial_strain") == P{gpu::kCoordinateProlate, gpu::kFieldGrid});
+  CHECK(specialisationsOf(*heart, "fibre_angle") ==
+        P{gpu::kCoordinateProlate, gpu::kFieldBernstein});
+  CHECK(specialisationsOf(*heart, "xi3") == P{gpu::kCoordinateProlate, gpu::kFieldXi});
+  CHECK(specialisationsOf(*heart, "detJ") == P{gpu::kCoordinateProlate, gpu::kFieldDetJ});
+  CHECK(specialisationsOf(*tongue, "fibre_longitudinal[2]") ==
+        P{gpu::kCoordinateRectangular, gpu::kFieldBernstein});
+  CHECK(specialisationsOf(mixedCoordinateModel(), "xi3") == P{gpu::kSpecGeneric, gpu::kFieldXi});
+  // No element with a field: nothing to specialise the field kind to.
+  Result<GpuModelData> bare = packModel(*tongue);
+  REQUIRE(bare.ok());
+  CHECK(modelSpecialisations(bare->elements)[1].value == gpu::kSpecGeneric);
+}
+
+TEST_CASE("Direct mode: a model of mixed coordinate systems (the generic kernel) matches the CPU "
+          "reference", "[gpu]") {
+  // The specialised kernels of heart (prolate) and tongue (rectangular) are the cases above
+  // and below; a wrong pick here would map one half of the model in the wrong system.
+  VulkanContext& ctx = test::gpuTestContext();
+  const Model mixed = mixedCoordinateModel();
+  const Camera camera = testCamera(mixed);
+  checkDirectAgainstReference(ctx, mixed, camera, "xi3", "cool-warm", 96);
+  checkDirectAgainstReference(ctx, mixed, camera, "detJ", "viridis", 96);
+  test::requireNoValidationErrors(ctx);
+}
 
 TEST_CASE("Direct mode: 128² heart matches the CPU reference", "[gpu]") {
   VulkanContext& ctx = test::gpuTestContext();
