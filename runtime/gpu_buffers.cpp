@@ -65,12 +65,39 @@ Result<GpuBuffer> GpuBuffer::create(const VulkanContext& ctx, VkDeviceSize bytes
   return b;
 }
 
+Result<GpuBuffer> GpuBuffer::createTexels(const VulkanContext& ctx, const void* data,
+                                          size_t bytes, VkFormat format) {
+  const uint32_t texel = texelBytes(format);
+  XIRAY_CHECK(texel > 0);
+  const size_t texels = std::max<size_t>(bytes / texel, 1);
+  const uint32_t limit = ctx.properties().limits.maxTexelBufferElements;
+  if (texels > limit)
+    return Error{"texel buffer of " + std::to_string(texels) + " texels: the device '" +
+                 ctx.deviceName() + "' takes at most " + std::to_string(limit) +
+                 " (maxTexelBufferElements)"};
+  Result<GpuBuffer> b = create(ctx, std::max<size_t>(bytes, texel),
+                               VK_BUFFER_USAGE_UNIFORM_TEXEL_BUFFER_BIT);
+  if (!b) return b;
+  if (bytes > 0) std::memcpy(b->mapped_, data, bytes);
+  auto info = vkStruct<VkBufferViewCreateInfo>(VK_STRUCTURE_TYPE_BUFFER_VIEW_CREATE_INFO);
+  info.buffer = b->buffer_;
+  info.format = format;
+  info.offset = 0;
+  info.range = VK_WHOLE_SIZE;
+  if (Status s = vkCheck(vkCreateBufferView(b->device_, &info, nullptr, &b->view_),
+                         "vkCreateBufferView of " + std::to_string(texels) + " texels");
+      !s)
+    return Error{s.error()};
+  return b;
+}
+
 GpuBuffer::~GpuBuffer() { release(); }
 
 GpuBuffer::GpuBuffer(GpuBuffer&& o) noexcept
     : device_(std::exchange(o.device_, VK_NULL_HANDLE)),
       buffer_(std::exchange(o.buffer_, VK_NULL_HANDLE)),
       memory_(std::exchange(o.memory_, VK_NULL_HANDLE)),
+      view_(std::exchange(o.view_, VK_NULL_HANDLE)),
       size_(std::exchange(o.size_, 0)),
       mapped_(std::exchange(o.mapped_, nullptr)) {}
 
@@ -80,6 +107,7 @@ GpuBuffer& GpuBuffer::operator=(GpuBuffer&& o) noexcept {
     device_ = std::exchange(o.device_, VK_NULL_HANDLE);
     buffer_ = std::exchange(o.buffer_, VK_NULL_HANDLE);
     memory_ = std::exchange(o.memory_, VK_NULL_HANDLE);
+    view_ = std::exchange(o.view_, VK_NULL_HANDLE);
     size_ = std::exchange(o.size_, 0);
     mapped_ = std::exchange(o.mapped_, nullptr);
   }
@@ -88,11 +116,13 @@ GpuBuffer& GpuBuffer::operator=(GpuBuffer&& o) noexcept {
 
 void GpuBuffer::release() {
   if (!device_) return;
+  if (view_) vkDestroyBufferView(device_, view_, nullptr);
   if (buffer_) vkDestroyBuffer(device_, buffer_, nullptr);
   if (memory_) vkFreeMemory(device_, memory_, nullptr);  // unmaps implicitly
   device_ = VK_NULL_HANDLE;
   buffer_ = VK_NULL_HANDLE;
   memory_ = VK_NULL_HANDLE;
+  view_ = VK_NULL_HANDLE;
   mapped_ = nullptr;
 }
 

@@ -56,7 +56,7 @@ Result<PeeledFrame> preparePeeledFrame(const VulkanContext& ctx, const Model& mo
                                                  VK_BUFFER_USAGE_STORAGE_BUFFER_BIT);
   for (const Result<GpuBuffer>* b : {&tfBuffer, &state, &counters})
     if (!*b) return Error{mode + ": " + b->error()};
-  kernel.resources().setBuffer(gpu::kBindingTransferFunction, *tfBuffer);
+  kernel.resources().setTexelBuffer(gpu::kBindingTransferFunction, *tfBuffer);
   kernel.resources().setBuffer(gpu::kBindingDirectState, *state);
   kernel.resources().setBuffer(gpu::kBindingDirectCounters, *counters);
   return PeeledFrame{std::move(tf), *steps, std::move(*tfBuffer), std::move(*state),
@@ -80,7 +80,8 @@ Result<GpuBuffer> uploadTransferFunction(const VulkanContext& ctx, const Transfe
   points.reserve(tf.points.size());
   for (const TransferFunctionPoint& p : tf.points)
     points.push_back({{float(p.r), float(p.g), float(p.b), float(p.a)}, {float(p.x), 0, 0, 0}});
-  return GpuBuffer::fromSpan(ctx, std::span<const gpu::GpuTransferPoint>(points));
+  return GpuBuffer::texelsFromSpan(ctx, std::span<const gpu::GpuTransferPoint>(points),
+                                   VK_FORMAT_R32G32B32A32_SFLOAT);
 }
 
 Result<std::unique_ptr<DirectRenderer>> DirectRenderer::create(const VulkanContext& ctx,
@@ -96,7 +97,7 @@ Result<std::unique_ptr<DirectRenderer>> DirectRenderer::create(const VulkanConte
   bindings.push_back({gpu::kBindingLayerIds, VK_DESCRIPTOR_TYPE_STORAGE_IMAGE});
   bindings.push_back({gpu::kBindingLayerXiS, VK_DESCRIPTOR_TYPE_STORAGE_IMAGE});
   bindings.push_back({gpu::kBindingDirectState, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER});
-  bindings.push_back({gpu::kBindingTransferFunction, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER});
+  bindings.push_back({gpu::kBindingTransferFunction, VK_DESCRIPTOR_TYPE_UNIFORM_TEXEL_BUFFER});
   bindings.push_back({gpu::kBindingDirectCounters, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER});
   // Specialised to the model's coordinate system and field kind where all elements share them
   // (shaders/shared/specialization.h); the double variant's elements are the same.

@@ -46,8 +46,9 @@ struct DirectStatistics {
   int64_t newtonIterations = 0;  ///< Newton iterations, every attempt of every sample
 };
 
-/// The transfer function's points in the GPU layout (shaders/shared/direct.h GpuTransferPoint),
-/// read by shaders/transfer_function.glsl; shared by the direct, proxy and resample modes.
+/// The transfer function's points in the GPU layout (shaders/shared/direct.h GpuTransferPoint)
+/// as a uniform texel buffer (two RGBA32F texels a point), read by
+/// shaders/transfer_function.glsl; shared by the direct, proxy and resample modes.
 Result<GpuBuffer> uploadTransferFunction(const VulkanContext& ctx, const TransferFunction& tf);
 
 /// What the peeled modes (direct, proxy) set up per frame, the same for both: the transfer

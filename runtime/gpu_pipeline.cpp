@@ -102,6 +102,17 @@ void PipelineResources::setBuffer(uint32_t binding, const GpuBuffer& buffer) con
   vkUpdateDescriptorSets(device_, 1, &w, 0, nullptr);
 }
 
+void PipelineResources::setTexelBuffer(uint32_t binding, const GpuBuffer& buffer) const {
+  const VkBufferView view = buffer.view();
+  auto w = vkStruct<VkWriteDescriptorSet>(VK_STRUCTURE_TYPE_WRITE_DESCRIPTOR_SET);
+  w.dstSet = set_;
+  w.dstBinding = binding;
+  w.descriptorCount = 1;
+  w.descriptorType = VK_DESCRIPTOR_TYPE_UNIFORM_TEXEL_BUFFER;
+  w.pTexelBufferView = &view;
+  vkUpdateDescriptorSets(device_, 1, &w, 0, nullptr);
+}
+
 void PipelineResources::setStorageImage(uint32_t binding, const GpuImage& image) const {
   VkDescriptorImageInfo info{VK_NULL_HANDLE, image.view(), VK_IMAGE_LAYOUT_GENERAL};
   auto w = vkStruct<VkWriteDescriptorSet>(VK_STRUCTURE_TYPE_WRITE_DESCRIPTOR_SET);

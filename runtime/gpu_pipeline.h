@@ -37,6 +37,9 @@ class PipelineResources {
 
   /// Points `binding` (a storage buffer) at `buffer`. Not while a submitted command uses it.
   void setBuffer(uint32_t binding, const GpuBuffer& buffer) const;
+  /// Points `binding` (a uniform texel buffer) at the view of `buffer`
+  /// (GpuBuffer::texelsFromSpan). Not while a submitted command uses it.
+  void setTexelBuffer(uint32_t binding, const GpuBuffer& buffer) const;
   /// Points `binding` (a storage image) at `image`, which will be in VK_IMAGE_LAYOUT_GENERAL.
   void setStorageImage(uint32_t binding, const GpuImage& image) const;
 

@@ -40,9 +40,13 @@ Result<GpuProxyTable> GpuProxyTable::upload(const VulkanContext& ctx, const Prox
                    std::to_string(clusters)};
   GpuProxyTable g;
   std::vector<uint32_t> affine(table.affine.begin(), table.affine.end());
-  Result<GpuBuffer> a = GpuBuffer::fromSpan(ctx, std::span<const uint32_t>(affine));
-  Result<GpuBuffer> c = GpuBuffer::fromSpan(ctx, std::span<const uint32_t>(table.cluster));
-  Result<GpuBuffer> m = GpuBuffer::fromSpan(ctx, std::span<const float>(table.centroids));
+  // Uniform texel buffers (shaders/proxy.glsl): uint and float tables one value per texel.
+  Result<GpuBuffer> a =
+      GpuBuffer::texelsFromSpan(ctx, std::span<const uint32_t>(affine), VK_FORMAT_R32_UINT);
+  Result<GpuBuffer> c =
+      GpuBuffer::texelsFromSpan(ctx, std::span<const uint32_t>(table.cluster), VK_FORMAT_R32_UINT);
+  Result<GpuBuffer> m = GpuBuffer::texelsFromSpan(ctx, std::span<const float>(table.centroids),
+                                                  VK_FORMAT_R32_SFLOAT);
   // Baseline rows: M row r in xyz, row 0's w = the baseline kind.
   std::vector<float> rows(static_cast<size_t>(table.elementCount) * 12, 0.0f);
   for (int e = 0; e < table.elementCount; ++e) {
@@ -51,7 +55,8 @@ Result<GpuProxyTable> GpuProxyTable::upload(const VulkanContext& ctx, const Prox
       for (int col = 0; col < 3; ++col) rows[e * 12 + r * 4 + col] = float(matrix(r, col));
     rows[e * 12 + 3] = float(table.baseline[e]);
   }
-  Result<GpuBuffer> l = GpuBuffer::fromSpan(ctx, std::span<const float>(rows));
+  Result<GpuBuffer> l = GpuBuffer::texelsFromSpan(ctx, std::span<const float>(rows),
+                                                  VK_FORMAT_R32G32B32A32_SFLOAT);
   // Polynomial and spline baselines: per element the box centre, the half width, T
   // polynomial coefficients, then n³ spline control points.
   std::vector<float> poly(4, 0.0f);
@@ -76,7 +81,8 @@ Result<GpuProxyTable> GpuProxyTable::upload(const VulkanContext& ctx, const Prox
           v[(2 + terms + c) * 4 + d] = float(table.baselineSpline[(e * points + c) * 3 + d]);
     }
   }
-  Result<GpuBuffer> pb = GpuBuffer::fromSpan(ctx, std::span<const float>(poly));
+  Result<GpuBuffer> pb = GpuBuffer::texelsFromSpan(ctx, std::span<const float>(poly),
+                                                   VK_FORMAT_R32G32B32A32_SFLOAT);
   for (const Result<GpuBuffer>* b : {&a, &c, &m, &l, &pb})
     if (!*b) return Error{"proxy table: " + b->error()};
   g.baselines = std::move(*l);
@@ -94,11 +100,11 @@ Result<GpuProxyTable> GpuProxyTable::upload(const VulkanContext& ctx, const Prox
 }
 
 void GpuProxyTable::bindTo(const PipelineResources& resources) const {
-  resources.setBuffer(gpu::kBindingProxyAffine, affine);
-  resources.setBuffer(gpu::kBindingProxyClusters, clusters);
-  resources.setBuffer(gpu::kBindingProxyCentroids, centroids);
-  resources.setBuffer(gpu::kBindingProxyBaseline, baselines);
-  resources.setBuffer(gpu::kBindingProxyPolynomial, polynomials);
+  resources.setTexelBuffer(gpu::kBindingProxyAffine, affine);
+  resources.setTexelBuffer(gpu::kBindingProxyClusters, clusters);
+  resources.setTexelBuffer(gpu::kBindingProxyCentroids, centroids);
+  resources.setTexelBuffer(gpu::kBindingProxyBaseline, baselines);
+  resources.setTexelBuffer(gpu::kBindingProxyPolynomial, polynomials);
 }
 
 Result<std::unique_ptr<ProxyRenderer>> ProxyRenderer::create(const VulkanContext& ctx,
@@ -147,7 +153,7 @@ Result<const ComputeKernel*> ProxyRenderer::kernelFor(uint32_t lookup) {
   bindings.push_back({gpu::kBindingLayerIds, VK_DESCRIPTOR_TYPE_STORAGE_IMAGE});
   bindings.push_back({gpu::kBindingLayerXiS, VK_DESCRIPTOR_TYPE_STORAGE_IMAGE});
   bindings.push_back({gpu::kBindingDirectState, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER});
-  bindings.push_back({gpu::kBindingTransferFunction, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER});
+  bindings.push_back({gpu::kBindingTransferFunction, VK_DESCRIPTOR_TYPE_UNIFORM_TEXEL_BUFFER});
   bindings.push_back({gpu::kBindingDirectCounters, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER});
   std::vector<Specialisation> specialisations = specialisations_;
   specialisations.push_back({gpu::kSpecProxyLookup, lookup});

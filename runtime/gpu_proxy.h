@@ -45,22 +45,23 @@ struct GpuProxyTable {
   int elementCount = 0;
   uint32_t clusterCount = 0;
 
-  /// Uploads `table`; fails when it is inconsistent, C exceeds gpu::kProxyMaxControlPoints
-  /// (16, shaders/shared/proxy.h), or a cluster index is neither < K nor kInvalidProxy (the
-  /// message names which).
+  /// Uploads `table` as uniform texel buffers; fails when it is inconsistent, C exceeds
+  /// gpu::kProxyMaxControlPoints (10, shaders/shared/proxy.h), a cluster index is neither < K
+  /// nor kInvalidProxy, or a table has more texels than the device's maxTexelBufferElements
+  /// (the message names which).
   static Result<GpuProxyTable> upload(const VulkanContext& ctx, const ProxyTable& table);
   /// Points the kBindingProxy{Affine,Clusters,Centroids,Baseline,Polynomial} bindings of
   /// `resources` here.
   void bindTo(const PipelineResources& resources) const;
 };
 
-/// The five proxy-table bindings (storage buffers), for PipelineResources::create.
+/// The five proxy-table bindings (uniform texel buffers), for PipelineResources::create.
 inline constexpr ResourceBinding kProxyTableBindings[] = {
-    {gpu::kBindingProxyBaseline, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER},
-    {gpu::kBindingProxyPolynomial, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER},
-    {gpu::kBindingProxyAffine, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER},
-    {gpu::kBindingProxyClusters, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER},
-    {gpu::kBindingProxyCentroids, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER}};
+    {gpu::kBindingProxyBaseline, VK_DESCRIPTOR_TYPE_UNIFORM_TEXEL_BUFFER},
+    {gpu::kBindingProxyPolynomial, VK_DESCRIPTOR_TYPE_UNIFORM_TEXEL_BUFFER},
+    {gpu::kBindingProxyAffine, VK_DESCRIPTOR_TYPE_UNIFORM_TEXEL_BUFFER},
+    {gpu::kBindingProxyClusters, VK_DESCRIPTOR_TYPE_UNIFORM_TEXEL_BUFFER},
+    {gpu::kBindingProxyCentroids, VK_DESCRIPTOR_TYPE_UNIFORM_TEXEL_BUFFER}};
 
 struct ProxyOptions {
   IntegralOptions integral;

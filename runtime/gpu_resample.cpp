@@ -157,7 +157,7 @@ Result<std::unique_ptr<ResampleRenderer>> ResampleRenderer::create(const VulkanC
   const ResourceBinding bindings[] = {
       {gpu::kBindingResampleVolume, VK_DESCRIPTOR_TYPE_COMBINED_IMAGE_SAMPLER},
       {gpu::kBindingResampleOutput, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER},
-      {gpu::kBindingResampleTransfer, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER},
+      {gpu::kBindingResampleTransfer, VK_DESCRIPTOR_TYPE_UNIFORM_TEXEL_BUFFER},
       {gpu::kBindingResampleCounters, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER}};
   Result<ComputeKernel> k =
       ComputeKernel::create(ctx, "resample", bindings, sizeof(gpu::ResamplePush));
@@ -208,7 +208,7 @@ Result<Image> ResampleRenderer::render(const Camera& camera, int width, int heig
       ctx_, gpu::kResampleCounterCount * sizeof(uint32_t), VK_BUFFER_USAGE_STORAGE_BUFFER_BIT);
   for (const Result<GpuBuffer>* b : {&tfBuffer, &output, &counters})
     if (!*b) return Error{"resample mode: " + b->error()};
-  kernel_.resources().setBuffer(gpu::kBindingResampleTransfer, *tfBuffer);
+  kernel_.resources().setTexelBuffer(gpu::kBindingResampleTransfer, *tfBuffer);
   kernel_.resources().setBuffer(gpu::kBindingResampleOutput, *output);
   kernel_.resources().setBuffer(gpu::kBindingResampleCounters, *counters);
 

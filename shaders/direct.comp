@@ -20,9 +20,7 @@ layout(set = 0, binding = kBindingLayerXiS, rgba32f) uniform readonly image2D la
 layout(std430, set = 0, binding = kBindingDirectState) buffer States {
   DirectPixelState states[];
 };
-layout(std430, set = 0, binding = kBindingTransferFunction) readonly buffer Transfer {
-  GpuTransferPoint transferPoints[];
-};
+layout(set = 0, binding = kBindingTransferFunction) uniform samplerBuffer transferTexels;
 layout(std430, set = 0, binding = kBindingDirectCounters) buffer Counters {
   uint counters[];
 };

@@ -3,7 +3,7 @@
 // (shaders/direct.comp) and of the `proxy` mode's fallback segments (shaders/proxy.comp). The
 // float twin of the per-segment loop of ReferenceRenderer::renderRay
 // (runtime/reference_renderer.cpp). Needs newton.glsl, grid_field.glsl, integral.glsl and
-// transfer_function.glsl (with the including shader's `transferPoints`).
+// transfer_function.glsl (with the including shader's `transferTexels`).
 #ifndef XIRAY_NEWTON_SEGMENT_GLSL
 #define XIRAY_NEWTON_SEGMENT_GLSL
 

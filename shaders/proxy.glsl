@@ -22,21 +22,18 @@ layout(constant_id = kSpecProxyBaselineForms) const uint kTableBaselineForms = k
 const bool kTableHasPolynomial = (kTableBaselineForms & kSpecFormPolynomial) != 0u;
 const bool kTableHasSpline = (kTableBaselineForms & kSpecFormSpline) != 0u;
 
-layout(std430, set = 0, binding = kBindingProxyAffine) readonly buffer ProxyAffine {
-  uint proxyAffine[];
-};
-layout(std430, set = 0, binding = kBindingProxyClusters) readonly buffer ProxyClusters {
-  uint proxyClusters[];
-};
-layout(std430, set = 0, binding = kBindingProxyCentroids) readonly buffer ProxyCentroids {
-  float proxyCentroids[];
-};
-layout(std430, set = 0, binding = kBindingProxyBaseline) readonly buffer ProxyBaselines {
-  vec4 proxyBaselines[];
-};
-layout(std430, set = 0, binding = kBindingProxyPolynomial) readonly buffer ProxyPolynomials {
-  vec4 proxyPolynomials[];
-};
+// The tables as uniform texel buffers (runtime/gpu_proxy.cpp GpuProxyTable::upload; lavapipe
+// reads them faster at a per-lane index than storage buffers): affine flags and cluster
+// indices R32_UINT, centroid coordinates R32_SFLOAT, baseline rows and polynomial vectors
+// R32G32B32A32_SFLOAT.
+layout(set = 0, binding = kBindingProxyAffine) uniform usamplerBuffer proxyAffine;
+layout(set = 0, binding = kBindingProxyClusters) uniform usamplerBuffer proxyClusters;
+layout(set = 0, binding = kBindingProxyCentroids) uniform samplerBuffer proxyCentroids;
+layout(set = 0, binding = kBindingProxyBaseline) uniform samplerBuffer proxyBaselines;
+layout(set = 0, binding = kBindingProxyPolynomial) uniform samplerBuffer proxyPolynomials;
+
+// Vector i of the polynomial and spline baselines (xyz of texel i).
+vec3 proxyPolynomial(uint i) { return texelFetch(proxyPolynomials, int(i)).xyz; }
 
 // The twin of xiray::ProxySegmentBaseline.
 struct ProxySegmentBaseline {
@@ -57,14 +54,14 @@ struct ProxySegmentBaseline {
   vec3 correctionOut;
 };
 
-// xiray::ProxyBaselinePolynomial::evaluate for the polynomial at proxyPolynomials[base]:
+// xiray::ProxyBaselinePolynomial::evaluate for the polynomial at proxyPolynomial(base):
 // Σ c_abc T_a(z0) T_b(z1) T_c(z2), a + b + c ≤ degree, z = (q − centre)/halfWidth, by nested
 // Clenshaw recurrences (innermost over c, then b, then a): one coefficient load and a few FMAs
 // per term, loops of exactly the terms (the C++ sums the basis values; the two agree to float
 // rounding). Coefficient (a, b, c) is term (T(d) − T(d − a)) + b(m + 1) − b(b − 1)/2 + c with
 // m = d − a and T(n) = (n+1)(n+2)(n+3)/6.
 vec3 proxyPolynomialEvaluate(uint base, int degree, vec3 q) {
-  vec3 z = (q - proxyPolynomials[base].xyz) / proxyPolynomials[base + 1u].xyz;
+  vec3 z = (q - proxyPolynomial(base)) / proxyPolynomial(base + 1u);
   uint first = base + 2u;
   int terms = proxyPolynomialTerms(degree);
   vec3 outer1 = vec3(0.0), outer2 = vec3(0.0), result = vec3(0.0);
@@ -76,11 +73,11 @@ vec3 proxyPolynomialEvaluate(uint base, int degree, vec3 q) {
       uint row = first + uint(offset + b * (m + 1) - b * (b - 1) / 2);
       vec3 inner1 = vec3(0.0), inner2 = vec3(0.0);
       for (int c = m - b; c >= 1; --c) {
-        vec3 next = proxyPolynomials[row + uint(c)].xyz + 2.0 * z.z * inner1 - inner2;
+        vec3 next = proxyPolynomial(row + uint(c)) + 2.0 * z.z * inner1 - inner2;
         inner2 = inner1;
         inner1 = next;
       }
-      vec3 sumC = proxyPolynomials[row].xyz + z.z * inner1 - inner2;
+      vec3 sumC = proxyPolynomial(row) + z.z * inner1 - inner2;
       if (b >= 1) {
         vec3 next = sumC + 2.0 * z.y * middle1 - middle2;
         middle2 = middle1;
@@ -101,9 +98,9 @@ vec3 proxyPolynomialEvaluate(uint base, int degree, vec3 q) {
 }
 
 // The spline G of ProxyBaselinePolynomial::evaluate: its n³ control points start at
-// proxyPolynomials[first]; the header (box) is at base.
+// proxyPolynomial(first); the header (box) is at base.
 vec3 proxySplineEvaluate(uint base, uint first, int n, vec3 q) {
-  vec3 z = (q - proxyPolynomials[base].xyz) / proxyPolynomials[base + 1u].xyz;
+  vec3 z = (q - proxyPolynomial(base)) / proxyPolynomial(base + 1u);
   vec4 wx, wy, wz;
   int i = proxySplineInterval(z.x, n, wx.x, wx.y, wx.z, wx.w);
   int j = proxySplineInterval(z.y, n, wy.x, wy.y, wy.z, wy.w);
@@ -116,8 +113,8 @@ vec3 proxySplineEvaluate(uint base, uint first, int n, vec3 q) {
     vec3 plane = vec3(0.0);
     for (int b = 0; b < 4; ++b) {
       uint r = row + uint(a) * stepI + uint(b) * stepJ;
-      vec3 line = wz.x * proxyPolynomials[r].xyz + wz.y * proxyPolynomials[r + 1u].xyz +
-                  wz.z * proxyPolynomials[r + 2u].xyz + wz.w * proxyPolynomials[r + 3u].xyz;
+      vec3 line = wz.x * proxyPolynomial(r) + wz.y * proxyPolynomial(r + 1u) +
+                  wz.z * proxyPolynomial(r + 2u) + wz.w * proxyPolynomial(r + 3u);
       plane += wy[b] * line;
     }
     sum += wx[a] * plane;
@@ -162,8 +159,9 @@ ProxySegmentBaseline proxySegmentBaseline(uint e, int coordinates, float focus, 
                                           int spline, vec3 xiIn, vec3 xiOut, vec3 xIn,
                                           vec3 xOut) {
   ProxySegmentBaseline b;
-  vec4 r0 = proxyBaselines[e * 3u], r1 = proxyBaselines[e * 3u + 1u],
-       r2 = proxyBaselines[e * 3u + 2u];
+  vec4 r0 = texelFetch(proxyBaselines, int(e * 3u)),
+       r1 = texelFetch(proxyBaselines, int(e * 3u + 1u)),
+       r2 = texelFetch(proxyBaselines, int(e * 3u + 2u));
   b.kind = uint(r0.w);
   b.coordinates = coordinates;
   b.focus = focus;
@@ -183,7 +181,7 @@ ProxySegmentBaseline proxySegmentBaseline(uint e, int coordinates, float focus, 
     // q of the world end points (C++ takes the element's own coordinates at ξ_in, ξ_out; the
     // two differ only on the coordinates' axis, where no segment ends).
     b.polynomial = e * uint(2 + proxyBaselineTerms(degree) + spline * spline * spline);
-    b.centre = proxyPolynomials[b.polynomial].xyz;
+    b.centre = proxyPolynomial(b.polynomial);
     float thetaRef = a >= 0 ? b.centre[a] : 0.0;
     b.qIn = proxyCoordinatesOf(coordinates, focus, xIn, thetaRef);
     vec3 qOut = proxyCoordinatesOf(coordinates, focus, xOut, thetaRef);
@@ -222,13 +220,14 @@ struct ProxyCurve {
 // ProxyTable::clusterOf (k = facePoints).
 uint proxyClusterOf(uint e, int pointIn, int pointOut, int k) {
   uint p = uint(6 * k * k);
-  return proxyClusters[(e * p + uint(pointIn)) * p + uint(pointOut)];
+  return texelFetch(proxyClusters, int((e * p + uint(pointIn)) * p + uint(pointOut))).x;
 }
 
 // ProxyTable::centroidPoint: interior control point i of centroid c.
 vec3 proxyCentroidPoint(uint c, int i, int controlPoints) {
   uint b = (c * uint(controlPoints - 2) + uint(i)) * 3u;
-  return vec3(proxyCentroids[b], proxyCentroids[b + 1u], proxyCentroids[b + 2u]);
+  return vec3(texelFetch(proxyCentroids, int(b)).x, texelFetch(proxyCentroids, int(b + 1u)).x,
+              texelFetch(proxyCentroids, int(b + 2u)).x);
 }
 
 // cornerStencil (core/proxy.cpp): the four grid points around (u, v) on `face` and their
@@ -257,7 +256,7 @@ ProxyCurve lookupProxyCurve(uint e, int faceIn, vec2 uvIn, int faceOut, vec2 uvO
   for (int i = 0; i < kProxyMaxControlPoints; ++i) curve.control[i] = vec3(0.0);
   int interior = c - 2;
   // An affine element's baseline serves any chord inside it, whatever its proxies' validity.
-  if (proxyAffine[e] != 0u) {
+  if (texelFetch(proxyAffine, int(e)).x != 0u) {
     curve.validWeight = 1.0;
     curve.kind = kProxyAffineCurve;
     return curve;

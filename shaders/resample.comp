@@ -13,9 +13,7 @@ layout(set = 0, binding = kBindingResampleVolume) uniform sampler3D volume;
 layout(std430, set = 0, binding = kBindingResampleOutput) writeonly buffer Output {
   vec4 accumulatedOut[];
 };
-layout(std430, set = 0, binding = kBindingResampleTransfer) readonly buffer Transfer {
-  GpuTransferPoint transferPoints[];
-};
+layout(set = 0, binding = kBindingResampleTransfer) uniform samplerBuffer transferTexels;
 layout(std430, set = 0, binding = kBindingResampleCounters) buffer Counters {
   uint counters[];
 };

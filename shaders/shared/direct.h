@@ -30,7 +30,8 @@ struct DirectPixelState {
   uvec4 entry;       ///< x = pending element + 1 (0 = none), y = 1 once terminated
 };
 
-/// One transfer-function control point (core/transfer_function.h), sorted by x.
+/// One transfer-function control point (core/transfer_function.h), sorted by x: two RGBA32F
+/// texels of the transfer function's uniform texel buffer (shaders/transfer_function.glsl).
 struct GpuTransferPoint {
   vec4 rgba;
   vec4 x;  ///< x in .x

@@ -4,7 +4,8 @@
 /// interpolation per segment, Newton only for fallback segments. Shared by
 /// runtime/gpu_proxy.cpp and shaders/proxy.comp (+ shaders/proxy.glsl).
 ///
-/// GPU layout of a ProxyTable (core/proxy.h), three storage buffers:
+/// GPU layout of a ProxyTable (core/proxy.h), five uniform texel buffers (uint or float
+/// texels, RGBA for the vec4 ones; shaders/proxy.glsl):
 /// - kBindingProxyAffine:    uint[E], 1 = affine element (the ξ-chord alone);
 /// - kBindingProxyClusters:  uint[E·P·P], centroid index of proxy (e, p_in, p_out) at
 ///                           (e·P + p_in)·P + p_out, or kProxyInvalid (P = 6k²);
