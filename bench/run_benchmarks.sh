@@ -7,7 +7,8 @@
 #                                                         from the reports in out/bench/)
 #
 # Raw results (report.md, results.csv, results.json, every image) go to out/bench/<model>/;
-# docs/benchmarks.md is those reports joined, and the panel images and plots are copied to
+# docs/benchmarks.md is those reports joined, then the hand-written bench/specialised_kernels.md,
+# and the panel images and plots are copied to
 # docs/images/bench_<model>_*.png. The proxy caches are precomputed by every run (their cost is
 # one of the figures); the resample grids are built once into out/bench/grids and read by later
 # runs (a first run spends a quarter of an hour or more building the 500³ heart grid here).
@@ -99,6 +100,8 @@ EOF
     sed -e 's/](\([A-Za-z0-9_.-]*\.png\))/](images\/bench_'"$name"'_\1)/g' -e 's/^#/##/' "$report"
     echo
   done
+  # Hand-written measurements that xiray-bench does not make (kept in bench/).
+  cat bench/specialised_kernels.md
 } > "$tmp"
 mv "$tmp" "$docs/benchmarks.md"
 trap - EXIT
