@@ -56,7 +56,7 @@ Result<PeeledFrame> preparePeeledFrame(const VulkanContext& ctx, const Model& mo
                                                  VK_BUFFER_USAGE_STORAGE_BUFFER_BIT);
   for (const Result<GpuBuffer>* b : {&tfBuffer, &state, &counters})
     if (!*b) return Error{mode + ": " + b->error()};
-  kernel.resources().setBuffer(gpu::kBindingTransferFunction, *tfBuffer);
+  kernel.resources().setTexelBuffer(gpu::kBindingTransferFunction, *tfBuffer);
   kernel.resources().setBuffer(gpu::kBindingDirectState, *state);
   kernel.resources().setBuffer(gpu::kBindingDirectCounters, *counters);
   return PeeledFrame{std::move(tf), *steps, std::move(*tfBuffer), std::move(*state),
@@ -80,7 +80,8 @@ Result<GpuBuffer> uploadTransferFunction(const VulkanContext& ctx, const Transfe
   points.reserve(tf.points.size());
   for (const TransferFunctionPoint& p : tf.points)
     points.push_back({{float(p.r), float(p.g), float(p.b), float(p.a)}, {float(p.x), 0, 0, 0}});
-  return GpuBuffer::fromSpan(ctx, std::span<const gpu::GpuTransferPoint>(points));
+  return GpuBuffer::texelsFromSpan(ctx, std::span<const gpu::GpuTransferPoint>(points),
+                                   VK_FORMAT_R32G32B32A32_SFLOAT);
 }
 
 Result<std::unique_ptr<DirectRenderer>> DirectRenderer::create(const VulkanContext& ctx,
@@ -96,9 +97,13 @@ Result<std::unique_ptr<DirectRenderer>> DirectRenderer::create(const VulkanConte
   bindings.push_back({gpu::kBindingLayerIds, VK_DESCRIPTOR_TYPE_STORAGE_IMAGE});
   bindings.push_back({gpu::kBindingLayerXiS, VK_DESCRIPTOR_TYPE_STORAGE_IMAGE});
   bindings.push_back({gpu::kBindingDirectState, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER});
-  bindings.push_back({gpu::kBindingTransferFunction, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER});
+  bindings.push_back({gpu::kBindingTransferFunction, VK_DESCRIPTOR_TYPE_UNIFORM_TEXEL_BUFFER});
   bindings.push_back({gpu::kBindingDirectCounters, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER});
-  Result<ComputeKernel> k = ComputeKernel::create(ctx, "direct", bindings, sizeof(gpu::DirectPush));
+  // Specialised to the model's coordinate system and field kind where all elements share them
+  // (shaders/shared/specialization.h); the double variant's elements are the same.
+  const std::vector<Specialisation>& specialisations = r->peeler_->modelBuffers().specialisations;
+  Result<ComputeKernel> k = ComputeKernel::create(ctx, "direct", bindings,
+                                                  sizeof(gpu::DirectPush), specialisations);
   if (!k) return Error{"direct mode: " + k.error()};
   r->kernel_ = std::move(*k);
   r->peeler_->modelBuffers().bindTo(r->kernel_.resources());
@@ -109,7 +114,7 @@ Result<std::unique_ptr<DirectRenderer>> DirectRenderer::create(const VulkanConte
     Result<GpuModelBuffers> buffers = GpuModelBuffers::upload(ctx, *data, true);
     if (!buffers) return Error{"direct mode (double): " + buffers.error()};
     Result<ComputeKernel> kd =
-        ComputeKernel::create(ctx, "direct_d", bindings, sizeof(gpu::DirectPush));
+        ComputeKernel::create(ctx, "direct_d", bindings, sizeof(gpu::DirectPush), specialisations);
     if (!kd) return Error{"direct mode (double): " + kd.error()};
     r->doubleBuffers_ = std::move(*buffers);
     r->kernelDouble_ = std::move(*kd);

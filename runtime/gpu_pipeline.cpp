@@ -102,6 +102,17 @@ void PipelineResources::setBuffer(uint32_t binding, const GpuBuffer& buffer) con
   vkUpdateDescriptorSets(device_, 1, &w, 0, nullptr);
 }
 
+void PipelineResources::setTexelBuffer(uint32_t binding, const GpuBuffer& buffer) const {
+  const VkBufferView view = buffer.view();
+  auto w = vkStruct<VkWriteDescriptorSet>(VK_STRUCTURE_TYPE_WRITE_DESCRIPTOR_SET);
+  w.dstSet = set_;
+  w.dstBinding = binding;
+  w.descriptorCount = 1;
+  w.descriptorType = VK_DESCRIPTOR_TYPE_UNIFORM_TEXEL_BUFFER;
+  w.pTexelBufferView = &view;
+  vkUpdateDescriptorSets(device_, 1, &w, 0, nullptr);
+}
+
 void PipelineResources::setStorageImage(uint32_t binding, const GpuImage& image) const {
   VkDescriptorImageInfo info{VK_NULL_HANDLE, image.view(), VK_IMAGE_LAYOUT_GENERAL};
   auto w = vkStruct<VkWriteDescriptorSet>(VK_STRUCTURE_TYPE_WRITE_DESCRIPTOR_SET);
@@ -121,7 +132,8 @@ void PipelineResources::bind(VkCommandBuffer cmd, VkPipelineBindPoint point,
 
 Result<ComputeKernel> ComputeKernel::create(const VulkanContext& ctx, const std::string& shaderName,
                                             std::span<const ResourceBinding> bindings,
-                                            uint32_t pushConstantBytes) {
+                                            uint32_t pushConstantBytes,
+                                            std::span<const Specialisation> specialisations) {
   ComputeKernel k;
   k.device_ = ctx.device();
   Result<PipelineResources> resources =
@@ -136,6 +148,16 @@ Result<ComputeKernel> ComputeKernel::create(const VulkanContext& ctx, const std:
   info.stage.stage = VK_SHADER_STAGE_COMPUTE_BIT;
   info.stage.module = *module;
   info.stage.pName = "main";
+  std::vector<VkSpecializationMapEntry> entries;
+  std::vector<uint32_t> values;
+  for (const Specialisation& sp : specialisations) {
+    entries.push_back({sp.id, static_cast<uint32_t>(values.size() * sizeof(uint32_t)),
+                       sizeof(uint32_t)});
+    values.push_back(sp.value);
+  }
+  VkSpecializationInfo specialisation{static_cast<uint32_t>(entries.size()), entries.data(),
+                                      values.size() * sizeof(uint32_t), values.data()};
+  if (!entries.empty()) info.stage.pSpecializationInfo = &specialisation;
   info.layout = k.resources_.layout();
   const VkResult result =
       vkCreateComputePipelines(k.device_, ctx.pipelineCache(), 1, &info, nullptr, &k.pipeline_);

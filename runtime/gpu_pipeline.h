@@ -37,6 +37,9 @@ class PipelineResources {
 
   /// Points `binding` (a storage buffer) at `buffer`. Not while a submitted command uses it.
   void setBuffer(uint32_t binding, const GpuBuffer& buffer) const;
+  /// Points `binding` (a uniform texel buffer) at the view of `buffer`
+  /// (GpuBuffer::texelsFromSpan). Not while a submitted command uses it.
+  void setTexelBuffer(uint32_t binding, const GpuBuffer& buffer) const;
   /// Points `binding` (a storage image) at `image`, which will be in VK_IMAGE_LAYOUT_GENERAL.
   void setStorageImage(uint32_t binding, const GpuImage& image) const;
 
@@ -58,13 +61,23 @@ class PipelineResources {
   uint32_t pushBytes_ = 0;
 };
 
+/// One specialisation constant of a kernel: the 32-bit `value` of `layout(constant_id = id)`
+/// (shaders/shared/specialization.h). Constants a shader does not declare are ignored.
+struct Specialisation {
+  uint32_t id = 0;
+  uint32_t value = 0;
+};
+
 /// A compute pipeline from an embedded shader with its resources.
 class ComputeKernel {
  public:
   ComputeKernel() = default;
+  /// The pipeline of `shaderName` with `specialisations` fixed at creation (VkSpecializationInfo;
+  /// the shader's defaults for the constants not listed).
   static Result<ComputeKernel> create(const VulkanContext& ctx, const std::string& shaderName,
                                       std::span<const ResourceBinding> bindings,
-                                      uint32_t pushConstantBytes);
+                                      uint32_t pushConstantBytes,
+                                      std::span<const Specialisation> specialisations = {});
   ~ComputeKernel();
   ComputeKernel(ComputeKernel&& o) noexcept;
   ComputeKernel& operator=(ComputeKernel&& o) noexcept;

@@ -8,6 +8,7 @@
 #include "runtime/gpu_direct.h"
 #include "runtime/reference_renderer.h"
 #include "shaders/shared/proxy.h"
+#include "shaders/shared/specialization.h"
 
 namespace xiray {
 
@@ -39,9 +40,13 @@ Result<GpuProxyTable> GpuProxyTable::upload(const VulkanContext& ctx, const Prox
                    std::to_string(clusters)};
   GpuProxyTable g;
   std::vector<uint32_t> affine(table.affine.begin(), table.affine.end());
-  Result<GpuBuffer> a = GpuBuffer::fromSpan(ctx, std::span<const uint32_t>(affine));
-  Result<GpuBuffer> c = GpuBuffer::fromSpan(ctx, std::span<const uint32_t>(table.cluster));
-  Result<GpuBuffer> m = GpuBuffer::fromSpan(ctx, std::span<const float>(table.centroids));
+  // Uniform texel buffers (shaders/proxy.glsl): uint and float tables one value per texel.
+  Result<GpuBuffer> a =
+      GpuBuffer::texelsFromSpan(ctx, std::span<const uint32_t>(affine), VK_FORMAT_R32_UINT);
+  Result<GpuBuffer> c =
+      GpuBuffer::texelsFromSpan(ctx, std::span<const uint32_t>(table.cluster), VK_FORMAT_R32_UINT);
+  Result<GpuBuffer> m = GpuBuffer::texelsFromSpan(ctx, std::span<const float>(table.centroids),
+                                                  VK_FORMAT_R32_SFLOAT);
   // Baseline rows: M row r in xyz, row 0's w = the baseline kind.
   std::vector<float> rows(static_cast<size_t>(table.elementCount) * 12, 0.0f);
   for (int e = 0; e < table.elementCount; ++e) {
@@ -50,7 +55,8 @@ Result<GpuProxyTable> GpuProxyTable::upload(const VulkanContext& ctx, const Prox
       for (int col = 0; col < 3; ++col) rows[e * 12 + r * 4 + col] = float(matrix(r, col));
     rows[e * 12 + 3] = float(table.baseline[e]);
   }
-  Result<GpuBuffer> l = GpuBuffer::fromSpan(ctx, std::span<const float>(rows));
+  Result<GpuBuffer> l = GpuBuffer::texelsFromSpan(ctx, std::span<const float>(rows),
+                                                  VK_FORMAT_R32G32B32A32_SFLOAT);
   // Polynomial and spline baselines: per element the box centre, the half width, T
   // polynomial coefficients, then n³ spline control points.
   std::vector<float> poly(4, 0.0f);
@@ -75,7 +81,8 @@ Result<GpuProxyTable> GpuProxyTable::upload(const VulkanContext& ctx, const Prox
           v[(2 + terms + c) * 4 + d] = float(table.baselineSpline[(e * points + c) * 3 + d]);
     }
   }
-  Result<GpuBuffer> pb = GpuBuffer::fromSpan(ctx, std::span<const float>(poly));
+  Result<GpuBuffer> pb = GpuBuffer::texelsFromSpan(ctx, std::span<const float>(poly),
+                                                   VK_FORMAT_R32G32B32A32_SFLOAT);
   for (const Result<GpuBuffer>* b : {&a, &c, &m, &l, &pb})
     if (!*b) return Error{"proxy table: " + b->error()};
   g.baselines = std::move(*l);
@@ -93,11 +100,11 @@ Result<GpuProxyTable> GpuProxyTable::upload(const VulkanContext& ctx, const Prox
 }
 
 void GpuProxyTable::bindTo(const PipelineResources& resources) const {
-  resources.setBuffer(gpu::kBindingProxyAffine, affine);
-  resources.setBuffer(gpu::kBindingProxyClusters, clusters);
-  resources.setBuffer(gpu::kBindingProxyCentroids, centroids);
-  resources.setBuffer(gpu::kBindingProxyBaseline, baselines);
-  resources.setBuffer(gpu::kBindingProxyPolynomial, polynomials);
+  resources.setTexelBuffer(gpu::kBindingProxyAffine, affine);
+  resources.setTexelBuffer(gpu::kBindingProxyClusters, clusters);
+  resources.setTexelBuffer(gpu::kBindingProxyCentroids, centroids);
+  resources.setTexelBuffer(gpu::kBindingProxyBaseline, baselines);
+  resources.setTexelBuffer(gpu::kBindingProxyPolynomial, polynomials);
 }
 
 Result<std::unique_ptr<ProxyRenderer>> ProxyRenderer::create(const VulkanContext& ctx,
@@ -122,36 +129,54 @@ Result<std::unique_ptr<ProxyRenderer>> ProxyRenderer::create(const VulkanContext
   Result<std::unique_ptr<DepthPeeler>> peeler = DepthPeeler::create(ctx, model, peeling, &field);
   if (!peeler) return Error{"proxy mode: " + peeler.error()};
   r->peeler_ = std::move(*peeler);
+  // Specialised to the forms of fitted baseline the table holds (shaders/proxy.glsl
+  // proxyBaselineG): on top of the model's coordinate system and field kind
+  // (modelSpecialisations); the lookup mode is added per kernel (kernelFor).
+  uint32_t forms = 0;
+  for (uint8_t b : proxyTable.baseline) {
+    if (b == static_cast<uint8_t>(ProxyBaseline::Polynomial)) forms |= gpu::kSpecFormPolynomial;
+    if (b == static_cast<uint8_t>(ProxyBaseline::Spline)) forms |= gpu::kSpecFormSpline;
+  }
+  r->specialisations_ = r->peeler_->modelBuffers().specialisations;
+  r->specialisations_.push_back({gpu::kSpecProxyBaselineForms, forms});
+  // The blend kernel now (the default lookup); the nearest one when a frame asks for it.
+  if (Result<const ComputeKernel*> k = r->kernelFor(gpu::kProxyLookupBlend); !k)
+    return Error{k.error()};
+  return r;
+}
+
+Result<const ComputeKernel*> ProxyRenderer::kernelFor(uint32_t lookup) {
+  ComputeKernel& kernel = kernels_[lookup];
+  if (hasKernel_[lookup]) return &kernel;
   std::vector<ResourceBinding> bindings(std::begin(kElementBindings), std::end(kElementBindings));
   bindings.insert(bindings.end(), std::begin(kProxyTableBindings), std::end(kProxyTableBindings));
   bindings.push_back({gpu::kBindingLayerIds, VK_DESCRIPTOR_TYPE_STORAGE_IMAGE});
   bindings.push_back({gpu::kBindingLayerXiS, VK_DESCRIPTOR_TYPE_STORAGE_IMAGE});
   bindings.push_back({gpu::kBindingDirectState, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER});
-  bindings.push_back({gpu::kBindingTransferFunction, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER});
+  bindings.push_back({gpu::kBindingTransferFunction, VK_DESCRIPTOR_TYPE_UNIFORM_TEXEL_BUFFER});
   bindings.push_back({gpu::kBindingDirectCounters, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER});
-  // The kernel variant with only the fitted baseline forms the table holds (shaders/proxy.glsl
-  // proxyBaselineG): both, the spline alone, or the polynomial alone (also for none).
-  bool polynomial = false, spline = false;
-  for (uint8_t b : proxyTable.baseline) {
-    polynomial = polynomial || b == static_cast<uint8_t>(ProxyBaseline::Polynomial);
-    spline = spline || b == static_cast<uint8_t>(ProxyBaseline::Spline);
-  }
-  const char* variant = polynomial && spline ? "proxy" : spline ? "proxy_spline"
-                                                                : "proxy_polynomial";
-  Result<ComputeKernel> k = ComputeKernel::create(ctx, variant, bindings, sizeof(gpu::ProxyPush));
+  std::vector<Specialisation> specialisations = specialisations_;
+  specialisations.push_back({gpu::kSpecProxyLookup, lookup});
+  Result<ComputeKernel> k =
+      ComputeKernel::create(ctx_, "proxy", bindings, sizeof(gpu::ProxyPush), specialisations);
   if (!k) return Error{"proxy mode: " + k.error()};
-  r->kernel_ = std::move(*k);
-  r->peeler_->modelBuffers().bindTo(r->kernel_.resources());
-  r->table_.bindTo(r->kernel_.resources());
-  return r;
+  kernel = std::move(*k);
+  peeler_->modelBuffers().bindTo(kernel.resources());
+  table_.bindTo(kernel.resources());
+  hasKernel_[lookup] = true;
+  return &kernel;
 }
 
 Result<Image> ProxyRenderer::render(const Camera& camera, int width, int height,
                                     const TransferFunction& transferFunction,
                                     const ProxyOptions& options, ProxyStatistics* statistics) {
+  const uint32_t lookup = options.lookup == ProxyLookupMode::Nearest ? gpu::kProxyLookupNearest
+                                                                      : gpu::kProxyLookupBlend;
+  Result<const ComputeKernel*> kernel = kernelFor(lookup);
+  if (!kernel) return Error{kernel.error()};
   Result<PeeledFrame> frame = preparePeeledFrame(ctx_, model_, field_, transferFunction,
                                                  options.integral, width, height,
-                                                 gpu::kProxyCounterCount, kernel_, "proxy mode");
+                                                 gpu::kProxyCounterCount, **kernel, "proxy mode");
   if (!frame) return Error{frame.error()};
 
   gpu::ProxyPush push{};
@@ -159,8 +184,7 @@ Result<Image> ProxyRenderer::render(const Camera& camera, int width, int height,
   push.step = float(frame->steps.step);
   push.stepRatio = float(frame->steps.stepRatio);
   push.transferPointCount = gpu::uint(frame->transferFunction.points.size());
-  push.lookupMode = options.lookup == ProxyLookupMode::Nearest ? gpu::kProxyLookupNearest
-                                                               : gpu::kProxyLookupBlend;
+  push.lookupMode = lookup;  // also the kernel's specialisation
   push.facePoints = gpu::uint(table_.facePoints);
   push.controlPoints = gpu::uint(table_.controlPoints);
   push.clusterCount = table_.clusterCount;
@@ -169,7 +193,7 @@ Result<Image> ProxyRenderer::render(const Camera& camera, int width, int height,
   push.xiSlack = float(options.xiSlack);
   push.baselineDegree = gpu::uint(table_.baselineDegree);
   push.baselineSpline = gpu::uint(table_.baselineSpline);
-  PeeledLayerConsumer consumer(kernel_, &push, width, height, frame->counters,
+  PeeledLayerConsumer consumer(**kernel, &push, width, height, frame->counters,
                                gpu::kProxyCounterCount);
   Result<PeelStatistics> peel = peeler_->peel(camera, width, height, consumer);
   if (!peel) return Error{"proxy mode: " + peel.error()};

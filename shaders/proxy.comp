@@ -66,9 +66,7 @@ layout(set = 0, binding = kBindingLayerXiS, rgba32f) uniform readonly image2D la
 layout(std430, set = 0, binding = kBindingDirectState) buffer States {
   DirectPixelState states[];
 };
-layout(std430, set = 0, binding = kBindingTransferFunction) readonly buffer Transfer {
-  GpuTransferPoint transferPoints[];
-};
+layout(set = 0, binding = kBindingTransferFunction) uniform samplerBuffer transferTexels;
 layout(std430, set = 0, binding = kBindingDirectCounters) buffer Counters {
   uint counters[];
 };
@@ -110,7 +108,7 @@ void integrateSegment(uint e, vec3 o, vec3 d, uint faceIn, vec3 xiIn, float sIn,
   } else {
     float span = sOut - sIn;
     ProxySegmentBaseline baseline =
-        proxySegmentBaseline(e, int(elements[e].degrees.w), float(elementScalars[e].x),
+        proxySegmentBaseline(e, int(elementCoordinateSystem(e)), float(elementScalars[e].x),
                              int(push.baselineDegree), int(push.baselineSpline), xiIn, xiOut,
                              o + sIn * d, o + sOut * d);
     for (int k = firstSampleIndex(sIn, push.step);; ++k) {
