@@ -3,12 +3,15 @@
 
 #include <sys/wait.h>
 
+#include <algorithm>
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
 #include <iterator>
+#include <map>
 #include <string>
 
+#include "core/image.h"
 #include "formats/image_io.h"
 
 namespace {
@@ -59,4 +62,48 @@ TEST_CASE("xiray-render: usage errors exit 2, failures exit 1, double precision 
   CAPTURE(text);
   CHECK(text.find("\"precision\":\"double\"") != std::string::npos);
   CHECK(run(base + " --mode resample --grid /nonexistent.h5 2> /dev/null") == 1);
+}
+
+TEST_CASE("xiray-render: a cache from the default xiray-precompute renders the heart as direct does",
+          "[gpu]") {
+  // The path a user takes (issue #15): the default precompute options, then proxy mode. The
+  // other proxy image tests build their tables at a tenth of the tolerance; this one renders
+  // exactly what `xiray-precompute MODEL --out CACHE` writes.
+  namespace fs = std::filesystem;
+  const fs::path dir = fs::temp_directory_path() / "xiray_cli_default_cache";
+  fs::remove_all(dir);
+  fs::create_directories(dir);
+  const fs::path precomputeTool = fs::path(XIRAY_BINARY_DIR) / "tools" / "xiray-precompute";
+  const fs::path cache = dir / "heart.h5";
+  REQUIRE(run(precomputeTool.string() + " builtin:heart --quiet --out " + cache.string() +
+              " > /dev/null") == 0);
+  const std::string base = renderTool().string() +
+                           " builtin:heart --field radial_strain --tf three-band --size 96x96 "
+                           "--orbit 30,20,0";
+  std::map<std::string, xiray::Image> images;
+  for (const std::string mode : {"reference", "direct", "proxy"}) {
+    const fs::path pfm = dir / (mode + ".pfm");
+    const std::string cacheOption = mode == "proxy" ? " --cache " + cache.string() : "";
+    REQUIRE(run(base + cacheOption + " --mode " + mode + " --float " + pfm.string() +
+                " > /dev/null") == 0);
+    auto image = xiray::readImage(pfm);
+    REQUIRE(image.ok());
+    images.emplace(mode, std::move(*image));
+  }
+  const auto proxy = xiray::compareImages(images.at("proxy"), images.at("reference"), 1.0 / 255);
+  const auto direct = xiray::compareImages(images.at("direct"), images.at("reference"), 1.0 / 255);
+  const auto twins = xiray::compareImages(images.at("proxy"), images.at("direct"), 1.0 / 255);
+  CAPTURE(proxy.rmse, proxy.maxAbsError, direct.rmse, direct.maxAbsError, twins.rmse,
+          twins.fractionAboveThreshold);
+  // The proxy image is as close to the reference as direct's (silhouette pixels, where the
+  // flat peel and the exact surface disagree, may cost both), and proxy and direct agree
+  // nearly everywhere (measured at 96²: RMSE 7.2e-9 each against the reference, max 2.4e-7;
+  // no silhouette pixel differs at this size).
+  size_t coloured = 0;
+  for (const xiray::Rgba& p : images.at("reference").pixels())
+    coloured += std::max({p.r, p.g, p.b}) > 0.05f;
+  CHECK(coloured > images.at("reference").pixels().size() / 20);
+  CHECK(proxy.rmse <= 1.1 * direct.rmse + 1e-4);
+  CHECK(twins.fractionAboveThreshold <= 0.002);
+  fs::remove_all(dir);
 }
