@@ -91,37 +91,34 @@ void PipelineResources::release() {
   device_ = VK_NULL_HANDLE;
 }
 
-void PipelineResources::setBuffer(uint32_t binding, const GpuBuffer& buffer) const {
-  VkDescriptorBufferInfo info{buffer.handle(), 0, VK_WHOLE_SIZE};
+void PipelineResources::writeDescriptor(uint32_t binding, VkDescriptorType type,
+                                        const VkDescriptorBufferInfo* buffer,
+                                        const VkDescriptorImageInfo* image,
+                                        const VkBufferView* texels) const {
   auto w = vkStruct<VkWriteDescriptorSet>(VK_STRUCTURE_TYPE_WRITE_DESCRIPTOR_SET);
   w.dstSet = set_;
   w.dstBinding = binding;
   w.descriptorCount = 1;
-  w.descriptorType = VK_DESCRIPTOR_TYPE_STORAGE_BUFFER;
-  w.pBufferInfo = &info;
+  w.descriptorType = type;
+  w.pBufferInfo = buffer;
+  w.pImageInfo = image;
+  w.pTexelBufferView = texels;
   vkUpdateDescriptorSets(device_, 1, &w, 0, nullptr);
+}
+
+void PipelineResources::setBuffer(uint32_t binding, const GpuBuffer& buffer) const {
+  const VkDescriptorBufferInfo info{buffer.handle(), 0, VK_WHOLE_SIZE};
+  writeDescriptor(binding, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, &info, nullptr, nullptr);
 }
 
 void PipelineResources::setTexelBuffer(uint32_t binding, const GpuBuffer& buffer) const {
   const VkBufferView view = buffer.view();
-  auto w = vkStruct<VkWriteDescriptorSet>(VK_STRUCTURE_TYPE_WRITE_DESCRIPTOR_SET);
-  w.dstSet = set_;
-  w.dstBinding = binding;
-  w.descriptorCount = 1;
-  w.descriptorType = VK_DESCRIPTOR_TYPE_UNIFORM_TEXEL_BUFFER;
-  w.pTexelBufferView = &view;
-  vkUpdateDescriptorSets(device_, 1, &w, 0, nullptr);
+  writeDescriptor(binding, VK_DESCRIPTOR_TYPE_UNIFORM_TEXEL_BUFFER, nullptr, nullptr, &view);
 }
 
 void PipelineResources::setStorageImage(uint32_t binding, const GpuImage& image) const {
-  VkDescriptorImageInfo info{VK_NULL_HANDLE, image.view(), VK_IMAGE_LAYOUT_GENERAL};
-  auto w = vkStruct<VkWriteDescriptorSet>(VK_STRUCTURE_TYPE_WRITE_DESCRIPTOR_SET);
-  w.dstSet = set_;
-  w.dstBinding = binding;
-  w.descriptorCount = 1;
-  w.descriptorType = VK_DESCRIPTOR_TYPE_STORAGE_IMAGE;
-  w.pImageInfo = &info;
-  vkUpdateDescriptorSets(device_, 1, &w, 0, nullptr);
+  const VkDescriptorImageInfo info{VK_NULL_HANDLE, image.view(), VK_IMAGE_LAYOUT_GENERAL};
+  writeDescriptor(binding, VK_DESCRIPTOR_TYPE_STORAGE_IMAGE, nullptr, &info, nullptr);
 }
 
 void PipelineResources::bind(VkCommandBuffer cmd, VkPipelineBindPoint point,

@@ -52,6 +52,10 @@ class PipelineResources {
 
  private:
   void release();
+  /// One descriptor of set 0: `type` with the one of buffer, image or texels it needs.
+  void writeDescriptor(uint32_t binding, VkDescriptorType type,
+                       const VkDescriptorBufferInfo* buffer, const VkDescriptorImageInfo* image,
+                       const VkBufferView* texels) const;
   VkDevice device_ = VK_NULL_HANDLE;
   VkDescriptorSetLayout setLayout_ = VK_NULL_HANDLE;
   VkDescriptorPool pool_ = VK_NULL_HANDLE;
