@@ -284,6 +284,10 @@ TEST_CASE("Pipeline cache: a corrupt or foreign file is ignored with a warning a
 TEST_CASE("Pipeline cache: XIRAY_PIPELINE_CACHE=off keeps it in memory", "[gpu]") {
   const auto dir = std::filesystem::temp_directory_path() / "xiray_pipeline_cache_off";
   std::filesystem::remove_all(dir);
+  // The caller's settings come back at the end.
+  const char* xdg = std::getenv("XDG_CACHE_HOME");
+  const char* chosen = std::getenv("XIRAY_PIPELINE_CACHE");
+  const std::string oldXdg = xdg ? xdg : "", oldChosen = chosen ? chosen : "";
   ::setenv("XDG_CACHE_HOME", dir.c_str(), 1);
   ::setenv("XIRAY_PIPELINE_CACHE", "off", 1);
   {
@@ -302,6 +306,8 @@ TEST_CASE("Pipeline cache: XIRAY_PIPELINE_CACHE=off keeps it in memory", "[gpu]"
     CHECK((*ctx)->pipelineCacheFile().path().parent_path() == dir / "xiray");
   }
   CHECK(std::filesystem::exists(dir / "xiray"));
-  ::unsetenv("XDG_CACHE_HOME");
+  if (xdg) ::setenv("XDG_CACHE_HOME", oldXdg.c_str(), 1);
+  else ::unsetenv("XDG_CACHE_HOME");
+  if (chosen) ::setenv("XIRAY_PIPELINE_CACHE", oldChosen.c_str(), 1);
   std::filesystem::remove_all(dir);
 }
