@@ -82,20 +82,25 @@ const fs::path& heartCache() {
   return path;
 }
 
+/// builtin:heart's fibre-angle grid of `samples` on the longest axis, written to `name`.
+ResampleGrid writeHeartGrid(int samples, const std::string& name) {
+  const Model heart = makeBuiltinModel("heart").value();
+  auto field = resolveScalarField(heart, "fibre_angle");
+  REQUIRE(field.ok());
+  ResampleOptions o;
+  o.samples = samples;
+  o.threads = 2;
+  auto grid = buildResampleGrid(heart, *field, o);
+  REQUIRE(grid.ok());
+  REQUIRE(writeResampleGrid(scratch(name), *grid).ok());
+  return std::move(*grid);
+}
+
 /// A builtin:heart fibre-angle grid of 24 samples on the longest axis.
 const fs::path& heartGrid() {
   static const fs::path path = [] {
-    const Model heart = makeBuiltinModel("heart").value();
-    auto field = resolveScalarField(heart, "fibre_angle");
-    REQUIRE(field.ok());
-    ResampleOptions o;
-    o.samples = 24;
-    o.threads = 2;
-    auto grid = buildResampleGrid(heart, *field, o);
-    REQUIRE(grid.ok());
-    const fs::path p = scratch("heart_grid.h5");
-    REQUIRE(writeResampleGrid(p, *grid).ok());
-    return p;
+    writeHeartGrid(24, "heart_grid.h5");
+    return scratch("heart_grid.h5");
   }();
   return path;
 }
@@ -508,19 +513,12 @@ TEST_CASE("Load-time cost of the checksum verification", "[.bench-checksum][slow
                    readCache);
   }
   {
-    auto field = resolveScalarField(heart, "fibre_angle");
-    REQUIRE(field.ok());
-    ResampleOptions o;
-    o.samples = 128;
-    o.threads = 2;
-    auto grid = buildResampleGrid(heart, *field, o);
-    REQUIRE(grid.ok());
     const fs::path p = scratch("bench_grid.h5");
-    REQUIRE(writeResampleGrid(p, *grid).ok());
-    reportLoadCost("grid builtin:heart fibre_angle, 128 samples", p, grid->voxelCount() * 9,
+    ResampleGrid grid = writeHeartGrid(128, p.filename().string());
+    reportLoadCost("grid builtin:heart fibre_angle, 128 samples", p, grid.voxelCount() * 9,
                    readGrid);
     // A 256³ grid of random values (incompressible, the largest per voxel).
-    ResampleGrid big = std::move(*grid);
+    ResampleGrid big = std::move(grid);
     big.size = {256, 256, 256};
     big.values.resize(big.voxelCount());
     big.inside.resize(big.voxelCount());
