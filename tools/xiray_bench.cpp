@@ -46,6 +46,7 @@
 #include "runtime/render_session.h"
 #include "runtime/vulkan_context.h"
 #include "tools/bench_plot.h"
+#include "tools/bench_schedule.h"
 #include "tools/cli_common.h"
 
 namespace {
@@ -79,6 +80,7 @@ struct BenchRequest {
   std::string device;
   std::string title;
   bool compareSeed = false;
+  bool interleave = false;
   bool quiet = false;
   std::string out;
 };
@@ -116,6 +118,9 @@ struct Cell {
   std::vector<double> gpuMilliseconds;  ///< sum of the pass times per frame (GPU modes)
   double wallMedian = 0.0, gpuMedian = 0.0;
   std::optional<ImageDifference> error;  ///< against the reference at this size
+  size_t pixels = 0;                     ///< with error: the image's pixel count
+  size_t pixelsAboveTenth = 0;           ///< with error: pixels whose largest channel
+                                         ///< difference exceeds 0.1
   std::string image, heatmap;            ///< file names in DIR
   nlohmann::json counters = nlohmann::json::object();
 };
@@ -358,8 +363,13 @@ std::string reportMarkdown(const BenchRun& run) {
   md << "Measured " << run.date << " on " << run.cpu << " (" << run.threads << " threads)"
      << (run.device.empty() ? std::string() : "; Vulkan device " + run.device) << ".\n";
   md << "Each cell: " << r.warmup << " warm-up frame" << (r.warmup == 1 ? "" : "s")
-     << ", then the median of " << r.repeat << " frame" << (r.repeat == 1 ? "" : "s")
-     << "; before the first frame of a GPU mode, a 16×16 frame compiles its shaders (counted "
+     << ", then the median of " << r.repeat << " frame" << (r.repeat == 1 ? "" : "s");
+  if (r.interleave)
+    md << ", interleaved: at each size the warm-up frames of every mode, then the timed frames "
+          "round-robin over the modes (A B C A B C …), so that a change in the machine's load "
+          "hits every mode alike"
+       << (run.hasReference() ? "; the reference renders one frame per size, first" : "");
+  md << "; before the first frame of a GPU mode, a 16×16 frame compiles its shaders (counted "
         "with the one-off costs).";
   if (std::any_of(p.columns.begin(), p.columns.end(),
                   [](const Column& c) { return c.mode == RenderMode::Proxy; })) {
@@ -580,6 +590,13 @@ std::string reportMarkdown(const BenchRun& run) {
   return md.str();
 }
 
+/// The warm-up frames a cell rendered: --warmup, but none for the reference with --interleave.
+int cellWarmup(const BenchRun& run, const Cell& c) {
+  return run.request.interleave && run.plan.columns[c.column].mode == RenderMode::Reference
+             ? 0
+             : run.request.warmup;
+}
+
 std::string resultsCsv(const BenchRun& run) {
   std::ostringstream csv;
   csv << "model,column,mode,resample_n,width,height,warmup,repeat,wall_median_s,wall_min_s,"
@@ -601,7 +618,7 @@ std::string resultsCsv(const BenchRun& run) {
     }
     csv << model << "," << col.slug() << "," << toString(col.mode) << ","
         << (col.resampleN ? std::to_string(col.resampleN) : "") << "," << c.size << "," << c.size
-        << "," << run.request.warmup << "," << run.request.repeat << "," << g(c.wallMedian)
+        << "," << cellWarmup(run, c) << "," << c.wallSeconds.size() << "," << g(c.wallMedian)
         << "," << g(*std::min_element(c.wallSeconds.begin(), c.wallSeconds.end())) << ","
         << g(*std::max_element(c.wallSeconds.begin(), c.wallSeconds.end())) << ","
         << (c.gpuMilliseconds.empty() ? "" : g(c.gpuMedian)) << "," << g(s.setupSeconds) << ","
@@ -634,6 +651,7 @@ nlohmann::json resultsJson(const BenchRun& run) {
   if (!run.device.empty()) j["device"] = run.device;
   j["warmup"] = r.warmup;
   j["repeat"] = r.repeat;
+  j["interleave"] = r.interleave;
   j["threshold"] = r.threshold;
   j["heatmapScale"] = r.heatmapScale;
   j["sizes"] = run.plan.sizes;
@@ -679,6 +697,7 @@ nlohmann::json resultsJson(const BenchRun& run) {
     if (col.resampleN) cj["resampleN"] = col.resampleN;
     cj["width"] = c.size;
     cj["height"] = c.size;
+    cj["warmup"] = cellWarmup(run, c);
     cj["wallSeconds"] = c.wallSeconds;
     cj["wallMedianSeconds"] = c.wallMedian;
     if (!c.gpuMilliseconds.empty()) {
@@ -691,6 +710,11 @@ nlohmann::json resultsJson(const BenchRun& run) {
       e["psnr"] = jsonNumber(c.error->psnr);
       e["maxAbsError"] = c.error->maxAbsError;
       e["fractionAboveThreshold"] = c.error->fractionAboveThreshold;
+      // Pixel counts (may be 0): whose largest channel difference exceeds --threshold, and 0.1.
+      e["pixels"] = c.pixels;
+      e["pixelsAboveThreshold"] = static_cast<size_t>(
+          std::llround(c.error->fractionAboveThreshold * static_cast<double>(c.pixels)));
+      e["pixelsAbove0.1"] = c.pixelsAboveTenth;
       cj["error"] = e;
       cj["heatmap"] = c.heatmap;
     }
@@ -955,13 +979,30 @@ int runBench(const BenchRequest& r) {
   frame.step = r.step;
   frame.lookup = p.lookup;
 
-  // Progress with ETA: the cost of a frame is estimated per column from its last cell (seconds
-  // per pixel), or from the mean of all columns measured so far.
-  size_t totalFrames = p.columns.size() * p.sizes.size() * static_cast<size_t>(r.warmup + r.repeat);
+  // The frames in the order they render (tools/bench_schedule.h): back to back per cell, or
+  // with --interleave round-robin over the modes at each size.
+  const std::vector<BenchFrame> schedule =
+      benchSchedule(p.columns.size(), p.sizes, r.warmup, r.repeat, r.interleave,
+                    run.hasReference());
+  const size_t nSizes = p.sizes.size();
+  auto sizeIndex = [&](int size) {
+    return static_cast<size_t>(std::find(p.sizes.begin(), p.sizes.end(), size) - p.sizes.begin());
+  };
+  // Per cell: the frames still to render; per column: the index of its last frame.
+  std::vector<int> framesLeft(p.columns.size() * nSizes, 0);
+  std::vector<size_t> lastFrameOfColumn(p.columns.size(), 0);
+  for (size_t i = 0; i < schedule.size(); ++i) {
+    ++framesLeft[schedule[i].column * nSizes + sizeIndex(schedule[i].size)];
+    lastFrameOfColumn[schedule[i].column] = i;
+  }
+
+  // Progress with ETA: the cost of a frame is estimated per column from its latest timed frame
+  // (seconds per pixel), or from the mean of all columns measured so far.
+  const size_t totalFrames = schedule.size();
   size_t doneFrames = 0;
   const auto benchStart = std::chrono::steady_clock::now();
   std::vector<double> secondsPerPixel(p.columns.size(), 0.0);
-  auto eta = [&](size_t column, int size) {
+  auto eta = [&](size_t done) {
     double known = 0.0;
     int count = 0;
     for (double s : secondsPerPixel)
@@ -971,80 +1012,90 @@ int runBench(const BenchRequest& r) {
       }
     const double fallback = count ? known / count : 0.0;
     double remaining = 0.0;
-    bool after = false;
-    for (size_t ci = 0; ci < p.columns.size(); ++ci)
-      for (int s : p.sizes) {
-        if (after)
-          remaining += (secondsPerPixel[ci] > 0 ? secondsPerPixel[ci] : fallback) *
-                       static_cast<double>(s) * s * (r.warmup + r.repeat);
-        if (ci == column && s == size) after = true;
-      }
+    for (size_t i = done; i < schedule.size(); ++i) {
+      const BenchFrame& f = schedule[i];
+      remaining += (secondsPerPixel[f.column] > 0 ? secondsPerPixel[f.column] : fallback) *
+                   static_cast<double>(f.size) * f.size;
+    }
     return remaining;
   };
 
+  // Sessions: the model's session for reference, direct and proxy; one per resample grid size,
+  // made before the column's first frame and released after its last.
+  std::vector<std::unique_ptr<RenderSession>> resampleSessions(p.columns.size());
+  std::vector<RenderSession*> sessions(p.columns.size(), nullptr);
+  std::vector<Cell> pending(p.columns.size() * nSizes);
+  std::vector<Image> lastImages(p.columns.size() * nSizes);
   std::map<int, Image> referenceImages;
   run.summaries.resize(p.columns.size());
-  for (size_t ci = 0; ci < p.columns.size(); ++ci) {
+  for (size_t i = 0; i < schedule.size(); ++i) {
+    const BenchFrame& bf = schedule[i];
+    const size_t ci = bf.column;
     const Column& col = p.columns[ci];
-    std::unique_ptr<RenderSession> resampleSession;
-    RenderSession* s = &session;
     ColumnSummary& summary = run.summaries[ci];
-    if (col.mode == RenderMode::Resample) {
-      RenderSessionOptions ro = so;
-      if (!r.gridDir.empty()) {
-        auto file = ensureGrid(r, model, *field, col.resampleN, summary);
-        if (!file) {
-          std::fprintf(stderr, "xiray-bench: %s\n", file.error().c_str());
-          return kExitFailure;
+    if (!sessions[ci]) {
+      RenderSession* s = &session;
+      if (col.mode == RenderMode::Resample) {
+        RenderSessionOptions ro = so;
+        if (!r.gridDir.empty()) {
+          auto file = ensureGrid(r, model, *field, col.resampleN, summary);
+          if (!file) {
+            std::fprintf(stderr, "xiray-bench: %s\n", file.error().c_str());
+            return kExitFailure;
+          }
+          ro.gridPath = *file;
+        } else {
+          ro.resampleSamples = col.resampleN;
+          if (!r.quiet)
+            std::fprintf(stderr, "xiray-bench: building the %d³ resample grid\n", col.resampleN);
         }
-        ro.gridPath = *file;
-      } else {
-        ro.resampleSamples = col.resampleN;
-        if (!r.quiet)
-          std::fprintf(stderr, "xiray-bench: building the %d³ resample grid\n", col.resampleN);
+        resampleSessions[ci] = std::make_unique<RenderSession>(model, *field, ro);
+        s = resampleSessions[ci].get();
       }
-      resampleSession = std::make_unique<RenderSession>(model, *field, ro);
-      s = resampleSession.get();
+      if (auto st = s->prepare(col.mode); !st) {
+        std::fprintf(stderr, "xiray-bench: %s: %s\n", col.name().c_str(), st.error().c_str());
+        return kExitFailure;
+      }
+      summary.setupSeconds = s->setupSeconds(col.mode);
+      if (col.mode == RenderMode::Resample && r.gridDir.empty())
+        summary.gridBuildSeconds = s->gridBuildSeconds();
+      sessions[ci] = s;
     }
-    if (auto st = s->prepare(col.mode); !st) {
-      std::fprintf(stderr, "xiray-bench: %s: %s\n", col.name().c_str(), st.error().c_str());
+    RenderSession* s = sessions[ci];
+    const size_t cellIndex = ci * nSizes + sizeIndex(bf.size);
+    Cell& cell = pending[cellIndex];
+    cell.column = ci;
+    cell.size = bf.size;
+    frame.width = frame.height = bf.size;
+    auto outcome = s->render(col.mode, frame);
+    if (!outcome) {
+      std::fprintf(stderr, "xiray-bench: %s at %d²: %s\n", col.name().c_str(), bf.size,
+                   outcome.error().c_str());
       return kExitFailure;
     }
-    summary.setupSeconds = s->setupSeconds(col.mode);
-    if (col.mode == RenderMode::Resample && r.gridDir.empty())
-      summary.gridBuildSeconds = s->gridBuildSeconds();
-    for (int size : p.sizes) {
-      frame.width = frame.height = size;
-      Cell cell;
-      cell.column = ci;
-      cell.size = size;
-      Image last;
-      for (int f = 0; f < r.warmup + r.repeat; ++f) {
-        auto outcome = s->render(col.mode, frame);
-        if (!outcome) {
-          std::fprintf(stderr, "xiray-bench: %s at %d²: %s\n", col.name().c_str(), size,
-                       outcome.error().c_str());
-          return kExitFailure;
-        }
-        ++doneFrames;
-        if (f < r.warmup) continue;
-        cell.wallSeconds.push_back(outcome->seconds);
-        if (!outcome->passes.empty()) {
-          double ms = 0.0;
-          for (const PassTiming& pass : outcome->passes) ms += pass.milliseconds;
-          cell.gpuMilliseconds.push_back(ms);
-        }
-        if (f + 1 == r.warmup + r.repeat) {
-          last = std::move(outcome->image);
-          for (const auto& [name, value] : outcome->counters) cell.counters[name] = value;
-          for (const auto& [name, value] : outcome->counters)
-            if (col.mode == RenderMode::Reference && name == "step" && value.is_number())
-              run.referenceStep = value.template get<double>();
-        }
+    ++doneFrames;
+    const bool cellDone = --framesLeft[cellIndex] == 0;
+    if (bf.timed) {
+      cell.wallSeconds.push_back(outcome->seconds);
+      secondsPerPixel[ci] = outcome->seconds / (static_cast<double>(bf.size) * bf.size);
+      if (!outcome->passes.empty()) {
+        double ms = 0.0;
+        for (const PassTiming& pass : outcome->passes) ms += pass.milliseconds;
+        cell.gpuMilliseconds.push_back(ms);
       }
+      if (cellDone) {
+        lastImages[cellIndex] = std::move(outcome->image);
+        for (const auto& [name, value] : outcome->counters) cell.counters[name] = value;
+        for (const auto& [name, value] : outcome->counters)
+          if (col.mode == RenderMode::Reference && name == "step" && value.is_number())
+            run.referenceStep = value.template get<double>();
+      }
+    }
+    if (cellDone) {
+      Image& last = lastImages[cellIndex];
+      const int size = bf.size;
       cell.wallMedian = median(cell.wallSeconds);
       if (!cell.gpuMilliseconds.empty()) cell.gpuMedian = median(cell.gpuMilliseconds);
-      secondsPerPixel[ci] = cell.wallMedian / (static_cast<double>(size) * size);
       cell.image = col.slug() + "_" + std::to_string(size) + ".png";
       if (auto st = writePng(dir / cell.image, opaque(last)); !st) {
         std::fprintf(stderr, "xiray-bench: %s\n", st.error().c_str());
@@ -1054,6 +1105,10 @@ int runBench(const BenchRequest& r) {
         referenceImages[size] = std::move(last);
       } else if (auto ref = referenceImages.find(size); ref != referenceImages.end()) {
         cell.error = compareImages(last, ref->second, r.threshold);
+        cell.pixels = last.pixelCount();
+        cell.pixelsAboveTenth = static_cast<size_t>(std::llround(
+            compareImages(last, ref->second, 0.1).fractionAboveThreshold *
+            static_cast<double>(cell.pixels)));
         cell.heatmap = "diff_" + col.slug() + "_" + std::to_string(size) + ".png";
         if (auto st = writePng(dir / cell.heatmap,
                                differenceHeatmap(last, ref->second, r.heatmapScale));
@@ -1062,6 +1117,7 @@ int runBench(const BenchRequest& r) {
           return kExitFailure;
         }
       }
+      last = Image();
       if (!r.quiet) {
         std::string line = "[" + std::to_string(doneFrames) + "/" + std::to_string(totalFrames) +
                            " frames] " + col.name() + " " + std::to_string(size) + "²: " +
@@ -1069,17 +1125,23 @@ int runBench(const BenchRequest& r) {
         if (!cell.gpuMilliseconds.empty()) line += " (GPU " + seconds3(cell.gpuMedian) + " ms)";
         if (cell.error) line += ", RMSE " + general(cell.error->rmse, 3);
         line += "; elapsed " + formatDuration(secondsSince(benchStart)) + ", ETA " +
-                formatDuration(eta(ci, size));
+                formatDuration(eta(doneFrames));
         std::fprintf(stderr, "%s\n", line.c_str());
       }
       run.cells.push_back(std::move(cell));
     }
-    // The session's warm-up frame (shader compilation) ran inside the first render: a one-off
-    // cost, counted with the setup, not in any frame.
-    run.summaries[ci].setupSeconds = s->setupSeconds(col.mode);
-    run.summaries[ci].peakRssMiB = peakRssMiB();
+    if (i == lastFrameOfColumn[ci]) {
+      // The session's warm-up frame (shader compilation) ran inside the first render: a
+      // one-off cost, counted with the setup, not in any frame.
+      summary.setupSeconds = s->setupSeconds(col.mode);
+      summary.peakRssMiB = peakRssMiB();
+      resampleSessions[ci].reset();
+    }
   }
-
+  // The tables and files list the cells column by column, size by size, whatever the order.
+  std::stable_sort(run.cells.begin(), run.cells.end(), [&](const Cell& a, const Cell& b) {
+    return a.column != b.column ? a.column < b.column : a.size < b.size;
+  });
   if (auto st = writePlots(run, dir); !st) {
     std::fprintf(stderr, "xiray-bench: %s\n", st.error().c_str());
     return kExitFailure;
@@ -1153,7 +1215,8 @@ int main(int argc, char** argv) {
       ->capture_default_str();
   app.add_option("--repeat", r.repeat, "timed frames per cell (the median is reported)")
       ->capture_default_str();
-  app.add_option("--warmup", r.warmup, "untimed frames per cell before the timed ones")
+  app.add_option("--warmup", r.warmup, "untimed frames per cell before the timed ones (with "
+                                       "--interleave, not for the reference)")
       ->capture_default_str();
   app.add_option("--threshold", r.threshold, "per-pixel error counted in 'pixels above'")
       ->capture_default_str();
@@ -1168,6 +1231,10 @@ int main(int argc, char** argv) {
   app.add_option("--title", r.title, "title of report.md (default: MODEL)");
   app.add_flag("--compare-seed", r.compareSeed, "add the seed paper's Figure 10 numbers (their "
                                                 "GTX 580 heart timings) and the ratios to them");
+  app.add_flag("--interleave", r.interleave,
+               "at each size, render the warm-up frames of every mode, then the timed frames "
+               "round-robin over the modes (direct, proxy, resample, direct, …) so that load "
+               "changes hit every mode alike; the reference renders one frame per size");
   app.add_flag("--quiet,-q", r.quiet, "no progress on stderr");
   if (auto code = parseCommandLine(app, argc, argv)) return *code;
   return runBench(r);

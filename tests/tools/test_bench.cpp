@@ -17,6 +17,7 @@
 #include "formats/atomic_file.h"
 #include "formats/image_io.h"
 #include "tools/bench_plot.h"
+#include "tools/bench_schedule.h"
 
 namespace {
 
@@ -47,14 +48,16 @@ std::vector<std::string> splitCsvLine(const std::string& line) {
   return out;
 }
 
-/// Every number in `j` outside "counters" objects (which count events and may be 0).
+/// Every number in `j` outside "counters" objects (which count events and may be 0) and the
+/// error's "pixelsAbove…" counts (0 when no pixel is that far off).
 void collectFigures(const nlohmann::json& j, const std::string& path,
                     std::vector<std::pair<std::string, double>>& out) {
   if (j.is_number()) {
     out.push_back({path, j.get<double>()});
   } else if (j.is_object()) {
     for (auto it = j.begin(); it != j.end(); ++it)
-      if (it.key() != "counters") collectFigures(it.value(), path + "/" + it.key(), out);
+      if (it.key() != "counters" && it.key().rfind("pixelsAbove", 0) != 0)
+        collectFigures(it.value(), path + "/" + it.key(), out);
   } else if (j.is_array()) {
     for (size_t i = 0; i < j.size(); ++i) collectFigures(j[i], path + "/" + std::to_string(i), out);
   }
@@ -147,6 +150,12 @@ TEST_CASE("xiray-bench: a 64² reference and direct run writes every file with f
   CHECK(j["cells"][1]["mode"] == "direct");
   REQUIRE(j["cells"][1].contains("error"));
   CHECK(j["cells"][1]["error"]["rmse"].get<double>() < 0.1);  // float GPU vs double CPU
+  CHECK(j["interleave"] == false);
+  CHECK(j["cells"][1]["error"]["pixels"] == 64 * 64);
+  const auto aboveThreshold = j["cells"][1]["error"]["pixelsAboveThreshold"].get<double>();
+  CHECK(aboveThreshold ==
+        Approx(j["cells"][1]["error"]["fractionAboveThreshold"].get<double>() * 64 * 64));
+  CHECK(j["cells"][1]["error"]["pixelsAbove0.1"].get<double>() <= aboveThreshold);
   CHECK(j["oneOff"].contains("contextSeconds"));
   std::vector<std::pair<std::string, double>> figures;
   collectFigures(j, "", figures);
@@ -190,6 +199,90 @@ TEST_CASE("xiray-bench: usage errors exit 2, an unreadable model exits 1", "[gpu
   CHECK(run(benchTool().string() + " --quiet --out /proc/xiray_bench builtin:heart --sizes 8 "
             "--modes reference 2> /dev/null") == 1);
   fs::remove(log);
+  fs::remove_all(out);
+}
+
+TEST_CASE("bench schedule: back to back by default, round-robin over the modes with "
+          "--interleave", "[formats]") {
+  using xiray::BenchFrame;
+  using xiray::benchSchedule;
+  // Three columns (reference, direct, proxy), sizes 64 and 128, one warm-up, two timed frames.
+  const std::vector<int> sizes = {64, 128};
+  const auto serial = benchSchedule(3, sizes, 1, 2, false, true);
+  std::vector<BenchFrame> expected;
+  for (size_t c = 0; c < 3; ++c)
+    for (int s : sizes) {
+      expected.push_back({c, s, false});
+      expected.push_back({c, s, true});
+      expected.push_back({c, s, true});
+    }
+  CHECK(serial == expected);
+
+  // Interleaved: per size, the reference once, the warm-ups of direct and proxy, then
+  // direct, proxy, direct, proxy.
+  const auto interleaved = benchSchedule(3, sizes, 1, 2, true, true);
+  expected.clear();
+  for (int s : sizes) {
+    expected.push_back({0, s, true});
+    expected.push_back({1, s, false});
+    expected.push_back({2, s, false});
+    for (int f = 0; f < 2; ++f) {
+      expected.push_back({1, s, true});
+      expected.push_back({2, s, true});
+    }
+  }
+  CHECK(interleaved == expected);
+
+  // Two warm-ups, three timed frames, four columns, no reference: the warm-up rounds come
+  // first, then the timed rounds (A B C D A B C D …); every cell has its frames.
+  const auto noReference = benchSchedule(4, {256}, 2, 3, true, false);
+  REQUIRE(noReference.size() == 4 * 5);
+  for (size_t i = 0; i < noReference.size(); ++i) {
+    CAPTURE(i);
+    CHECK(noReference[i].column == i % 4);
+    CHECK(noReference[i].size == 256);
+    CHECK(noReference[i].timed == (i >= 8));
+  }
+  // Without warm-up frames the timed rounds start at once; a single column is back to back.
+  CHECK(benchSchedule(2, {8}, 0, 2, true, false) ==
+        std::vector<BenchFrame>{{0, 8, true}, {1, 8, true}, {0, 8, true}, {1, 8, true}});
+  CHECK(benchSchedule(1, {8}, 1, 1, true, true) == std::vector<BenchFrame>{{0, 8, true}});
+  CHECK(benchSchedule(0, sizes, 1, 1, true, true).empty());
+}
+
+TEST_CASE("xiray-bench --interleave: the reference renders once per size, every other cell "
+          "its warm-up and timed frames", "[gpu]") {
+  REQUIRE(fs::exists(benchTool()));
+  const fs::path out = fs::temp_directory_path() / "xiray_bench_interleave_test";
+  fs::remove_all(out);
+  const std::string command = benchTool().string() +
+                              " builtin:heart --field radial_strain --tf three-band --sizes 32,48 "
+                              "--modes reference,direct,resample --resample-n 16 --warmup 1 "
+                              "--repeat 2 --interleave --quiet --out " + out.string();
+  CAPTURE(command);
+  REQUIRE(run(command) == 0);
+  auto jsonText = xiray::readFile(out / "results.json");
+  REQUIRE(jsonText.ok());
+  const nlohmann::json j = nlohmann::json::parse(*jsonText);
+  CHECK(j["interleave"] == true);
+  REQUIRE(j["cells"].size() == 6);
+  // Listed column by column, size by size, whatever order they rendered in.
+  const char* columns[] = {"reference", "reference", "direct", "direct", "resample16",
+                           "resample16"};
+  for (size_t i = 0; i < 6; ++i) {
+    const nlohmann::json& c = j["cells"][i];
+    CAPTURE(i, c.dump());
+    CHECK(c["column"] == columns[i]);
+    CHECK(c["width"] == (i % 2 ? 48 : 32));
+    const bool reference = i < 2;
+    CHECK(c["warmup"] == (reference ? 0 : 1));
+    CHECK(c["wallSeconds"].size() == (reference ? 1u : 2u));
+    CHECK(c.contains("error") == !reference);
+    if (!reference) CHECK(c["error"]["pixels"] == (i % 2 ? 48 * 48 : 32 * 32));
+  }
+  auto report = xiray::readFile(out / "report.md");
+  REQUIRE(report.ok());
+  CHECK(report->find("interleaved") != std::string::npos);
   fs::remove_all(out);
 }
 
