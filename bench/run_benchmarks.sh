@@ -8,10 +8,11 @@
 #
 # Raw results (report.md, results.csv, results.json, every image) go to out/bench/<model>/;
 # docs/benchmarks.md is those reports joined, then the hand-written bench/specialised_kernels.md,
-# and the panel images and plots are copied to
-# docs/images/bench_<model>_*.png. The proxy caches are precomputed by every run (their cost is
-# one of the figures); the resample grids are built once into out/bench/grids and read by later
-# runs (a first run spends a quarter of an hour or more building the 500³ heart grid here).
+# then out/bench/targets.md when bench/proxy_targets.sh has written it; the panel images and
+# plots are copied to docs/images/bench_<model>_*.png. The proxy caches are precomputed by
+# every run (their cost is one of the figures); the resample grids are built once into
+# out/bench/grids and read by later runs (a first run spends a quarter of an hour or more
+# building the 500³ heart grid here).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 build=${1:-build}
@@ -89,6 +90,15 @@ seed used 500³).
 The three models follow: builtin:heart (the full table and the Figure 8 panel),
 builtin:tongue and cap_lv_16.
 
+The proxy mode's targets (issue #15: proxy ÷ direct, proxy ÷ resample 256³, the proxy frame
+time, pixels off by more than 0.1, the proxy RMSE) are measured by \`bash bench/proxy_targets.sh
+[BUILD]\` in one run (36 min here at a load average of 4–6, less on an idle machine):
+xiray-bench \`--interleave\` on the heart (512², 1024²), the tongue and cap_lv_16 (512²), the
+GPU modes' timed frames round-robin (direct, proxy, resample, direct, …) so that a change in
+load hits every mode alike, medians of three or more. It prints a table (figure, measured,
+target, met) and writes it to \`out/bench/targets.md\`, which this page appends at its end
+when it exists.
+
 EOF
   for name in heart tongue cap_lv_16; do
     report="$out/$name/report.md"
@@ -102,6 +112,11 @@ EOF
   done
   # Hand-written measurements that xiray-bench does not make (kept in bench/).
   cat bench/specialised_kernels.md
+  # The targets table of bench/proxy_targets.sh, when it has been run.
+  if [ -f "$out/targets.md" ]; then
+    echo
+    cat "$out/targets.md"
+  fi
 } > "$tmp"
 mv "$tmp" "$docs/benchmarks.md"
 trap - EXIT
