@@ -1,7 +1,7 @@
 # Compiles GLSL shaders to SPIR-V at build time and embeds them in a target (STYLE.md "Layout").
 #
 #   xiray_embed_spirv(TARGET xiray_runtime
-#     SHADERS <file relative to shaders/>|<embedded name>[|<DEFINE>[=value]] ...)
+#     SHADERS <file relative to shaders/>|<embedded name>[|<DEFINE>[=value]]... ...)
 #
 # Each shader becomes build/.../spirv/<name>.h (glslangValidator --vn: a uint32_t array), with a
 # depfile so edits to included files rebuild it. A generated embedded_shaders.cpp lists them all
@@ -20,8 +20,10 @@ function(xiray_embed_spirv)
     list(LENGTH parts count)
     set(defines)
     if(count GREATER 2)
-      list(GET parts 2 define)
-      set(defines "-D${define}")
+      list(SUBLIST parts 2 -1 extra)
+      foreach(define IN LISTS extra)
+        list(APPEND defines "-D${define}")
+      endforeach()
     endif()
     set(header ${outdir}/${name}.h)
     add_custom_command(

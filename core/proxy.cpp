@@ -1,5 +1,7 @@
 #include "core/proxy.h"
 
+#include <algorithm>
+
 #include <Eigen/QR>
 #include <Eigen/SparseCholesky>
 
@@ -30,7 +32,7 @@ bool ProxyTable::consistent() const {
   return degenerate.size() == e * 6 && affine.size() == e && baseline.size() == e &&
          baselineMatrix.size() == e * 9 && cluster.size() == e * p * p &&
          centroids.size() % (3 * static_cast<size_t>(interiorControlPoints())) == 0 &&
-         stats.size() == e;
+         stats.size() == e && (stations.empty() || stations.size() == e);
 }
 
 void proxyPointFaceUv(int point, int facePoints, int& face, double& u, double& v) {
@@ -487,6 +489,21 @@ Eigen::Vector3d proxyDeviation(const ProxyCurve& curve, double t) {
 Eigen::Vector3d proxyXi(const ProxyCurve& curve, const Eigen::Vector3d& xiIn,
                         const Eigen::Vector3d& xiOut, double t) {
   return (1.0 - t) * xiIn + t * xiOut + proxyDeviation(curve, t);
+}
+
+Eigen::Vector3d ProxyStations::at(double t) const { return catmullRom(xi.data(), count, t); }
+
+ProxyStations proxyStations(const ProxyCurve& curve, const ProxySegmentBaseline& baseline,
+                            int count, const Eigen::Vector3d& xIn, const Eigen::Vector3d& xOut) {
+  ProxyStations st;
+  st.count = std::clamp(count, 2, kProxyMaxStations);
+  for (Eigen::Vector3d& v : st.xi) v.setZero();
+  const double last = st.count - 1;
+  for (int j = 0; j < st.count; ++j) {
+    const double t = j / last;
+    st.xi[j] = proxyXi(curve, baseline, t, xIn + t * (xOut - xIn));
+  }
+  return st;
 }
 
 }  // namespace xiray

@@ -111,6 +111,13 @@ struct ProxyElementStats {
   double seconds = 0.0;
 };
 
+/// Most stations of a segment's run-time curve (ProxyStations; shaders/shared/proxy.h
+/// kProxyMaxStations, static_assert in runtime/gpu_proxy.cpp).
+inline constexpr int kProxyMaxStations = 8;
+/// The station count of tables that store none (caches before version 4): 0, ξ(t) = b(t) + δ(t)
+/// at every sample, as those caches were rendered.
+inline constexpr int kProxyDefaultStations = 0;
+
 struct ProxyTable {
   // Header (DESIGN.md §8 root attributes).
   std::string modelHash;  ///< core/model_hash.h text form
@@ -149,7 +156,15 @@ struct ProxyTable {
   /// [K·(C−2)·3] interior control points of the centroids, float32 as stored.
   std::vector<float> centroids;
   std::vector<ProxyElementStats> stats;  ///< [E]
+  /// [E] stations of each element's per-segment curve at run time (ProxyStations, 2 to
+  /// kProxyMaxStations), or 0: ξ(t) = b(t) + δ(t) at every sample (/elements/stations,
+  /// version 4). Empty: kProxyDefaultStations each.
+  std::vector<uint8_t> stations;
 
+  /// The station count of element `element`.
+  int stationsOf(int element) const {
+    return stations.empty() ? kProxyDefaultStations : int(stations[element]);
+  }
   int pointsPerElement() const { return 6 * facePoints * facePoints; }
   int interiorControlPoints() const { return controlPoints - 2; }
   size_t clusterCount() const {
@@ -261,6 +276,22 @@ Eigen::Vector3d proxyBaselineXi(const ProxySegmentBaseline& baseline, double t,
 /// ξ(t) = b(t) + δ(t) at x = x(t). Exact at both ends.
 Eigen::Vector3d proxyXi(const ProxyCurve& curve, const ProxySegmentBaseline& baseline, double t,
                         const Eigen::Vector3d& x);
+
+/// A segment's curve as the runtime samples it (docs/proxy-rays.md "Stations"): ξ(t_j) =
+/// b(t_j) + δ(t_j) (proxyXi) at `count` stations t_j = j/(count − 1), once per segment; every
+/// sample then takes the uniform Catmull-Rom spline through them (catmullRom), no q(x) and no
+/// G. Exact at both ends. The C++ twin of shaders/proxy.glsl proxyStations, proxyStationXi.
+struct ProxyStations {
+  int count = 0;
+  std::array<Eigen::Vector3d, kProxyMaxStations> xi;
+  /// ξ(t) on the spline, t ∈ [0, 1].
+  Eigen::Vector3d at(double t) const;
+};
+
+/// The stations (count clamped to [2, kProxyMaxStations]) of the segment from world point
+/// xIn to xOut with curve `curve` (not Fallback) and baseline `baseline`.
+ProxyStations proxyStations(const ProxyCurve& curve, const ProxySegmentBaseline& baseline,
+                            int count, const Eigen::Vector3d& xIn, const Eigen::Vector3d& xOut);
 
 /// Uniform Catmull-Rom spline through values[0..count−1] (three components each) at
 /// t_i = i/(count−1), phantom end points by reflection (shaders/shared/proxy_math.h).

@@ -185,6 +185,13 @@ std::string writeCacheContents(hid_t f, const ProxyTable& table, const CachePart
         !writeRows(matrix, H5T_NATIVE_DOUBLE, {e, 3, 3}, first, rows,
                    table.baselineMatrix.data(), part))
       return "/elements";
+    // Version 4: the run-time stations per element (a table built without them gets the
+    // count that readers of older caches assume).
+    std::vector<uint8_t> stations(table.stations);
+    if (stations.empty()) stations.assign(rows, static_cast<uint8_t>(kProxyDefaultStations));
+    Handle stationSet = createDataset(elements.get(), "stations", H5T_STD_U8LE, {e});
+    if (!writeRows(stationSet, H5T_NATIVE_UINT8, {e}, first, rows, stations.data(), part))
+      return "/elements";
     if (table.baselineDegree > 0 || table.baselineSplineSize > 0) {
       Handle domain = createDataset(elements.get(), "baseline_domain", H5T_IEEE_F64LE, {e, 6});
       if (!writeRows(domain, H5T_NATIVE_DOUBLE, {e, 6}, first, rows, table.baselineDomain.data(),
@@ -522,6 +529,18 @@ Result<ProxyTable> readProxyCache(const std::filesystem::path& path,
                          " has the spline baseline, but /params/baseline_spline is 0");
       }
     }
+    if (*version >= 4) {
+      t.stations.resize(e);
+      auto set = rd.dataset("/elements/stations", {e});
+      if (!set) return Error{set.error()};
+      if (auto s = rd.read(*set, "/elements/stations", H5T_NATIVE_UINT8, t.stations.data()); !s)
+        return Error{s.error()};
+      for (hsize_t i = 0; i < e; ++i)
+        if (t.stations[i] == 1 || t.stations[i] > kProxyMaxStations)
+          return rd.fail("dataset /elements/stations: expected 0 or 2.." +
+                         std::to_string(kProxyMaxStations) + " at [" + std::to_string(i) +
+                         "], found " + std::to_string(int(t.stations[i])));
+    }
     if (t.baselineDegree > 0 || t.baselineSplineSize > 0) {
       t.baselineDomain.resize(e * 6);
       auto domain = rd.dataset("/elements/baseline_domain", {e, 6});
@@ -656,7 +675,7 @@ Result<ProxyCacheStorage> proxyCacheStorage(const std::filesystem::path& path) {
   for (const char* name :
        {"/elements/degenerate", "/elements/affine", "/elements/baseline",
         "/elements/baseline_matrix", "/elements/baseline_domain", "/elements/baseline_polynomial",
-        "/elements/baseline_spline", "/proxies/cluster", "/proxies/centroids", "/stats/fit_error", "/stats/cluster_error", "/stats/invalid_fraction", "/stats/seconds"}) {
+        "/elements/baseline_spline", "/elements/stations", "/proxies/cluster", "/proxies/centroids", "/stats/fit_error", "/stats/cluster_error", "/stats/invalid_fraction", "/stats/seconds"}) {
     if (H5Lexists(file.get(), name + 1, H5P_DEFAULT) <= 0) continue;
     Handle set(H5Dopen2(file.get(), name, H5P_DEFAULT), H5Dclose);
     if (!set.valid()) continue;

@@ -1,13 +1,14 @@
 #pragma once
-/// The proxy cache file (DESIGN.md §8; version 2, docs/formats.md), HDF5:
+/// The proxy cache file (DESIGN.md §8; version 4, docs/formats.md), HDF5:
 ///
-///   /                     attrs format="xiray.proxycache", version=2, model_hash, generator,
+///   /                     attrs format="xiray.proxycache", version=4, model_hash, generator,
 ///                         created (ISO 8601)
 ///   /params               attrs face_points k, control_points C, clusters K, tolerance, steps M
 ///   /elements/degenerate  [E,6] uint8
 ///   /elements/affine      [E] uint8
 ///   /elements/baseline    [E] uint8 (core/proxy.h ProxyBaseline; version 2)
 ///   /elements/baseline_matrix  [E,3,3] float64 (M of the coordinate baseline; version 2)
+///   /elements/stations    [E] uint8 (run-time stations per segment, 2..8; version 4)
 ///   /proxies/cluster      [E,P,P] uint16 (K ≤ 65535) or uint32; all ones = invalid; chunked
 ///                         one element per chunk, shuffle + deflate
 ///   /proxies/centroids    [K,C−2,3] float32
@@ -29,8 +30,11 @@ namespace xiray {
 
 inline constexpr const char* kProxyCacheFormat = "xiray.proxycache";
 /// Version 2 adds /elements/baseline [E] uint8 and /elements/baseline_matrix [E,3,3] float64
-/// (core/proxy.h ProxyBaseline); version 1 caches are read as all ξ-chord.
-inline constexpr int kProxyCacheVersion = 3;
+/// (core/proxy.h ProxyBaseline); version 1 caches are read as all ξ-chord. Version 3 adds the
+/// polynomial and spline baselines. Version 4 adds /elements/stations [E] uint8 (the run-time
+/// stations per segment, core/proxy.h ProxyStations); older caches are read with
+/// kProxyDefaultStations for every element.
+inline constexpr int kProxyCacheVersion = 4;
 
 /// Writes `table` to `path` (atomically: temporary file beside it, then rename).
 Status writeProxyCache(const std::filesystem::path& path, const ProxyTable& table);

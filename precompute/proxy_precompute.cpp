@@ -67,6 +67,7 @@ ProxyTable makeProxyTableHeader(const Model& model, const ProxyPrecomputeOptions
   table.baselineSpline.assign(static_cast<size_t>(rows) * splinePoints * 3, 0.0);
   table.cluster.assign(static_cast<size_t>(rows) * pairs, kInvalidProxy);
   table.stats.assign(rows, {});
+  table.stations.assign(rows, static_cast<uint8_t>(kProxyDefaultStations));
   return table;
 }
 
@@ -121,6 +122,7 @@ DeviationVectors collectDeviationVectors(const std::vector<ElementProxies>& trac
       }
     }
     table.stats[i] = ep.stats;
+    table.stations[i] = static_cast<uint8_t>(ep.stations);
     r.affineElements += ep.affine ? 1 : 0;
     r.extendedProxies += ep.extended;
     r.rejectedProxies += ep.rejected;
@@ -217,8 +219,9 @@ Result<ProxyTable> precomputeProxyTable(const Model& model, const ProxyPrecomput
 std::string formatProxyElementTable(const ProxyTable& t) {
   std::string out;
   char line[256];
-  std::snprintf(line, sizeof line, "%8s %6s %11s %10s %10s %9s %9s %s\n", "element", "affine",
-                "baseline", "fit err", "clust err", "invalid", "seconds", "degenerate faces");
+  std::snprintf(line, sizeof line, "%8s %6s %11s %8s %10s %10s %9s %9s %s\n", "element",
+                "affine", "baseline", "stations", "fit err", "clust err", "invalid", "seconds",
+                "degenerate faces");
   out += line;
   for (int e = 0; e < t.elementCount; ++e) {
     std::string faces;
@@ -228,9 +231,9 @@ std::string formatProxyElementTable(const ProxyTable& t) {
         faces += std::to_string(f);
       }
     const auto& s = t.stats[e];
-    std::snprintf(line, sizeof line, "%8d %6s %11s %10.3g %10.3g %8.2f%% %9.3f %s\n", e + 1,
-                  t.affine[e] ? "yes" : "no", toString(t.baselineOf(e)), s.fitError,
-                  s.clusterError,
+    std::snprintf(line, sizeof line, "%8d %6s %11s %8d %10.3g %10.3g %8.2f%% %9.3f %s\n", e + 1,
+                  t.affine[e] ? "yes" : "no", toString(t.baselineOf(e)), t.stationsOf(e),
+                  s.fitError, s.clusterError,
                   100.0 * s.invalidFraction, s.seconds, faces.empty() ? "-" : faces.c_str());
     out += line;
   }

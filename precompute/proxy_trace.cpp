@@ -1,6 +1,7 @@
 #include "precompute/proxy_trace.h"
 
 #include <algorithm>
+#include <array>
 #include <chrono>
 #include <cmath>
 
@@ -158,7 +159,7 @@ ElementProxies traceElementProxies(const Element& element, const ProxyTraceOptio
         }
         out.extended += copies;
       }
-      out.valid[forward] = out.valid[backward] = 1;
+      out.valid[forward] = out.valid[backward] = inside ? 1 : 2;
       // Deviation statistics (baseline choice, affine flag) over the chords inside the
       // element: segments are, and an extended chord only ever serves as a blend neighbour.
       if (inside) stationCount += copies * s;
@@ -241,9 +242,62 @@ ElementProxies traceElementProxies(const Element& element, const ProxyTraceOptio
   out.affine = maxDeviation[chosen] < options.tolerance;
   out.stats.fitError = fitError;
   out.stats.invalidFraction = static_cast<double>(invalid) / static_cast<double>(pairs);
+  out.stations = chooseStationCount(element, out, k, c, options.stationTolerance);
   out.stats.seconds =
       std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   return out;
+}
+
+int chooseStationCount(const Element& element, const ElementProxies& proxies, int facePoints,
+                       int controlPoints, double tolerance) {
+  const int points = 6 * facePoints * facePoints, interior = controlPoints - 2;
+  const size_t pairs = static_cast<size_t>(points) * points;
+  const size_t stride = std::max<size_t>(1, pairs / 512);
+  // Per count, every sampled chord's largest error.
+  std::array<std::vector<double>, kProxyMaxStations + 1> errors;
+  for (size_t q = 0; q < pairs; q += stride) {
+    // Extended proxies (2: chords that leave the element) are never a segment of their own.
+    if (proxies.valid[q] != 1) continue;
+    const int pIn = static_cast<int>(q / points), pOut = static_cast<int>(q % points);
+    if (pIn == pOut) continue;
+    ProxyCurve curve;
+    curve.kind = proxies.affine ? ProxyCurveKind::Affine : ProxyCurveKind::Curve;
+    curve.controlPoints = controlPoints;
+    curve.validWeight = 1.0;
+    for (Eigen::Vector3d& v : curve.control) v.setZero();
+    for (int i = 0; i < interior; ++i)
+      for (int d = 0; d < 3; ++d)
+        curve.control[i + 1][d] = proxies.control[(q * interior + i) * 3 + d];
+    const Eigen::Vector3d xiIn = proxyPointXi(pIn, facePoints);
+    const Eigen::Vector3d xiOut = proxyPointXi(pOut, facePoints);
+    const Eigen::Vector3d xIn = element.worldFromXi(xiIn), xOut = element.worldFromXi(xiOut);
+    const ProxySegmentBaseline baseline =
+        proxySegmentBaseline(proxies.baseline, proxies.baselineMatrix, proxies.baselinePolynomial,
+                             element, xiIn, xiOut, xIn, xOut);
+    std::array<Eigen::Vector3d, 33> exact;
+    for (int i = 0; i < 33; ++i) {
+      const double t = i / 32.0;
+      exact[i] = proxyXi(curve, baseline, t, xIn + t * (xOut - xIn));
+    }
+    for (int count = 2; count <= kProxyMaxStations; ++count) {
+      const ProxyStations st = proxyStations(curve, baseline, count, xIn, xOut);
+      double worst = 0.0;
+      for (int i = 0; i < 33; ++i)
+        worst = std::max(worst, (st.at(i / 32.0) - exact[i]).cwiseAbs().maxCoeff());
+      errors[count].push_back(worst);
+    }
+  }
+  if (errors[2].empty()) return 0;
+  // The 99th percentile, not the maximum: a chord from a point on a collapsed edge (the
+  // apex of a prolate heart, where the baseline's θ is undefined) misses any spline by O(1)
+  // at its first sample, and one such chord must not cost every segment of the element.
+  for (int count = 2; count <= kProxyMaxStations; ++count) {
+    std::vector<double>& e = errors[count];
+    const size_t rank = std::min(e.size() - 1, static_cast<size_t>(0.99 * double(e.size())));
+    std::nth_element(e.begin(), e.begin() + rank, e.end());
+    if (e[rank] <= tolerance) return count;
+  }
+  return 0;
 }
 
 }  // namespace xiray

@@ -42,6 +42,10 @@ struct ProxyTraceOptions {
   /// Control points per axis of the spline baseline (ProxyBaseline::Spline), tried on every
   /// element beside the polynomial; 0 = none.
   int baselineSpline = 10;
+  /// ξ (largest component): each element gets the fewest run-time stations (core/proxy.h
+  /// ProxyStations, 2 to kProxyMaxStations) whose spline stays this close to its proxies'
+  /// curves b(t) + δ(t), or 0 (exact per sample) when none does (chooseStationCount).
+  double stationTolerance = 2.5e-4;
 };
 
 /// The stations t at which a chord is traced: the M+1 uniform steps m/M and the C control
@@ -74,14 +78,27 @@ struct ElementProxies {
   /// (0 for one that was not).
   double rmsDeviationXiChord = 0.0, rmsDeviationCoordinates = 0.0,
          rmsDeviationPolynomial = 0.0, rmsDeviationSpline = 0.0;
-  /// [P·P] 1 = valid (inside, or extended), index p_in·P + p_out.
+  /// [P·P] 1 = valid inside the element, 2 = valid extended (a chord that leaves it), 0 =
+  /// invalid; index p_in·P + p_out.
   std::vector<uint8_t> valid;
   size_t rejected = 0;  ///< traced proxies made invalid by ProxyTraceOptions::maxFitError
   size_t extended = 0;  ///< valid proxies that leave the element (ProxyTraceOptions::extensionSlack)
   /// [P·P·(C−2)·3] interior control points δ(t_c), c = 1..C−2 (zero for invalid proxies).
   std::vector<float> control;
   ProxyElementStats stats;  ///< fitError, invalidFraction, seconds (clusterError later)
+  /// Run-time stations per segment, 0 = exact per sample (chooseStationCount).
+  int stations = 0;
 };
+
+/// The fewest stations (2 to kProxyMaxStations) whose Catmull-Rom spline (core/proxy.h
+/// ProxyStations) stays within `tolerance` (ξ, largest component) of b(t) + δ(t) on a
+/// deterministic sample of up to 512 of the element's valid proxies (33 points each), with
+/// the element's own fitted δ (the table's clustered δ differs by the cluster error, which the
+/// stations do not change), judged by the 99th percentile of the per-chord errors; 0 (exact
+/// per sample) when no count is within tolerance. Needs `proxies` complete but for
+/// `stations`.
+int chooseStationCount(const Element& element, const ElementProxies& proxies, int facePoints,
+                       int controlPoints, double tolerance);
 
 /// Whether face `face` of `element` is degenerate (DESIGN.md §2); one call, so the rule lives
 /// in one place (core/faces.h).

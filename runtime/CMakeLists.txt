@@ -7,6 +7,8 @@ add_library(xiray_runtime STATIC
   gpu_model.cpp
   shader_library.cpp
   depth_peeling.cpp
+  peeled_frame.cpp
+  segment_list.cpp
   gpu_direct.cpp
   gpu_resample.cpp
   gpu_proxy.cpp
@@ -16,7 +18,7 @@ add_library(xiray_runtime STATIC
 target_link_libraries(xiray_runtime PUBLIC xiray_core xiray_formats Vulkan::Vulkan
   nlohmann_json::nlohmann_json ZLIB::ZLIB)
 
-# SPIR-V compiled at build time and embedded (cmake/EmbedSpirv.cmake): file|name[|DEFINE].
+# SPIR-V compiled at build time and embedded (cmake/EmbedSpirv.cmake): file|name[|DEFINE]...
 include(${CMAKE_SOURCE_DIR}/cmake/EmbedSpirv.cmake)
 xiray_embed_spirv(TARGET xiray_runtime
   SHADERS
@@ -29,7 +31,12 @@ xiray_embed_spirv(TARGET xiray_runtime
     peel_record.comp|peel_record
     direct.comp|direct
     direct.comp|direct_d|XIRAY_DOUBLE
+    direct.comp|direct_list|XIRAY_SEGMENT_LIST
+    direct.comp|direct_list_d|XIRAY_DOUBLE|XIRAY_SEGMENT_LIST
+    segment_collect.comp|segment_collect
     resample.comp|resample
     proxy.comp|proxy
+    proxy.comp|proxy_list|XIRAY_SEGMENT_LIST
+    proxy.comp|proxy_fallback|XIRAY_SEGMENT_LIST|XIRAY_PROXY_FALLBACK
     proxy.comp|proxy_lookup|XIRAY_PROXY_LOOKUP_TEST
 )

@@ -514,7 +514,7 @@ Result<std::unique_ptr<LayerRecorder>> LayerRecorder::create(const VulkanContext
                                                              const Camera& camera, int width,
                                                              int height, int maxLayersPerPixel) {
   std::unique_ptr<LayerRecorder> r(new LayerRecorder());
-  std::vector<ResourceBinding> bindings(std::begin(kElementBindings), std::end(kElementBindings));
+  std::vector<ResourceBinding> bindings = elementBindings(false);
   bindings.push_back({gpu::kBindingLayerIds, VK_DESCRIPTOR_TYPE_STORAGE_IMAGE});
   bindings.push_back({gpu::kBindingLayerXiS, VK_DESCRIPTOR_TYPE_STORAGE_IMAGE});
   bindings.push_back({gpu::kBindingLayerRecords, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER});

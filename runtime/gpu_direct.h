@@ -2,7 +2,9 @@
 /// The `direct` mode (DESIGN.md §9): depth peeling (runtime/depth_peeling.h) + Newton per
 /// sample in a shader, float. Samples are the world points s_k = k·Δ of core/integral.h, the
 /// same as the CPU reference's (runtime/reference_renderer.h), so difference images measure
-/// the float mapping error and the peeling's silhouettes only.
+/// the float mapping error and the peeling's silhouettes only. Segments are integrated over
+/// the segment work list (runtime/segment_list.h), one dispatch per layer over its completed
+/// segments.
 ///
 /// Fields: a component or the magnitude of a grid or Bernstein field, ξ1..3 or det J
 /// (packModel, shaders/grid_field.glsl fieldValue).
@@ -20,6 +22,9 @@
 #include "core/model.h"
 #include "core/transfer_function.h"
 #include "runtime/depth_peeling.h"
+#include "runtime/gpu_pipeline.h"
+#include "runtime/peeled_frame.h"
+#include "runtime/segment_list.h"
 
 namespace xiray {
 
@@ -31,6 +36,9 @@ struct DirectOptions {
   int maxIterations = 8;
   double residualTolerance = 1e-5;
   double xiSlack = 1e-6;
+  /// Integrate over the segment work list (runtime/segment_list.h), the default, or per pixel
+  /// in every layer (the same image; kept for comparison).
+  bool workList = true;
   /// Double-precision shaders (element buffers, face refinement, sample positions, Newton and
   /// the field in double); needs shaderFloat64. Newton then runs to DESIGN.md §4's double
   /// defaults below instead of the float ones above.
@@ -44,54 +52,6 @@ struct DirectStatistics {
   int64_t samples = 0;         ///< samples composited
   int64_t newtonFailures = 0;  ///< samples skipped: Newton not Inside after the seeded retry
   int64_t newtonIterations = 0;  ///< Newton iterations, every attempt of every sample
-};
-
-/// The transfer function's points in the GPU layout (shaders/shared/direct.h GpuTransferPoint)
-/// as a uniform texel buffer (two RGBA32F texels a point), read by
-/// shaders/transfer_function.glsl; shared by the direct, proxy and resample modes.
-Result<GpuBuffer> uploadTransferFunction(const VulkanContext& ctx, const TransferFunction& tf);
-
-/// What the peeled modes (direct, proxy) set up per frame, the same for both: the transfer
-/// function (validated, and stretched onto the field's range when it asks for rescale), the
-/// resolved steps, and the per-pixel state, counter and transfer-function buffers, bound to the
-/// kernel's kBindingDirectState, kBindingDirectCounters and kBindingTransferFunction.
-struct PeeledFrame {
-  TransferFunction transferFunction;
-  ResolvedSteps steps;
-  GpuBuffer transferPoints, pixelState, counters;
-
-  /// The accumulated pixel states composited over `background` (core/integral.h finishRay).
-  Image readImage(int width, int height, const Eigen::Vector3d& background) const;
-};
-
-/// Builds a PeeledFrame for width × height pixels with `counterCount` uint32 counters; errors
-/// are prefixed with `mode` ("direct mode", "proxy mode").
-Result<PeeledFrame> preparePeeledFrame(const VulkanContext& ctx, const Model& model,
-                                       const ScalarFieldRef& field,
-                                       const TransferFunction& transferFunction,
-                                       const IntegralOptions& integral, int width, int height,
-                                       size_t counterCount, const ComputeKernel& kernel,
-                                       const std::string& mode);
-
-/// The layer consumer of the peeled modes (direct, proxy): records `kernel` over width ×
-/// height pixels for each peeled layer, sums its `counterCount` uint32 counters (zeroed
-/// between layers) and stops the peeling once no pixel is active (counter kCounterActive).
-/// `push` must outlive the consumer.
-class PeeledLayerConsumer : public LayerConsumer {
- public:
-  PeeledLayerConsumer(const ComputeKernel& kernel, const void* push, int width, int height,
-                      GpuBuffer& counters, size_t counterCount);
-  void record(VkCommandBuffer cmd, const PeelLayerImages& images, int layer) override;
-  bool wantsMore() override;
-  /// Counter `index` summed over the layers consumed so far.
-  int64_t total(uint32_t index) const { return totals_[index]; }
-
- private:
-  const ComputeKernel& kernel_;
-  const void* push_;
-  int width_, height_;
-  GpuBuffer& counters_;
-  std::vector<int64_t> totals_;
 };
 
 class DirectRenderer {
@@ -121,6 +81,9 @@ class DirectRenderer {
   ComputeKernel kernel_;
   GpuModelBuffers doubleBuffers_;  ///< the element buffers in double (hasDouble_)
   ComputeKernel kernelDouble_;
+  /// The list kernels (shaders/direct.comp with XIRAY_SEGMENT_LIST), float and double.
+  ComputeKernel listKernel_, listKernelDouble_;
+  SegmentWorkList workList_;
   bool hasDouble_ = false;
 };
 

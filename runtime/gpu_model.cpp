@@ -115,8 +115,9 @@ Result<GpuModelData> packModel(const Model& model, const ScalarFieldRef* field) 
 }
 
 std::vector<Specialisation> modelSpecialisations(std::span<const gpu::GpuElement> elements) {
-  gpu::uint coordinates = gpu::kSpecGeneric, fieldKind = gpu::kSpecGeneric;
-  bool mixedCoordinates = false, mixedFields = false;
+  gpu::uint coordinates = gpu::kSpecGeneric, fieldKind = gpu::kSpecGeneric,
+            components = gpu::kSpecGeneric;
+  bool mixedCoordinates = false, mixedFields = false, mixedComponents = false;
   for (size_t e = 0; e < elements.size(); ++e) {
     const gpu::GpuElement& g = elements[e];
     if (e == 0) coordinates = g.degrees.w;
@@ -124,33 +125,54 @@ std::vector<Specialisation> modelSpecialisations(std::span<const gpu::GpuElement
     if (g.offsets.y == gpu::kNoField) continue;
     if (fieldKind == gpu::kSpecGeneric) fieldKind = g.offsets.z;
     mixedFields = mixedFields || g.offsets.z != fieldKind;
+    if (g.offsets.z != gpu::kFieldGrid && g.offsets.z != gpu::kFieldBernstein) continue;
+    if (components == gpu::kSpecGeneric) components = g.offsets.w;
+    mixedComponents = mixedComponents || g.offsets.w != components;
   }
   return {{gpu::kSpecCoordinates, mixedCoordinates ? gpu::kSpecGeneric : coordinates},
-          {gpu::kSpecFieldKind, mixedFields ? gpu::kSpecGeneric : fieldKind}};
+          {gpu::kSpecFieldKind, mixedFields ? gpu::kSpecGeneric : fieldKind},
+          {gpu::kSpecFieldComponents, mixedComponents ? gpu::kSpecGeneric : components}};
+}
+
+std::vector<ResourceBinding> elementBindings(bool doublePrecision) {
+  return {{gpu::kBindingElements, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER},
+          {gpu::kBindingControlPoints, doublePrecision ? VK_DESCRIPTOR_TYPE_STORAGE_BUFFER
+                                                       : VK_DESCRIPTOR_TYPE_UNIFORM_TEXEL_BUFFER},
+          {gpu::kBindingElementScalars, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER},
+          {gpu::kBindingFieldValues, VK_DESCRIPTOR_TYPE_UNIFORM_TEXEL_BUFFER}};
 }
 
 Result<GpuModelBuffers> GpuModelBuffers::upload(const VulkanContext& ctx, const GpuModelData& data,
                                                 bool doublePrecision) {
   auto storage = [&](auto span) { return GpuBuffer::fromSpan(ctx, span); };
   Result<GpuBuffer> elements = storage(std::span<const gpu::GpuElement>(data.elements));
-  Result<GpuBuffer> control = doublePrecision
-                                  ? storage(std::span<const double>(data.controlPointsDouble))
-                                  : storage(std::span<const float>(data.controlPointsFloat));
+  Result<GpuBuffer> control =
+      doublePrecision ? storage(std::span<const double>(data.controlPointsDouble))
+                      : GpuBuffer::texelsFromSpan(ctx, std::span<const float>(data.controlPointsFloat),
+                                                  VK_FORMAT_R32G32B32A32_SFLOAT);
   Result<GpuBuffer> scalars = doublePrecision
                                   ? storage(std::span<const double>(data.elementScalarsDouble))
                                   : storage(std::span<const float>(data.elementScalarsFloat));
-  Result<GpuBuffer> field = storage(std::span<const float>(data.fieldValues));
+  // A texel buffer (shaders/element_buffers.glsl fieldValueAt); one texel where there is no
+  // field, as a buffer view cannot be empty.
+  const std::vector<float> noField(1, 0.0f);
+  Result<GpuBuffer> field = GpuBuffer::texelsFromSpan(
+      ctx, std::span<const float>(data.fieldValues.empty() ? noField : data.fieldValues),
+      VK_FORMAT_R32_SFLOAT);
   for (const Result<GpuBuffer>* r : {&elements, &control, &scalars, &field})
     if (!*r) return Error{"GPU model buffers: " + r->error()};
-  return GpuModelBuffers{std::move(*elements), std::move(*control), std::move(*scalars),
-                         std::move(*field), modelSpecialisations(data.elements)};
+  return GpuModelBuffers{std::move(*elements), std::move(*control),  std::move(*scalars),
+                         std::move(*field), doublePrecision, modelSpecialisations(data.elements)};
 }
 
 void GpuModelBuffers::bindTo(const PipelineResources& resources) const {
   resources.setBuffer(gpu::kBindingElements, elements);
-  resources.setBuffer(gpu::kBindingControlPoints, controlPoints);
+  if (doublePrecision)
+    resources.setBuffer(gpu::kBindingControlPoints, controlPoints);
+  else
+    resources.setTexelBuffer(gpu::kBindingControlPoints, controlPoints);
   resources.setBuffer(gpu::kBindingElementScalars, elementScalars);
-  resources.setBuffer(gpu::kBindingFieldValues, fieldValues);
+  resources.setTexelBuffer(gpu::kBindingFieldValues, fieldValues);
 }
 
 }  // namespace xiray

@@ -35,12 +35,16 @@ Result<GpuModelData> packModel(const Model& model, const ScalarFieldRef* field =
 /// The model-wide specialisation constants of the kernels that evaluate these elements
 /// (shaders/shared/specialization.h): kSpecCoordinates = the coordinate system when every
 /// element has the same, kSpecFieldKind = the field kind when every element with a field has
-/// the same (generic when none has one); kSpecGeneric (read per element) otherwise.
+/// the same (generic when none has one), kSpecFieldComponents = the values per point when every
+/// element with a grid or Bernstein field has the same; kSpecGeneric (read per element)
+/// otherwise.
 std::vector<Specialisation> modelSpecialisations(std::span<const gpu::GpuElement> elements);
 
 /// The packed arrays on a device, in float or double (as the shader variant reads them).
 struct GpuModelBuffers {
   GpuBuffer elements, controlPoints, elementScalars, fieldValues;
+  /// The precision of controlPoints and elementScalars (elementBindings).
+  bool doublePrecision = false;
   /// modelSpecialisations of the packed elements, for the kernels bound to these buffers.
   std::vector<Specialisation> specialisations;
 
@@ -50,11 +54,9 @@ struct GpuModelBuffers {
   void bindTo(const PipelineResources& resources) const;
 };
 
-/// The four element bindings (storage buffers), for PipelineResources::create.
-inline constexpr ResourceBinding kElementBindings[] = {
-    {gpu::kBindingElements, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER},
-    {gpu::kBindingControlPoints, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER},
-    {gpu::kBindingElementScalars, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER},
-    {gpu::kBindingFieldValues, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER}};
+/// The four element bindings, for PipelineResources::create: storage buffers, but the field
+/// values and, in float, the control points are uniform texel buffers (read faster at a
+/// per-lane index on lavapipe; shaders/element_buffers.glsl).
+std::vector<ResourceBinding> elementBindings(bool doublePrecision);
 
 }  // namespace xiray

@@ -194,4 +194,11 @@ void ComputeKernel::record(VkCommandBuffer cmd, const void* push, uint32_t group
   vkCmdDispatch(cmd, groupsX, groupsY, groupsZ);
 }
 
+void ComputeKernel::recordIndirect(VkCommandBuffer cmd, const void* push,
+                                   const GpuBuffer& arguments, VkDeviceSize offset) const {
+  vkCmdBindPipeline(cmd, VK_PIPELINE_BIND_POINT_COMPUTE, pipeline_);
+  resources_.bind(cmd, VK_PIPELINE_BIND_POINT_COMPUTE, push);
+  vkCmdDispatchIndirect(cmd, arguments.handle(), offset);
+}
+
 }  // namespace xiray

@@ -92,6 +92,10 @@ class ComputeKernel {
   /// Records bind + push constants (pushConstantBytes from `push`) + dispatch.
   void record(VkCommandBuffer cmd, const void* push, uint32_t groupsX, uint32_t groupsY = 1,
               uint32_t groupsZ = 1) const;
+  /// Records bind + push constants + vkCmdDispatchIndirect of the VkDispatchIndirectCommand at
+  /// `offset` in `arguments` (a buffer with VK_BUFFER_USAGE_INDIRECT_BUFFER_BIT).
+  void recordIndirect(VkCommandBuffer cmd, const void* push, const GpuBuffer& arguments,
+                      VkDeviceSize offset) const;
 
  private:
   void release();

@@ -20,8 +20,29 @@ static_assert(gpu::kProxyBaselineXiChord == uint32_t(ProxyBaseline::XiChord) &&
               gpu::kProxyBaselinePolynomial == uint32_t(ProxyBaseline::Polynomial) &&
               gpu::kProxyBaselineSpline == uint32_t(ProxyBaseline::Spline));
 static_assert(gpu::kProxyMaxBaselineDegree == kProxyMaxBaselineDegree);
+static_assert(gpu::kProxyMaxStations == kProxyMaxStations);
 static_assert(gpu::kProxyCounterCount > gpu::kCounterFallbackSegments &&
               gpu::kCounterSegments >= gpu::kCounterCount);
+
+namespace {
+
+// The bindings of the proxy kernels: the element buffers, the table, the layer images, the
+// pixel state, the transfer function and the counters (+ the lists for the list kernels).
+std::vector<ResourceBinding> proxyBindings(bool list) {
+  std::vector<ResourceBinding> bindings = elementBindings(false);
+  bindings.insert(bindings.end(), std::begin(kProxyTableBindings), std::end(kProxyTableBindings));
+  bindings.push_back({gpu::kBindingLayerIds, VK_DESCRIPTOR_TYPE_STORAGE_IMAGE});
+  bindings.push_back({gpu::kBindingLayerXiS, VK_DESCRIPTOR_TYPE_STORAGE_IMAGE});
+  bindings.push_back({gpu::kBindingDirectState, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER});
+  bindings.push_back({gpu::kBindingTransferFunction, VK_DESCRIPTOR_TYPE_UNIFORM_TEXEL_BUFFER});
+  bindings.push_back({gpu::kBindingDirectCounters, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER});
+  if (list)
+    bindings.insert(bindings.end(), std::begin(kSegmentListBindings),
+                    std::end(kSegmentListBindings));
+  return bindings;
+}
+
+}  // namespace
 
 Result<GpuProxyTable> GpuProxyTable::upload(const VulkanContext& ctx, const ProxyTable& table) {
   if (!table.consistent())
@@ -54,6 +75,7 @@ Result<GpuProxyTable> GpuProxyTable::upload(const VulkanContext& ctx, const Prox
     for (int r = 0; r < 3; ++r)
       for (int col = 0; col < 3; ++col) rows[e * 12 + r * 4 + col] = float(matrix(r, col));
     rows[e * 12 + 3] = float(table.baseline[e]);
+    rows[e * 12 + 7] = float(table.stationsOf(e));  // shaders/proxy.glsl proxyStationCount
   }
   Result<GpuBuffer> l = GpuBuffer::texelsFromSpan(ctx, std::span<const float>(rows),
                                                   VK_FORMAT_R32G32B32A32_SFLOAT);
@@ -139,32 +161,42 @@ Result<std::unique_ptr<ProxyRenderer>> ProxyRenderer::create(const VulkanContext
   }
   r->specialisations_ = r->peeler_->modelBuffers().specialisations;
   r->specialisations_.push_back({gpu::kSpecProxyBaselineForms, forms});
-  // The blend kernel now (the default lookup); the nearest one when a frame asks for it.
-  if (Result<const ComputeKernel*> k = r->kernelFor(gpu::kProxyLookupBlend); !k)
+  uint32_t stationForms = 0;
+  for (int e = 0; e < proxyTable.elementCount; ++e)
+    stationForms |= proxyTable.stationsOf(e) > 0 ? gpu::kSpecStationsSpline : gpu::kSpecStationsExact;
+  r->specialisations_.push_back({gpu::kSpecProxyStationForms, stationForms});
+  // The blend kernels now (the default lookup); the nearest ones when a frame asks for them.
+  if (Result<const Kernels*> k = r->kernelsFor(gpu::kProxyLookupBlend); !k)
     return Error{k.error()};
+  Result<ComputeKernel> fallback = ComputeKernel::create(
+      ctx, "proxy_fallback", proxyBindings(true), sizeof(gpu::ProxyPush), r->specialisations_);
+  if (!fallback) return Error{"proxy mode: " + fallback.error()};
+  r->fallbackKernel_ = std::move(*fallback);
+  r->peeler_->modelBuffers().bindTo(r->fallbackKernel_.resources());
+  r->table_.bindTo(r->fallbackKernel_.resources());
+  Result<SegmentWorkList> list = SegmentWorkList::create(ctx);
+  if (!list) return Error{"proxy mode: " + list.error()};
+  r->workList_ = std::move(*list);
   return r;
 }
 
-Result<const ComputeKernel*> ProxyRenderer::kernelFor(uint32_t lookup) {
-  ComputeKernel& kernel = kernels_[lookup];
-  if (hasKernel_[lookup]) return &kernel;
-  std::vector<ResourceBinding> bindings(std::begin(kElementBindings), std::end(kElementBindings));
-  bindings.insert(bindings.end(), std::begin(kProxyTableBindings), std::end(kProxyTableBindings));
-  bindings.push_back({gpu::kBindingLayerIds, VK_DESCRIPTOR_TYPE_STORAGE_IMAGE});
-  bindings.push_back({gpu::kBindingLayerXiS, VK_DESCRIPTOR_TYPE_STORAGE_IMAGE});
-  bindings.push_back({gpu::kBindingDirectState, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER});
-  bindings.push_back({gpu::kBindingTransferFunction, VK_DESCRIPTOR_TYPE_UNIFORM_TEXEL_BUFFER});
-  bindings.push_back({gpu::kBindingDirectCounters, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER});
+Result<const ProxyRenderer::Kernels*> ProxyRenderer::kernelsFor(uint32_t lookup) {
+  Kernels& kernels = kernels_[lookup];
+  if (hasKernel_[lookup]) return &kernels;
   std::vector<Specialisation> specialisations = specialisations_;
   specialisations.push_back({gpu::kSpecProxyLookup, lookup});
-  Result<ComputeKernel> k =
-      ComputeKernel::create(ctx_, "proxy", bindings, sizeof(gpu::ProxyPush), specialisations);
-  if (!k) return Error{"proxy mode: " + k.error()};
-  kernel = std::move(*k);
-  peeler_->modelBuffers().bindTo(kernel.resources());
-  table_.bindTo(kernel.resources());
+  for (bool list : {false, true}) {
+    Result<ComputeKernel> k =
+        ComputeKernel::create(ctx_, list ? "proxy_list" : "proxy", proxyBindings(list),
+                              sizeof(gpu::ProxyPush), specialisations);
+    if (!k) return Error{"proxy mode: " + k.error()};
+    ComputeKernel& kernel = list ? kernels.list : kernels.perPixel;
+    kernel = std::move(*k);
+    peeler_->modelBuffers().bindTo(kernel.resources());
+    table_.bindTo(kernel.resources());
+  }
   hasKernel_[lookup] = true;
-  return &kernel;
+  return &kernels;
 }
 
 Result<Image> ProxyRenderer::render(const Camera& camera, int width, int height,
@@ -172,11 +204,12 @@ Result<Image> ProxyRenderer::render(const Camera& camera, int width, int height,
                                     const ProxyOptions& options, ProxyStatistics* statistics) {
   const uint32_t lookup = options.lookup == ProxyLookupMode::Nearest ? gpu::kProxyLookupNearest
                                                                       : gpu::kProxyLookupBlend;
-  Result<const ComputeKernel*> kernel = kernelFor(lookup);
-  if (!kernel) return Error{kernel.error()};
+  Result<const Kernels*> kernels = kernelsFor(lookup);
+  if (!kernels) return Error{kernels.error()};
+  const ComputeKernel& kernel = options.workList ? (*kernels)->list : (*kernels)->perPixel;
   Result<PeeledFrame> frame = preparePeeledFrame(ctx_, model_, field_, transferFunction,
                                                  options.integral, width, height,
-                                                 gpu::kProxyCounterCount, **kernel, "proxy mode");
+                                                 gpu::kProxyCounterCount, kernel, "proxy mode");
   if (!frame) return Error{frame.error()};
 
   gpu::ProxyPush push{};
@@ -193,19 +226,31 @@ Result<Image> ProxyRenderer::render(const Camera& camera, int width, int height,
   push.xiSlack = float(options.xiSlack);
   push.baselineDegree = gpu::uint(table_.baselineDegree);
   push.baselineSpline = gpu::uint(table_.baselineSpline);
-  PeeledLayerConsumer consumer(**kernel, &push, width, height, frame->counters,
-                               gpu::kProxyCounterCount);
-  Result<PeelStatistics> peel = peeler_->peel(camera, width, height, consumer);
+  std::unique_ptr<PeeledLayerConsumer> consumer;
+  if (options.workList) {
+    frame->bindTo(fallbackKernel_);
+    const std::vector<SegmentListPass> passes = {
+        {&kernel, &push, SegmentListKind::Segments},
+        {&fallbackKernel_, &push, SegmentListKind::Fallbacks}};
+    if (Status s = workList_.prepare(ctx_, width, height, *frame, passes); !s)
+      return Error{"proxy mode: " + s.error()};
+    consumer = std::make_unique<SegmentListConsumer>(workList_, passes, push.camera,
+                                                     frame->counters, gpu::kProxyCounterCount);
+  } else {
+    consumer = std::make_unique<PeeledLayerConsumer>(kernel, &push, width, height,
+                                                     frame->counters, gpu::kProxyCounterCount);
+  }
+  Result<PeelStatistics> peel = peeler_->peel(camera, width, height, *consumer);
   if (!peel) return Error{"proxy mode: " + peel.error()};
 
   Image image = frame->readImage(width, height, options.background);
   if (statistics) {
     statistics->peel = *peel;
-    statistics->samples = consumer.total(gpu::kCounterSamples);
-    statistics->segments = consumer.total(gpu::kCounterSegments);
-    statistics->fallbackSegments = consumer.total(gpu::kCounterFallbackSegments);
-    statistics->newtonFailures = consumer.total(gpu::kCounterFailures);
-    statistics->newtonIterations = consumer.total(gpu::kCounterNewtonIterations);
+    statistics->samples = consumer->total(gpu::kCounterSamples);
+    statistics->segments = consumer->total(gpu::kCounterSegments);
+    statistics->fallbackSegments = consumer->total(gpu::kCounterFallbackSegments);
+    statistics->newtonFailures = consumer->total(gpu::kCounterFailures);
+    statistics->newtonIterations = consumer->total(gpu::kCounterNewtonIterations);
     statistics->peelMs = 0.0;
     statistics->integrateMs = 0.0;
     for (size_t i = 0; i < peel->nearestMs.size(); ++i) {

@@ -7,7 +7,11 @@
 /// s_k = k·Δ (core/integral.h, the same world points as every mode) takes
 /// ξ(t) = ξ_in + t(ξ_out − ξ_in) + δ(t), t = (s − s_in)/(s_out − s_in). Affine elements use the
 /// ξ-chord alone. A segment whose valid weight is below ½ (or whose nearest proxy is invalid)
-/// falls back to the direct mode's float Newton per sample and is counted.
+/// falls back to the direct mode's float Newton per sample and is counted. Segments are
+/// integrated over the segment work list (runtime/segment_list.h): per layer one dispatch over
+/// the completed segments, then one over the fallbacks. Each sample takes ξ(t) from b + δ
+/// directly, or from the element's stations (core/proxy.h ProxyStations) where the cache gives
+/// it some.
 ///
 /// Fields: as DirectRenderer (packModel).
 /// Limitations: the segment ends come from the peeling refined on the exact face (shaders/face_hit.glsl);
@@ -29,6 +33,7 @@
 #include "runtime/depth_peeling.h"
 #include "runtime/gpu_buffers.h"
 #include "runtime/gpu_pipeline.h"
+#include "runtime/segment_list.h"
 #include "shaders/shared/proxy.h"
 
 namespace xiray {
@@ -69,6 +74,10 @@ struct ProxyOptions {
   Eigen::Vector3d background{0.0, 0.0, 0.0};
   /// Blend (DESIGN.md §7) or the seed's nearest proxy (for comparison; shows seams).
   ProxyLookupMode lookup = ProxyLookupMode::Blend;
+  /// Integrate over the segment work list (runtime/segment_list.h; fallback segments in a
+  /// second Newton pass), the default, or per pixel in every layer (the same image; kept for
+  /// comparison).
+  bool workList = true;
   /// Newton per sample of fallback segments, float (DESIGN.md §4 float defaults).
   int maxIterations = 8;
   double residualTolerance = 1e-5;
@@ -109,8 +118,12 @@ class ProxyRenderer {
 
  private:
   ProxyRenderer(const VulkanContext& ctx, const Model& model) : ctx_(ctx), model_(model) {}
-  /// The kernel specialised to lookup mode `lookup` (kProxyLookup*), created on first use.
-  Result<const ComputeKernel*> kernelFor(uint32_t lookup);
+  /// The kernels specialised to lookup mode `lookup` (kProxyLookup*), created on first use.
+  struct Kernels {
+    ComputeKernel perPixel;  ///< shaders/proxy.comp
+    ComputeKernel list;      ///< its XIRAY_SEGMENT_LIST variant
+  };
+  Result<const Kernels*> kernelsFor(uint32_t lookup);
   const VulkanContext& ctx_;
   const Model& model_;
   ScalarFieldRef field_;
@@ -118,9 +131,12 @@ class ProxyRenderer {
   GpuProxyTable table_;
   /// The model's and the table's specialisations (shaders/shared/specialization.h).
   std::vector<Specialisation> specialisations_;
-  /// Per lookup mode (kProxyLookupBlend, kProxyLookupNearest): its kernel, once created.
-  ComputeKernel kernels_[2];
+  /// Per lookup mode (kProxyLookupBlend, kProxyLookupNearest): its kernels, once created.
+  Kernels kernels_[2];
   bool hasKernel_[2] = {false, false};
+  /// The work list's Newton pass over the fallback segments (XIRAY_PROXY_FALLBACK).
+  ComputeKernel fallbackKernel_;
+  SegmentWorkList workList_;
 };
 
 }  // namespace xiray

@@ -4,6 +4,9 @@
 // runtime/reference_renderer.cpp does in double: in float, or with XIRAY_DOUBLE in double
 // (element buffers, face refinement, sample positions, Newton and the field; the entry waits
 // in the pixel state in float and only seeds Newton).
+// With XIRAY_SEGMENT_LIST this compiles instead the list kernel of the segment work list
+// (shaders/shared/segment_list.h): one lane per segment of the layer's list, the same
+// refinement and integration.
 #extension GL_GOOGLE_include_directive : require
 #include "element_buffers.glsl"
 #include "shared/direct.h"
@@ -13,7 +16,12 @@
 #include "face_hit.glsl"
 #include "integral.glsl"
 
+#ifdef XIRAY_SEGMENT_LIST
+#include "segment_list.glsl"
+layout(local_size_x = kSegmentWorkgroupSize) in;
+#else
 layout(local_size_x = kPeelWorkgroupSize, local_size_y = kPeelWorkgroupSize) in;
+#endif
 
 layout(set = 0, binding = kBindingLayerIds, rg32ui) uniform uimage2D layerIds;
 layout(set = 0, binding = kBindingLayerXiS, rgba32f) uniform readonly image2D layerXiS;
@@ -50,6 +58,33 @@ void integrateSegment(uint e, VEC3 o, VEC3 d, VEC3 xiIn, REAL sIn, REAL sOut,
   atomicAdd(counters[kCounterNewtonIterations], iterations);
 }
 
+#ifdef XIRAY_SEGMENT_LIST
+
+void main() {
+  uint n = gl_GlobalInvocationID.x;
+  if (n >= lists.segmentCount) return;
+  SegmentItem item = items[n];
+  uint p = item.ids.x, e = item.ids.y;
+  uvec2 pixel = segmentPixel(p, push.camera.size.x);
+  vec3 of, df;
+  cameraRayAt(push.camera, float(pixel.x) + 0.5, float(pixel.y) + 0.5, of, df);
+  VEC3 o = VEC3(of), d = VEC3(df);
+  VEC3 xiIn = VEC3(item.xiSIn.xyz), xiOut = VEC3(item.xiSOut.xyz);
+  REAL sIn = REAL(item.xiSIn.w), sOut = REAL(item.xiSOut.w);
+  refineFaceHit(e, item.ids.z & 7u, o, d, xiIn, sIn, 4);
+  refineFaceHit(e, (item.ids.z >> kSegmentFaceOutShift) & 7u, o, d, xiOut, sOut, 4);
+  // The per-pixel consumer keeps the refined entry in float (DirectPixelState).
+  vec4 accumulated = states[p].accumulated;
+  integrateSegment(e, o, d, VEC3(vec3(xiIn)), REAL(float(sIn)), sOut, accumulated);
+  states[p].accumulated = accumulated;
+  if (rayTerminated(accumulated)) {
+    states[p].entry.y = 1u;
+    imageStore(layerIds, ivec2(pixel), uvec4(0u));  // opaque: end the peeling here
+  }
+}
+
+#else
+
 void main() {
   uvec2 pixel = gl_GlobalInvocationID.xy;
   if (pixel.x >= push.camera.size.x || pixel.y >= push.camera.size.y) return;
@@ -81,3 +116,5 @@ void main() {
   if (state.entry.y == 0u) atomicAdd(counters[kCounterActive], 1u);
   states[p] = state;
 }
+
+#endif

@@ -36,7 +36,7 @@ VEC3 elementComponents(uint e, VEC3 xi) {
   for (int k = 0; k <= p2; ++k)
     for (int j = 0; j <= p1; ++j) {
       REAL wjk = b1[j] * b2[k];
-      for (int i = 0; i <= p0; ++i, ++n) q += (b0[i] * wjk) * controlPoints[n].xyz;
+      for (int i = 0; i <= p0; ++i, ++n) q += (b0[i] * wjk) * controlPointAt(n);
     }
   return q;
 }
@@ -55,7 +55,7 @@ void elementComponentsWithGradient(uint e, VEC3 xi, out VEC3 q, out MAT3 dq) {
   for (int k = 0; k <= p2; ++k)
     for (int j = 0; j <= p1; ++j)
       for (int i = 0; i <= p0; ++i, ++n) {
-        VEC3 p = controlPoints[n].xyz;
+        VEC3 p = controlPointAt(n);
         q += (b0[i] * b1[j] * b2[k]) * p;
         dq[0] += (d0[i] * b1[j] * b2[k]) * p;
         dq[1] += (b0[i] * d1[j] * b2[k]) * p;

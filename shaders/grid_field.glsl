@@ -11,6 +11,16 @@
 #include "real.glsl"
 #include "element.glsl"
 
+// The cell of ξ in a grid of n points per axis: its first corner i0 and the fractions f in it.
+void gridCell(ivec3 n, VEC3 xi, out ivec3 i0, out VEC3 f) {
+  for (int a = 0; a < 3; ++a) {
+    int cells = n[a] - 1;
+    REAL t = clamp(xi[a], REAL(0), REAL(1)) * REAL(cells);
+    i0[a] = min(int(t), cells - 1);
+    f[a] = t - REAL(i0[a]);
+  }
+}
+
 // Value at ξ, ∂v/∂ξ into gradient; false where the element has no field.
 bool gridFieldWithGradient(uint e, VEC3 xi, out REAL value, out VEC3 gradient) {
   value = REAL(0);
@@ -19,21 +29,16 @@ bool gridFieldWithGradient(uint e, VEC3 xi, out REAL value, out VEC3 gradient) {
   if (el.offsets.y == kNoField || elementFieldKind(el) != kFieldGrid) return false;
   ivec3 n = ivec3(el.fieldSize.xyz);
   ivec3 i0;
-  VEC3 f, scale;
-  for (int a = 0; a < 3; ++a) {
-    int cells = n[a] - 1;
-    REAL t = clamp(xi[a], REAL(0), REAL(1)) * REAL(cells);
-    i0[a] = min(int(t), cells - 1);
-    f[a] = t - REAL(i0[a]);
-    scale[a] = REAL(cells);
-  }
+  VEC3 f;
+  gridCell(n, xi, i0, f);
+  VEC3 scale = VEC3(n - ivec3(1));
   for (int dk = 0; dk < 2; ++dk)
     for (int dj = 0; dj < 2; ++dj)
       for (int di = 0; di < 2; ++di) {
         REAL wi = di == 1 ? f.x : 1 - f.x, wj = dj == 1 ? f.y : 1 - f.y,
              wk = dk == 1 ? f.z : 1 - f.z;
         uint index = el.offsets.y + uint(((i0.z + dk) * n.y + (i0.y + dj)) * n.x + (i0.x + di));
-        REAL v = REAL(fieldValues[index]);
+        REAL v = REAL(fieldValueAt(index));
         value += wi * wj * wk * v;
         gradient += VEC3((di == 1 ? 1 : -1) * scale.x * wj * wk,
                          (dj == 1 ? 1 : -1) * scale.y * wi * wk,
@@ -42,11 +47,30 @@ bool gridFieldWithGradient(uint e, VEC3 xi, out REAL value, out VEC3 gradient) {
   return true;
 }
 
-// The rendered scalar at (e, ξ); false where the field is not defined on the element.
-// Magnitudes are interpolated per component first (as core does), then normed.
-bool fieldValue(uint e, VEC3 xi, out REAL value) {
+// A one-component grid field at ξ (fieldValueOf's path for kModelFieldComponents == 1).
+REAL gridScalarValue(GpuElement el, VEC3 xi) {
+  ivec3 n = ivec3(el.fieldSize.xyz);
+  ivec3 i0;
+  VEC3 f;
+  gridCell(n, xi, i0, f);
+  uint base = el.offsets.y + uint((i0.z * n.y + i0.y) * n.x + i0.x);
+  uint sy = uint(n.x), sz = uint(n.x * n.y);
+  REAL v000 = REAL(fieldValueAt(base)), v100 = REAL(fieldValueAt(base + 1u));
+  REAL v010 = REAL(fieldValueAt(base + sy)), v110 = REAL(fieldValueAt(base + sy + 1u));
+  REAL v001 = REAL(fieldValueAt(base + sz)), v101 = REAL(fieldValueAt(base + sz + 1u));
+  REAL v011 = REAL(fieldValueAt(base + sz + sy)), v111 = REAL(fieldValueAt(base + sz + sy + 1u));
+  // The weights of the general path below, (1 − f) or f per axis, in the same products.
+  REAL x0 = 1 - f.x, y0 = 1 - f.y, z0 = 1 - f.z;
+  return x0 * y0 * z0 * v000 + f.x * y0 * z0 * v100 + x0 * f.y * z0 * v010 +
+         f.x * f.y * z0 * v110 + x0 * y0 * f.z * v001 + f.x * y0 * f.z * v101 +
+         x0 * f.y * f.z * v011 + f.x * f.y * f.z * v111;
+}
+
+// The rendered scalar at (e, ξ) of element e with header `el` (elements[e], which a caller
+// that samples one element many times loads once); false where the field is not defined on
+// the element. Magnitudes are interpolated per component first (as core does), then normed.
+bool fieldValueOf(uint e, GpuElement el, VEC3 xi, out REAL value) {
   value = REAL(0);
-  GpuElement el = elements[e];
   if (el.offsets.y == kNoField) return false;
   uint kind = elementFieldKind(el);
   if (kind == kFieldXi) {
@@ -60,6 +84,10 @@ bool fieldValue(uint e, VEC3 xi, out REAL value) {
     value = determinant(jacobian);
     return true;
   }
+  if (kModelFieldComponents == 1u && kind == kFieldGrid) {
+    value = gridScalarValue(el, xi);
+    return true;
+  }
   uint w = el.offsets.w;
   ivec3 n = ivec3(el.fieldSize.xyz);
   REAL acc[9];
@@ -67,12 +95,7 @@ bool fieldValue(uint e, VEC3 xi, out REAL value) {
   if (kind == kFieldGrid) {
     ivec3 i0;
     VEC3 f;
-    for (int a = 0; a < 3; ++a) {
-      int cells = n[a] - 1;
-      REAL t = clamp(xi[a], REAL(0), REAL(1)) * REAL(cells);
-      i0[a] = min(int(t), cells - 1);
-      f[a] = t - REAL(i0[a]);
-    }
+    gridCell(n, xi, i0, f);
     for (int dk = 0; dk < 2; ++dk)
       for (int dj = 0; dj < 2; ++dj)
         for (int di = 0; di < 2; ++di) {
@@ -80,7 +103,7 @@ bool fieldValue(uint e, VEC3 xi, out REAL value) {
                         (dk == 1 ? f.z : 1 - f.z);
           uint point = uint(((i0.z + dk) * n.y + (i0.y + dj)) * n.x + (i0.x + di));
           for (uint c = 0u; c < w; ++c)
-            acc[c] += weight * REAL(fieldValues[el.offsets.y + point * w + c]);
+            acc[c] += weight * REAL(fieldValueAt(el.offsets.y + point * w + c));
         }
   } else {
     REAL b0[4], b1[4], b2[4];
@@ -93,7 +116,7 @@ bool fieldValue(uint e, VEC3 xi, out REAL value) {
         for (int i = 0; i < n.x; ++i, ++point) {
           REAL weight = b0[i] * b1[j] * b2[k];
           for (uint c = 0u; c < w; ++c)
-            acc[c] += weight * REAL(fieldValues[el.offsets.y + point * w + c]);
+            acc[c] += weight * REAL(fieldValueAt(el.offsets.y + point * w + c));
         }
   }
   if (w == 1u) {
@@ -104,5 +127,8 @@ bool fieldValue(uint e, VEC3 xi, out REAL value) {
   }
   return true;
 }
+
+// fieldValueOf with the header loaded here.
+bool fieldValue(uint e, VEC3 xi, out REAL value) { return fieldValueOf(e, elements[e], xi, value); }
 
 #endif

@@ -19,6 +19,7 @@ void integrateSegmentNewton(uint e, VEC3 o, VEC3 d, VEC3 xiIn, REAL sIn, REAL sO
   seeded.initialGuess = kGuessBestOfGrid;
   VEC3 xi = xiIn;
   VEC3 xPrev = o + sIn * d;
+  GpuElement el = elements[e];
   for (int k = firstSampleIndex(sIn, step);; ++k) {
     REAL s = REAL(k) * step;
     if (s >= sOut) break;
@@ -36,7 +37,7 @@ void integrateSegmentNewton(uint e, VEC3 o, VEC3 d, VEC3 xiIn, REAL sIn, REAL sO
     xi = r.xi;
     xPrev = x;
     REAL value;
-    if (!fieldValue(e, xi, value)) continue;
+    if (!fieldValueOf(e, el, xi, value)) continue;
     compositeSample(accumulated, transferLookup(float(value), transferPointCount), stepRatio);
     ++samples;
     if (rayTerminated(accumulated)) break;

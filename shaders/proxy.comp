@@ -6,6 +6,11 @@
 // runs except on fallback segments, which take the direct mode's Newton per sample
 // (shaders/newton_segment.glsl). The C++ side is runtime/gpu_proxy.cpp.
 //
+// With XIRAY_SEGMENT_LIST this compiles instead the list kernel of the segment work list
+// (shaders/shared/segment_list.h): one lane per segment of the layer's list; fallback segments
+// go to the fallback list, which the same file compiled with XIRAY_SEGMENT_LIST and
+// XIRAY_PROXY_FALLBACK integrates by Newton in a second dispatch.
+//
 // With XIRAY_PROXY_LOOKUP_TEST this compiles instead the lookup kernel of
 // tests/runtime/test_vulkan_proxy.cpp: one ProxyLookupItem in, one ProxyLookupResult out.
 #extension GL_GOOGLE_include_directive : require
@@ -39,11 +44,13 @@ void main() {
                            item.xOut.xyz);
   ProxyLookupResult result;
   result.info = vec4(float(curve.kind), curve.validWeight, 0.0, 0.0);
+  ProxyCurve stations =
+      proxyStations(curve, baseline, int(item.xiIn.w), item.xIn.xyz, item.xOut.xyz);
   for (int i = 0; i < 4; ++i) {
     vec3 x = item.xIn.xyz + item.t[i] * (item.xOut.xyz - item.xIn.xyz);
-    result.xi[i] = curve.kind == kProxyFallback
-                       ? vec4(0.0)
-                       : vec4(proxyXi(curve, baseline, item.t[i], x), 0.0);
+    bool fallback = curve.kind == kProxyFallback;
+    result.xi[i] = fallback ? vec4(0.0) : vec4(proxyXi(curve, baseline, item.t[i], x), 0.0);
+    result.stationXi[i] = fallback ? vec4(0.0) : vec4(proxyStationXi(stations, item.t[i]), 0.0);
   }
   results[n] = result;
 }
@@ -59,7 +66,12 @@ void main() {
 #include "integral.glsl"
 #include "proxy.glsl"
 
+#ifdef XIRAY_SEGMENT_LIST
+#include "segment_list.glsl"
+layout(local_size_x = kSegmentWorkgroupSize) in;
+#else
 layout(local_size_x = kPeelWorkgroupSize, local_size_y = kPeelWorkgroupSize) in;
+#endif
 
 layout(set = 0, binding = kBindingLayerIds, rg32ui) uniform uimage2D layerIds;
 layout(set = 0, binding = kBindingLayerXiS, rgba32f) uniform readonly image2D layerXiS;
@@ -75,8 +87,31 @@ layout(push_constant) uniform Push {
 };
 
 #include "transfer_function.glsl"
+
+#if !defined(XIRAY_SEGMENT_LIST) || defined(XIRAY_PROXY_FALLBACK)
 #include "newton_segment.glsl"
 
+// A fallback segment: the direct mode's float Newton per sample (shaders/newton_segment.glsl).
+void integrateFallback(uint e, vec3 o, vec3 d, vec3 xiIn, float sIn, float sOut,
+                       inout vec4 accumulated) {
+  uint samples = 0u, failures = 0u, iterations = 0u;
+  GpuNewtonOptions given;
+  given.initialGuess = kGuessGiven;
+  given.maxIterations = push.maxIterations;
+  given.polishIterations = 0u;
+  given.residualTolerance = push.residualTolerance;
+  given.xiSlack = push.xiSlack;
+  integrateSegmentNewton(e, o, d, xiIn, sIn, sOut, push.step, push.stepRatio,
+                         push.transferPointCount, given, accumulated, samples, failures,
+                         iterations);
+  atomicAdd(counters[kCounterFallbackSegments], 1u);
+  atomicAdd(counters[kCounterNewtonIterations], iterations);
+  atomicAdd(counters[kCounterSamples], samples);
+  atomicAdd(counters[kCounterFailures], failures);
+}
+#endif
+
+#ifndef XIRAY_PROXY_FALLBACK
 // The face parameters (u, v) of a point ξ on face `face` (DESIGN.md §2).
 vec2 faceUv(uint face, vec3 xi) {
   int ua, va;
@@ -84,50 +119,108 @@ vec2 faceUv(uint face, vec3 xi) {
   return vec2(xi[ua], xi[va]);
 }
 
-// Integrates element e's segment from (faceIn, ξ_in, s_in) to (faceOut, ξ_out, s_out) of the
-// ray o + s·d. The baseline is set up from the ray's points o + s·d at s_in and s_out, so
-// that x(t) = o + s·d at every sample.
-void integrateSegment(uint e, vec3 o, vec3 d, uint faceIn, vec3 xiIn, float sIn, uint faceOut,
-                      vec3 xiOut, float sOut, inout vec4 accumulated) {
-  uint samples = 0u, failures = 0u, iterations = 0u;
-  ProxyCurve curve = lookupProxyCurve(e, int(faceIn), faceUv(faceIn, xiIn), int(faceOut),
-                                      faceUv(faceOut, xiOut), int(push.facePoints),
-                                      int(push.controlPoints), push.lookupMode);
-  if (curve.kind == kProxyFallback) {
-    GpuNewtonOptions given;
-    given.initialGuess = kGuessGiven;
-    given.maxIterations = push.maxIterations;
-    given.polishIterations = 0u;
-    given.residualTolerance = push.residualTolerance;
-    given.xiSlack = push.xiSlack;
-    integrateSegmentNewton(e, o, d, xiIn, sIn, sOut, push.step, push.stepRatio,
-                           push.transferPointCount, given, accumulated, samples, failures,
-                           iterations);
-    atomicAdd(counters[kCounterFallbackSegments], 1u);
-    atomicAdd(counters[kCounterNewtonIterations], iterations);
-  } else {
-    float span = sOut - sIn;
-    ProxySegmentBaseline baseline =
-        proxySegmentBaseline(e, int(elementCoordinateSystem(e)), float(elementScalars[e].x),
-                             int(push.baselineDegree), int(push.baselineSpline), xiIn, xiOut,
-                             o + sIn * d, o + sOut * d);
-    for (int k = firstSampleIndex(sIn, push.step);; ++k) {
-      float s = float(k) * push.step;
-      if (s >= sOut) break;
-      float t = span > 0.0 ? (s - sIn) / span : 0.0;
-      vec3 xi = proxyXi(curve, baseline, t, o + s * d);
-      float value;
-      if (!fieldValue(e, xi, value)) continue;
-      compositeSample(accumulated, transferLookup(value, push.transferPointCount),
-                      push.stepRatio);
-      ++samples;
-      if (rayTerminated(accumulated)) break;
-    }
+// Element e's segment along `curve` (not a fallback) from (ξ_in, s_in) to (ξ_out, s_out) of the
+// ray o + s·d. The baseline is set up from the ray's points o + s·d at s_in and s_out, so that
+// x(t) = o + s·d at every sample.
+void integrateCurve(ProxyCurve curve, uint e, vec3 o, vec3 d, vec3 xiIn, float sIn, vec3 xiOut,
+                    float sOut, inout vec4 accumulated) {
+  uint samples = 0u;
+  float span = sOut - sIn;
+  ProxySegmentBaseline baseline =
+      proxySegmentBaseline(e, int(elementCoordinateSystem(e)), float(elementScalars[e].x),
+                           int(push.baselineDegree), int(push.baselineSpline), xiIn, xiOut,
+                           o + sIn * d, o + sOut * d);
+  GpuElement el = elements[e];
+  // The element's stations (ProxyTable::stations): 0 = ξ(t) = b(t) + δ(t) at every sample, else
+  // once per station and the spline through them per sample (shaders/proxy.glsl
+  // proxyStations). Only the forms the table holds are compiled (kTableStationForms).
+  int stationCount = proxyStationCount(e);
+  bool useStations = kTableHasStations && (!kTableHasExact || stationCount > 0);
+  ProxyCurve stations;
+  if (kTableHasStations)
+    stations = proxyStations(curve, baseline, stationCount, o + sIn * d, o + sOut * d);
+  for (int k = firstSampleIndex(sIn, push.step);; ++k) {
+    float s = float(k) * push.step;
+    if (s >= sOut) break;
+    float t = span > 0.0 ? (s - sIn) / span : 0.0;
+    vec3 xi = kTableHasExact && !useStations ? proxyXi(curve, baseline, t, o + s * d)
+                                             : proxyStationXi(stations, t);
+    float value;
+    if (!fieldValueOf(e, el, xi, value)) continue;
+    compositeSample(accumulated, transferLookup(value, push.transferPointCount), push.stepRatio);
+    ++samples;
+    if (rayTerminated(accumulated)) break;
   }
-  atomicAdd(counters[kCounterSegments], 1u);
   atomicAdd(counters[kCounterSamples], samples);
-  atomicAdd(counters[kCounterFailures], failures);
 }
+
+// The segment's curve (shaders/proxy.glsl lookupProxyCurve).
+ProxyCurve segmentCurve(uint e, uint faceIn, vec3 xiIn, uint faceOut, vec3 xiOut) {
+  return lookupProxyCurve(e, int(faceIn), faceUv(faceIn, xiIn), int(faceOut),
+                          faceUv(faceOut, xiOut), int(push.facePoints), int(push.controlPoints),
+                          push.lookupMode);
+}
+#endif
+
+#ifdef XIRAY_SEGMENT_LIST
+
+// Whether the pixel of item p is now opaque; then it ends the peeling there.
+void finishSegment(uint p, uvec2 pixel, vec4 accumulated) {
+  states[p].accumulated = accumulated;
+  if (rayTerminated(accumulated)) {
+    states[p].entry.y = 1u;
+    imageStore(layerIds, ivec2(pixel), uvec4(0u));  // opaque: end the peeling here
+  }
+}
+
+#ifdef XIRAY_PROXY_FALLBACK
+
+void main() {
+  uint n = gl_GlobalInvocationID.x;
+  if (n >= lists.fallbackCount) return;
+  SegmentItem item = items[fallbacks[n]];  // ends refined by the list kernel
+  uint p = item.ids.x, e = item.ids.y;
+  uvec2 pixel = segmentPixel(p, push.camera.size.x);
+  vec3 o, d;
+  cameraRayAt(push.camera, float(pixel.x) + 0.5, float(pixel.y) + 0.5, o, d);
+  vec4 accumulated = states[p].accumulated;
+  integrateFallback(e, o, d, item.xiSIn.xyz, item.xiSIn.w, item.xiSOut.w, accumulated);
+  finishSegment(p, pixel, accumulated);
+}
+
+#else
+
+void main() {
+  uint n = gl_GlobalInvocationID.x;
+  if (n >= lists.segmentCount) return;
+  SegmentItem item = items[n];
+  uint p = item.ids.x, e = item.ids.y;
+  uint faceIn = item.ids.z & 7u, faceOut = (item.ids.z >> kSegmentFaceOutShift) & 7u;
+  uvec2 pixel = segmentPixel(p, push.camera.size.x);
+  vec3 o, d;
+  cameraRayAt(push.camera, float(pixel.x) + 0.5, float(pixel.y) + 0.5, o, d);
+  vec3 xiIn = item.xiSIn.xyz, xiOut = item.xiSOut.xyz;
+  float sIn = item.xiSIn.w, sOut = item.xiSOut.w;
+  refineFaceHit(e, faceIn, o, d, xiIn, sIn, 4);
+  refineFaceHit(e, faceOut, o, d, xiOut, sOut, 4);
+  atomicAdd(counters[kCounterSegments], 1u);
+  ProxyCurve curve = segmentCurve(e, faceIn, xiIn, faceOut, xiOut);
+  if (curve.kind == kProxyFallback) {
+    items[n].xiSIn = vec4(xiIn, sIn);
+    items[n].xiSOut = vec4(xiOut, sOut);
+    uint f = atomicAdd(lists.fallbackCount, 1u);
+    atomicMax(lists.fallbackDispatch.x, f / kSegmentWorkgroupSize + 1u);
+    fallbacks[f] = n;
+    return;
+  }
+  vec4 accumulated = states[p].accumulated;
+  integrateCurve(curve, e, o, d, xiIn, sIn, xiOut, sOut, accumulated);
+  finishSegment(p, pixel, accumulated);
+}
+
+#endif
+
+#else
 
 void main() {
   uvec2 pixel = gl_GlobalInvocationID.xy;
@@ -149,8 +242,14 @@ void main() {
     state.entry.z = face;
     state.entryXiS = vec4(xi, s);
   } else if (state.entry.x == e + 1u) {
-    integrateSegment(e, o, d, state.entry.z, state.entryXiS.xyz, state.entryXiS.w, face, xi, s,
-                     state.accumulated);
+    vec3 xiIn = state.entryXiS.xyz;
+    float sIn = state.entryXiS.w;
+    ProxyCurve curve = segmentCurve(e, state.entry.z, xiIn, face, xi);
+    if (curve.kind == kProxyFallback)
+      integrateFallback(e, o, d, xiIn, sIn, s, state.accumulated);
+    else
+      integrateCurve(curve, e, o, d, xiIn, sIn, xi, s, state.accumulated);
+    atomicAdd(counters[kCounterSegments], 1u);
     state.entry.x = 0u;
     if (rayTerminated(state.accumulated)) {
       state.entry.y = 1u;
@@ -160,5 +259,7 @@ void main() {
   if (state.entry.y == 0u) atomicAdd(counters[kCounterActive], 1u);
   states[p] = state;
 }
+
+#endif
 
 #endif

@@ -21,6 +21,11 @@ layout(constant_id = kSpecProxyLookup) const uint kTableLookup = kSpecGeneric;
 layout(constant_id = kSpecProxyBaselineForms) const uint kTableBaselineForms = kSpecGeneric;
 const bool kTableHasPolynomial = (kTableBaselineForms & kSpecFormPolynomial) != 0u;
 const bool kTableHasSpline = (kTableBaselineForms & kSpecFormSpline) != 0u;
+// How the table's elements sample their curves (kSpecStations* bits; generic: both): with
+// stations, or exactly at every sample (ProxyTable::stations 0).
+layout(constant_id = kSpecProxyStationForms) const uint kTableStationForms = kSpecGeneric;
+const bool kTableHasStations = (kTableStationForms & kSpecStationsSpline) != 0u;
+const bool kTableHasExact = (kTableStationForms & kSpecStationsExact) != 0u;
 
 // The tables as uniform texel buffers (runtime/gpu_proxy.cpp GpuProxyTable::upload; lavapipe
 // reads them faster at a per-lane index than storage buffers): affine flags and cluster
@@ -327,5 +332,34 @@ vec3 proxyDeviation(ProxyCurve curve, float t) {
 vec3 proxyXi(ProxyCurve curve, ProxySegmentBaseline baseline, float t, vec3 x) {
   return proxyBaselineXi(baseline, t, x) + proxyDeviation(curve, t);
 }
+
+// The twin of xiray::ProxyStations: the segment's curve as a uniform Catmull-Rom spline through
+// ξ(t_j) = b(t_j) + δ(t_j) at `count` stations t_j = j/(count − 1) (proxyXi, once each per
+// segment, count clamped to [2, kProxyMaxStations]); a sample then costs the spline alone, no
+// q(x) and no G. The stations are a ProxyCurve's control polygon (kProxyMaxStations ≤
+// kProxyMaxControlPoints), written and read with constant indices only (see the top of this
+// file); the loop runs to the element's own count, so a row of lanes pays for its largest.
+ProxyCurve proxyStations(ProxyCurve curve, ProxySegmentBaseline baseline, int count, vec3 xIn,
+                         vec3 xOut) {
+  ProxyCurve st;
+  st.kind = kProxyCurve;
+  st.validWeight = 1.0;
+  st.controlPoints = clamp(count, 2, kProxyMaxStations);
+  for (int i = 0; i < kProxyMaxControlPoints; ++i) st.control[i] = vec3(0.0);
+  float last = float(st.controlPoints - 1);
+  for (int j = 0; j < st.controlPoints; ++j) {
+    float t = float(j) / last;
+    vec3 xi = proxyXi(curve, baseline, t, xIn + t * (xOut - xIn));
+    for (int i = 0; i < kProxyMaxStations; ++i)
+      if (i == j) st.control[i] = xi;
+  }
+  return st;
+}
+
+// The element's station count (kBindingProxyBaseline, row 1's w; 0 = exact per sample).
+int proxyStationCount(uint e) { return int(texelFetch(proxyBaselines, int(e * 3u + 1u)).w); }
+
+// xiray::ProxyStations::at: ξ(t) on the stations' spline.
+vec3 proxyStationXi(ProxyCurve stations, float t) { return proxyCatmullRom(stations, t); }
 
 #endif

@@ -140,6 +140,12 @@ int main(int argc, char** argv) {
                  "so segments near it fall back to Newton (0 = keep all)")
       ->check(cli::NonNegative)
       ->capture_default_str();
+  app.add_option("--station-tolerance", options.trace.stationTolerance,
+                 "ξ: each element gets the fewest run-time stations per segment (2 to 8) whose "
+                 "Catmull-Rom spline stays this close to its proxies' curves, or none (the "
+                 "curve evaluated at every sample) when 8 do not")
+      ->check(cli::finiteRange(1e-9, 1.0))
+      ->capture_default_str();
   app.add_option("--baseline-degree", options.trace.baselineDegree,
                  "total degree of the polynomial baseline (a per-element fit of ξ on the "
                  "element's coordinates that the proxies only correct; 0 = ξ-chord and affine "

@@ -11,7 +11,8 @@
 ///                           (e·P + p_in)·P + p_out, or kProxyInvalid (P = 6k²);
 /// - kBindingProxyCentroids: float[K·(C−2)·3], the interior control points of the centroids;
 /// - kBindingProxyBaseline:  vec4[E·3], the rows of the element's baseline matrix M in xyz,
-///                           row 0's w = its ProxyBaseline (kProxyBaseline*);
+///                           row 0's w = its ProxyBaseline (kProxyBaseline*), row 1's w = its
+///                           station count (ProxyTable::stationsOf);
 /// - kBindingProxyPolynomial: vec4[E·S], S = 2 + T + n³ with T = (d+1)(d+2)(d+3)/6 for the
 ///                           table's baseline degree d (0 when d = 0) and n its spline size
 ///                           (ProxyPush::baselineDegree, baselineSpline): per element the box
@@ -50,6 +51,14 @@ XIRAY_CONST(uint, kProxyInvalid, 0xffffffffu);
 /// tables are refused at upload (runtime/gpu_proxy.cpp).
 XIRAY_CONST(int, kProxyMaxControlPoints, 10);
 
+/// Most stations of a segment's curve (shaders/proxy.glsl proxyStations, at most
+/// kProxyMaxControlPoints; core/proxy.h kProxyMaxStations, static_assert in
+/// runtime/gpu_proxy.cpp).
+XIRAY_CONST(int, kProxyMaxStations, 8);
+#ifdef __cplusplus
+static_assert(kProxyMaxStations <= kProxyMaxControlPoints);
+#endif
+
 /// ProxyLookupMode::Blend / Nearest.
 XIRAY_CONST(uint, kProxyLookupBlend, 0u);
 XIRAY_CONST(uint, kProxyLookupNearest, 1u);
@@ -82,7 +91,8 @@ struct ProxyPush {
 };
 
 /// One segment of the lookup test: ids = (element, faceIn, faceOut, lookup mode),
-/// uv = (u_in, v_in, u_out, v_out), t = four curve parameters; the segment's world end points
+/// uv = (u_in, v_in, u_out, v_out), xiIn.w = a station count (ProxyStations), t = four curve
+/// parameters; the segment's world end points
 /// in xIn.xyz, xOut.xyz, with xIn.w = the focus and xOut.w = the coordinate system code
 /// (shaders/shared/proxy_math.h XR_COORDINATES_*) as a float.
 struct ProxyLookupItem {
@@ -95,10 +105,12 @@ struct ProxyLookupItem {
   vec4 xOut;
 };
 
-/// Its result: info = (kind, valid weight); xi[i] = ξ(t_i) (proxyXi), undefined for Fallback.
+/// Its result: info = (kind, valid weight); xi[i] = ξ(t_i) (proxyXi) and stationXi[i] = ξ(t_i)
+/// on the stations' spline (proxyStations, proxyStationXi), undefined for Fallback.
 struct ProxyLookupResult {
   vec4 info;
   vec4 xi[4];
+  vec4 stationXi[4];
 };
 
 XIRAY_GPU_END
@@ -108,7 +120,7 @@ static_assert(sizeof(xiray::gpu::ProxyPush) == 128);
 static_assert(offsetof(xiray::gpu::ProxyPush, step) == 80);
 static_assert(offsetof(xiray::gpu::ProxyPush, residualTolerance) == 112);
 static_assert(sizeof(xiray::gpu::ProxyLookupItem) == 112);
-static_assert(sizeof(xiray::gpu::ProxyLookupResult) == 80);
+static_assert(sizeof(xiray::gpu::ProxyLookupResult) == 144);
 #endif
 
 #endif

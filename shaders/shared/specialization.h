@@ -24,6 +24,9 @@ XIRAY_CONST(uint, kSpecCoordinates, 0u);
 /// constant_id of the field kind every element with a field has (kField*), read from
 /// GpuElement::offsets.z when generic. Elements without a field (kNoField) stay per element.
 XIRAY_CONST(uint, kSpecFieldKind, 1u);
+/// constant_id of the values per field point (GpuElement::offsets.w) that every element with a
+/// grid or Bernstein field has: 1 keeps a scalar accumulator instead of a per-component array.
+XIRAY_CONST(uint, kSpecFieldComponents, 4u);
 /// constant_id of the proxy lookup mode (kProxyLookup*, shaders/shared/proxy.h), the
 /// caller's argument (ProxyPush::lookupMode, ProxyLookupItem) when generic.
 XIRAY_CONST(uint, kSpecProxyLookup, 2u);
@@ -32,6 +35,11 @@ XIRAY_CONST(uint, kSpecProxyLookup, 2u);
 XIRAY_CONST(uint, kSpecProxyBaselineForms, 3u);
 XIRAY_CONST(uint, kSpecFormPolynomial, 1u);
 XIRAY_CONST(uint, kSpecFormSpline, 2u);
+/// constant_id of how a proxy table's elements sample their curves, a mask of the two bits
+/// below (generic: both): by stations (ProxyTable::stations 2..8) or exactly per sample (0).
+XIRAY_CONST(uint, kSpecProxyStationForms, 5u);
+XIRAY_CONST(uint, kSpecStationsSpline, 1u);
+XIRAY_CONST(uint, kSpecStationsExact, 2u);
 
 XIRAY_GPU_END
 

@@ -48,6 +48,7 @@ ProxyTable randomTable(size_t clusters, unsigned seed) {
     for (size_t i = 0; i < terms * 3; ++i) t.baselinePolynomial.push_back(e == 3 ? u(rng) : 0.0);
     for (size_t i = 0; i < points * 3; ++i) t.baselineSpline.push_back(e == 4 ? u(rng) : 0.0);
     t.stats.push_back({u(rng), u(rng), u(rng), u(rng) + 2.0});
+    t.stations.push_back(static_cast<uint8_t>(e == 0 ? 0 : 1 + e));
   }
   for (size_t i = 0; i < 5 * p * p; ++i)
     t.cluster.push_back(i % 7 == 3 ? kInvalidProxy : static_cast<uint32_t>(rng() % clusters));
@@ -77,6 +78,7 @@ void requireSame(const ProxyTable& a, const ProxyTable& b) {
   CHECK(a.cluster == b.cluster);
   REQUIRE(a.centroids.size() == b.centroids.size());
   CHECK(std::memcmp(a.centroids.data(), b.centroids.data(), a.centroids.size() * 4) == 0);
+  CHECK(a.stations == b.stations);
   REQUIRE(a.stats.size() == b.stats.size());
   CHECK(std::memcmp(a.stats.data(), b.stats.data(), a.stats.size() * sizeof(ProxyElementStats)) ==
         0);
@@ -132,13 +134,14 @@ TEST_CASE("Proxy cache reader refuses wrong version, hash, truncation and indice
   SECTION("wrong version") {
     const fs::path p = scratch("version.h5");
     fs::copy_file(good, p, fs::copy_options::overwrite_existing);
-    setIntAttribute(p, "/", "version", 4);
+    setIntAttribute(p, "/", "version", kProxyCacheVersion + 1);
     auto r = readProxyCache(p);
     REQUIRE_FALSE(r.ok());
     CAPTURE(r.error());
     CHECK(r.error().find(p.string()) != std::string::npos);
     CHECK(r.error().find("version") != std::string::npos);
-    CHECK(r.error().find("expected 1 to 3, found 4") != std::string::npos);
+    CHECK(r.error().find("expected 1 to " + std::to_string(kProxyCacheVersion) + ", found " +
+                         std::to_string(kProxyCacheVersion + 1)) != std::string::npos);
   }
   SECTION("version 2 (no polynomial baselines) refuses a polynomial element") {
     // A version 2 writer never wrote baseline 2; a file that claims version 2 and has one
@@ -151,6 +154,28 @@ TEST_CASE("Proxy cache reader refuses wrong version, hash, truncation and indice
     CAPTURE(r.error());
     CHECK(r.error().find("/elements/baseline: expected 0 (xi-chord), 1 (coordinates) at [3], "
                          "found 2") != std::string::npos);
+  }
+  SECTION("version 3 reads with the default stations (exact per sample)") {
+    const fs::path p = scratch("version3.h5");
+    fs::copy_file(good, p, fs::copy_options::overwrite_existing);
+    setIntAttribute(p, "/", "version", 3);
+    auto r = readProxyCache(p);
+    if (!r) FAIL(r.error());
+    CHECK(r->formatVersion == 3);
+    CHECK(r->stations.empty());
+    CHECK(r->stationsOf(2) == 0);
+    CHECK(r->consistent());
+  }
+  SECTION("a station count out of range") {
+    const fs::path p = scratch("stations.h5");
+    ProxyTable bad = t;
+    bad.stations[3] = 1;  // a spline needs two stations
+    REQUIRE(writeProxyCache(p, bad).ok());
+    auto r = readProxyCache(p);
+    REQUIRE_FALSE(r.ok());
+    CAPTURE(r.error());
+    CHECK(r.error().find("/elements/stations") != std::string::npos);
+    CHECK(r.error().find("expected 0 or 2..8 at [3], found 1") != std::string::npos);
   }
   SECTION("version 2 reads without polynomials") {
     ProxyTable v2 = t;

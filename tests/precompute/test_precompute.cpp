@@ -583,3 +583,33 @@ TEST_CASE("Precompute is repeatable: cap_lv_16 (EX files)", "[precompute][slow]"
   // Default options: cap_lv_16's elements are not affine, so its proxies are clustered.
   requireRepeatable(*model, ProxyPrecomputeOptions{}, "cap_lv_16", 16);
 }
+
+TEST_CASE("Stations: two on an affine element, none where eight miss the heart's curves",
+          "[precompute]") {
+  // An affine map has straight chords in ξ: the spline through two stations is exact.
+  const ElementProxies affine = traceElementProxies(parallelepiped(), smallOptions());
+  CHECK(affine.stations == 2);
+  // A distorted tricubic element needs more than two, and fewer at a looser tolerance.
+  std::mt19937 rng(11);
+  const Element curved = test::distortedTricubic(rng, 0.1);
+  ProxyTraceOptions o = smallOptions();
+  const ElementProxies ep = traceElementProxies(curved, o);
+  const int strict = chooseStationCount(curved, ep, o.facePoints, o.controlPoints, 1e-6);
+  const int loose = chooseStationCount(curved, ep, o.facePoints, o.controlPoints, 1e-2);
+  CAPTURE(strict, loose, ep.stations);
+  CHECK(loose >= 3);
+  CHECK((strict == 0 || strict > loose));
+  CHECK(chooseStationCount(curved, ep, o.facePoints, o.controlPoints, 10.0) == 2);
+  // The heart's chords between faces bend too much in ξ for eight stations at the default
+  // tolerance (measured: the 99th percentile of the per-chord error is 0.0074 at eight on a
+  // non-apex element): the exact curve, 0.
+  Result<Model> heart = makeBuiltinModel("heart");
+  REQUIRE(heart.ok());
+  ProxyTraceOptions h;
+  h.steps = 16;
+  const ElementProxies hp = traceElementProxies(heart->elements[5], h);
+  CHECK(hp.stations == 0);
+  const int coarse = chooseStationCount(heart->elements[5], hp, h.facePoints, h.controlPoints, 0.03);
+  CHECK(coarse >= 4);
+  CHECK(coarse <= 6);
+}

@@ -32,7 +32,7 @@ class DiffRunner {
     Result<GpuModelBuffers> buffers = GpuModelBuffers::upload(ctx, *data, doublePrecision);
     if (!buffers) FAIL(buffers.error());
     model_ = std::move(*buffers);
-    std::vector<ResourceBinding> bindings(std::begin(kElementBindings), std::end(kElementBindings));
+    std::vector<ResourceBinding> bindings = elementBindings(doublePrecision);
     bindings.push_back({gpu::kBindingDiffInputs, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER});
     bindings.push_back({gpu::kBindingDiffOutputs, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER});
     Result<ComputeKernel> k =

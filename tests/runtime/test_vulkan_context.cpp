@@ -148,6 +148,7 @@ TEST_CASE("Vulkan context: timestamp queries time a compute pass", "[gpu]") {
   for (int i = 0; i < count; ++i) items[i] = {3.0, {double(i) / count, 0, 0}};
   Result<GpuTimestamps> timer = GpuTimestamps::create(ctx, 4);
   REQUIRE(timer.ok());
+  runner.run(gpu::kDiffBernstein, items, {});  // the shader JIT runs in the first dispatch
   const std::vector<double> out = runner.run(gpu::kDiffBernstein, items, {}, &*timer, "bernstein");
   Result<std::vector<PassTiming>> timings = timer->read();
   REQUIRE(timings.ok());

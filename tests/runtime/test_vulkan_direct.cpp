@@ -93,15 +93,18 @@ Model mixedCoordinateModel() {
 }
 
 // modelSpecialisations of `model` with the field `spec` as (coordinates, field kind).
-std::pair<uint32_t, uint32_t> specialisationsOf(const Model& model, const char* spec) {
+std::pair<uint32_t, uint32_t> specialisationsOf(const Model& model, const char* spec,
+                                                uint32_t* components = nullptr) {
   Result<ScalarFieldRef> field = resolveScalarField(model, spec);
   REQUIRE(field.ok());
   Result<GpuModelData> data = packModel(model, &*field);
   REQUIRE(data.ok());
   const std::vector<Specialisation> s = modelSpecialisations(data->elements);
-  REQUIRE(s.size() == 2);
+  REQUIRE(s.size() == 3);
   REQUIRE(s[0].id == gpu::kSpecCoordinates);
   REQUIRE(s[1].id == gpu::kSpecFieldKind);
+  REQUIRE(s[2].id == gpu::kSpecFieldComponents);
+  if (components) *components = s[2].value;
   return {s[0].value, s[1].value};
 }
 
@@ -122,6 +125,16 @@ TEST_CASE("Kernel specialisations: the model's coordinate system and field kind,
   CHECK(specialisationsOf(*tongue, "fibre_longitudinal[2]") ==
         P{gpu::kCoordinateRectangular, gpu::kFieldBernstein});
   CHECK(specialisationsOf(mixedCoordinateModel(), "xi3") == P{gpu::kSpecGeneric, gpu::kFieldXi});
+  // Values per field point: one for a stored scalar or one component, three for a magnitude
+  // (the one-component kernels keep a scalar accumulator, shaders/grid_field.glsl); none to
+  // specialise to for ξ and det J.
+  uint32_t components = 0;
+  specialisationsOf(*heart, "radial_strain", &components);
+  CHECK(components == 1u);
+  specialisationsOf(*tongue, "fibre_transverse:magnitude", &components);
+  CHECK(components == 3u);
+  specialisationsOf(*heart, "xi3", &components);
+  CHECK(components == gpu::kSpecGeneric);
   // No element with a field: nothing to specialise the field kind to.
   Result<GpuModelData> bare = packModel(*tongue);
   REQUIRE(bare.ok());

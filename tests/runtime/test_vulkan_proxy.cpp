@@ -122,17 +122,33 @@ struct ModeErrors {
 };
 
 // Renders `model` in the reference, direct and proxy (blend, nearest) modes and compares.
-ModeErrors renderAndCompare(const Model& model, const char* fieldSpec, const char* preset,
-                            int size, int baselineDegree = 0, int baselineSpline = 0) {
-  VulkanContext& ctx = test::gpuTestContext();
+// The camera (orbit 35°, 25°), field and transfer function of the image tests.
+struct TestScene {
+  Camera camera;
+  ScalarFieldRef field;
+  TransferFunction tf;
+};
+TestScene sceneFor(const Model& model, const char* fieldSpec, const char* preset) {
   OrbitParameters orbit;
   orbit.azimuthDegrees = 35.0;
   orbit.elevationDegrees = 25.0;
-  const Camera camera = orbitCamera(model.bounds(), orbit);
+  TestScene scene{orbitCamera(model.bounds(), orbit), {}, {}};
   Result<ScalarFieldRef> field = resolveScalarField(model, fieldSpec);
   if (!field) FAIL(field.error());
   Result<TransferFunction> tf = transferFunctionPreset(preset);
   if (!tf) FAIL(tf.error());
+  scene.field = *field;
+  scene.tf = *tf;
+  return scene;
+}
+
+ModeErrors renderAndCompare(const Model& model, const char* fieldSpec, const char* preset,
+                            int size, int baselineDegree = 0, int baselineSpline = 0) {
+  VulkanContext& ctx = test::gpuTestContext();
+  const TestScene scene = sceneFor(model, fieldSpec, preset);
+  const Camera& camera = scene.camera;
+  const ScalarFieldRef* field = &scene.field;
+  const TransferFunction* tf = &scene.tf;
 
   ReferenceRenderer reference(model);
   Result<Image> expected = reference.render(camera, size, size, *field, *tf, ReferenceOptions{});
@@ -179,6 +195,7 @@ struct LookupCounts {
   int kinds[3] = {0, 0, 0};
   int nearestCurves = 0;
   int baselines[4] = {0, 0, 0, 0};  // per ProxyBaseline of the non-fallback segments
+  int stationSamples = 0;           // ProxyStations points compared
 };
 
 // Runs the GLSL lookup on 4000 seeded segments of `source` (one element flagged affine) and
@@ -214,7 +231,7 @@ LookupCounts compareLookups(const ProxyTable& source, uint32_t seed) {
     it.uv = {float(randomU()), float(randomU()), float(randomU()), float(randomU())};
     const Eigen::Vector3d in = faceXi(int(it.ids.y), it.uv.x, it.uv.y);
     const Eigen::Vector3d out = faceXi(int(it.ids.z), it.uv.z, it.uv.w);
-    it.xiIn = {float(in[0]), float(in[1]), float(in[2]), 0};
+    it.xiIn = {float(in[0]), float(in[1]), float(in[2]), float(2 + n % (kProxyMaxStations - 1))};
     it.xiOut = {float(out[0]), float(out[1]), float(out[2]), 0};
     it.t = {0.0f, float(unit(rng)), float(unit(rng)), 1.0f};
     const Element& el = heart.elements[it.ids.x];
@@ -307,6 +324,21 @@ LookupCounts compareLookups(const ProxyTable& source, uint32_t seed) {
       REQUIRE((got - expected).cwiseAbs().maxCoeff() <= bound);
       worstXi = std::max(worstXi, (got - expected).cwiseAbs().maxCoeff());
     }
+    // The stations' spline (core/proxy.h ProxyStations): the same ξ at the stations, then
+    // Catmull-Rom weights whose absolute values sum to at most 1.25.
+    const ProxyStations stations = proxyStations(curve, baseline, int(it.xiIn.w), xIn, xOut);
+    for (int i = 0; i < 4; ++i) {
+      const Eigen::Vector3d expected = stations.at(ts[i]);
+      const Eigen::Vector3d got(r.stationXi[i].x, r.stationXi[i].y, r.stationXi[i].z);
+      CAPTURE(i, ts[i], int(it.xiIn.w), expected.transpose(), got.transpose());
+      const double bound = baseline.kind == ProxyBaseline::Polynomial ||
+                                   baseline.kind == ProxyBaseline::Spline
+                               ? 4e-5
+                           : coordinates                              ? 1.5e-5
+                                                                      : 3e-6;
+      REQUIRE((got - expected).cwiseAbs().maxCoeff() <= bound);
+      ++counts.stationSamples;
+    }
   }
   std::printf("proxy lookup (baseline degree %d, spline %d): %d curves, %d affine, %d "
               "fallbacks; baselines %d xi-chord, %d coordinates, %d polynomial, %d spline; "
@@ -328,6 +360,7 @@ TEST_CASE("Proxy lookup: GLSL blend and nearest equal core/proxy.cpp on seeded s
   CHECK(c.kinds[1] > 10);
   CHECK(c.kinds[2] > 200);
   CHECK(c.nearestCurves > 100);
+  CHECK(c.stationSamples > 4 * 1000);
   CHECK(c.baselines[1] > 1000);
 }
 
@@ -459,6 +492,72 @@ TEST_CASE("Proxy mode: 64² tongue:2 matches the CPU reference; blend beats near
   REQUIRE(e.blendStats.fallbackFraction() < 0.005);
   REQUIRE(e.blend.rmse < e.nearest.rmse);
   test::requireNoValidationErrors(ctx);
+}
+
+namespace {
+
+// Renders `model` per pixel in every layer and over the segment work list
+// (runtime/segment_list.h), proxy (with the table's stations and with stations forced on
+// every other element, so both sampling paths run) and direct, and requires the same images
+// and sample counts.
+void requireWorkListEqualsPerLayer(const Model& model, const char* fieldSpec, const char* preset,
+                                   int size) {
+  VulkanContext& ctx = test::gpuTestContext();
+  const TestScene scene = sceneFor(model, fieldSpec, preset);
+  const Camera& camera = scene.camera;
+  const ScalarFieldRef* field = &scene.field;
+  const TransferFunction* tf = &scene.tf;
+  ProxyTable mixed = tableFor(model, 5, 10);
+  mixed.stations.assign(mixed.elementCount, 0);
+  for (int e = 0; e < mixed.elementCount; e += 2) mixed.stations[e] = 6;
+  const ProxyTable* tables[] = {&tableFor(model, 5, 10), &mixed};
+  for (const ProxyTable* table : tables) {
+    Result<std::unique_ptr<ProxyRenderer>> proxy =
+        ProxyRenderer::create(ctx, model, *field, *table);
+    if (!proxy) FAIL(proxy.error());
+    ProxyOptions options;
+    ProxyStatistics listStats, layerStats;
+    Result<Image> list = (*proxy)->render(camera, size, size, *tf, options, &listStats);
+    options.workList = false;
+    Result<Image> layers = (*proxy)->render(camera, size, size, *tf, options, &layerStats);
+    if (!list) FAIL(list.error());
+    if (!layers) FAIL(layers.error());
+    const ImageDifference d = compareImages(*list, *layers, 1e-5, true);
+    std::printf("proxy work list vs per layer, %s %dx%d (%s stations): max %.2e, %lld segments, "
+                "%lld fallbacks, %lld samples\n",
+                model.name.c_str(), size, size, table == &mixed ? "mixed" : "table's",
+                d.maxAbsError, (long long)listStats.segments,
+                (long long)listStats.fallbackSegments, (long long)listStats.samples);
+    CAPTURE(d.maxAbsError, listStats.samples, layerStats.samples);
+    REQUIRE(listStats.samples > 1000);
+    REQUIRE(d.maxAbsError <= 1e-5);
+    REQUIRE(listStats.samples == layerStats.samples);
+    REQUIRE(listStats.segments == layerStats.segments);
+    REQUIRE(listStats.fallbackSegments == layerStats.fallbackSegments);
+  }
+  Result<std::unique_ptr<DirectRenderer>> direct = DirectRenderer::create(ctx, model, *field);
+  if (!direct) FAIL(direct.error());
+  DirectOptions options;
+  DirectStatistics listStats, layerStats;
+  Result<Image> list = (*direct)->render(camera, size, size, *tf, options, &listStats);
+  options.workList = false;
+  Result<Image> layers = (*direct)->render(camera, size, size, *tf, options, &layerStats);
+  if (!list) FAIL(list.error());
+  if (!layers) FAIL(layers.error());
+  const ImageDifference d = compareImages(*list, *layers, 1e-5, true);
+  CAPTURE(d.maxAbsError, listStats.samples, layerStats.samples);
+  REQUIRE(listStats.samples > 1000);
+  REQUIRE(d.maxAbsError <= 1e-5);
+  REQUIRE(listStats.samples == layerStats.samples);
+  test::requireNoValidationErrors(ctx);
+}
+
+}  // namespace
+
+TEST_CASE("Segment work list: the same images as per-layer integration, heart and tongue",
+          "[gpu]") {
+  requireWorkListEqualsPerLayer(heartModel(), "radial_strain", "three-band", 96);
+  requireWorkListEqualsPerLayer(tongueModel("tongue:2"), "fibre_grid", "cool-warm", 64);
 }
 
 TEST_CASE("Proxy mode: 64² full builtin:tongue matches the CPU reference", "[gpu][slow]") {

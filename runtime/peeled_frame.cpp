@@ -1,0 +1,93 @@
+#include "runtime/peeled_frame.h"
+
+#include <algorithm>
+
+#include "runtime/reference_renderer.h"
+#include "shaders/shared/direct.h"
+
+namespace xiray {
+
+PeeledLayerConsumer::PeeledLayerConsumer(const ComputeKernel& kernel, const void* push,
+                                         int width, int height, GpuBuffer& counters,
+                                         size_t counterCount)
+    : kernel_(kernel),
+      push_(push),
+      width_(width),
+      height_(height),
+      counters_(counters),
+      totals_(counterCount, 0) {}
+
+void PeeledLayerConsumer::record(VkCommandBuffer cmd, const PeelLayerImages& images, int) {
+  kernel_.resources().setStorageImage(gpu::kBindingLayerIds, images.ids);
+  kernel_.resources().setStorageImage(gpu::kBindingLayerXiS, images.xiS);
+  const uint32_t g = gpu::kPeelWorkgroupSize;
+  kernel_.record(cmd, push_, (uint32_t(width_) + g - 1) / g, (uint32_t(height_) + g - 1) / g);
+}
+
+bool PeeledLayerConsumer::wantsMore() {
+  auto* c = static_cast<uint32_t*>(counters_.mapped());
+  for (size_t i = 0; i < totals_.size(); ++i) totals_[i] += c[i];
+  const bool active = c[gpu::kCounterActive] > 0;
+  std::fill(c, c + totals_.size(), 0u);  // the GPU is idle between layers
+  return active;
+}
+
+Result<PeeledFrame> preparePeeledFrame(const VulkanContext& ctx, const Model& model,
+                                       const ScalarFieldRef& field,
+                                       const TransferFunction& transferFunction,
+                                       const IntegralOptions& integral, int width, int height,
+                                       size_t counterCount, const ComputeKernel& kernel,
+                                       const std::string& mode) {
+  if (Status v = transferFunction.validate(); !v) return Error{mode + ": " + v.error()};
+  TransferFunction tf = transferFunction;
+  if (tf.rescale) {
+    Result<std::pair<double, double>> range = scalarFieldRange(model, field);
+    if (!range) return Error{mode + ": " + range.error()};
+    tf = tf.rescaledTo(range->first, range->second);
+  }
+  Result<ResolvedSteps> steps = resolveSteps(model.bounds(), integral, tf);
+  if (!steps) return Error{mode + ": " + steps.error()};
+
+  const size_t pixels = size_t(width) * height;
+  Result<GpuBuffer> tfBuffer = uploadTransferFunction(ctx, tf);
+  Result<GpuBuffer> state = GpuBuffer::create(ctx, pixels * sizeof(gpu::DirectPixelState),
+                                              VK_BUFFER_USAGE_STORAGE_BUFFER_BIT);
+  Result<GpuBuffer> counters = GpuBuffer::create(ctx, counterCount * sizeof(uint32_t),
+                                                 VK_BUFFER_USAGE_STORAGE_BUFFER_BIT);
+  for (const Result<GpuBuffer>* b : {&tfBuffer, &state, &counters})
+    if (!*b) return Error{mode + ": " + b->error()};
+  PeeledFrame frame{std::move(tf), *steps, std::move(*tfBuffer), std::move(*state),
+                    std::move(*counters)};
+  frame.bindTo(kernel);
+  return frame;
+}
+
+void PeeledFrame::bindTo(const ComputeKernel& kernel, bool withTransferFunction) const {
+  if (withTransferFunction)
+    kernel.resources().setTexelBuffer(gpu::kBindingTransferFunction, transferPoints);
+  kernel.resources().setBuffer(gpu::kBindingDirectState, pixelState);
+  kernel.resources().setBuffer(gpu::kBindingDirectCounters, counters);
+}
+
+Image PeeledFrame::readImage(int width, int height, const Eigen::Vector3d& background) const {
+  const auto* states = static_cast<const gpu::DirectPixelState*>(pixelState.mapped());
+  Image image(width, height);
+  for (int y = 0; y < height; ++y)
+    for (int x = 0; x < width; ++x) {
+      const gpu::vec4& a = states[size_t(y) * width + x].accumulated;
+      const Eigen::Vector4d c = finishRay({a.x, a.y, a.z, a.w}, background);
+      image.at(x, y) = {float(c[0]), float(c[1]), float(c[2]), float(c[3])};
+    }
+  return image;
+}
+
+Result<GpuBuffer> uploadTransferFunction(const VulkanContext& ctx, const TransferFunction& tf) {
+  std::vector<gpu::GpuTransferPoint> points;
+  points.reserve(tf.points.size());
+  for (const TransferFunctionPoint& p : tf.points)
+    points.push_back({{float(p.r), float(p.g), float(p.b), float(p.a)}, {float(p.x), 0, 0, 0}});
+  return GpuBuffer::texelsFromSpan(ctx, std::span<const gpu::GpuTransferPoint>(points),
+                                   VK_FORMAT_R32G32B32A32_SFLOAT);
+}
+
+}  // namespace xiray

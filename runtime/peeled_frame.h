@@ -1,0 +1,77 @@
+#pragma once
+/// What the peeled modes (direct, proxy; runtime/gpu_direct.h, runtime/gpu_proxy.h) share per
+/// frame: the transfer function on the device, the pixel states and counters, and the per-pixel
+/// layer consumer. The segment work list (runtime/segment_list.h) builds on these.
+
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include <Eigen/Core>
+
+#include "core/field.h"
+#include "core/image.h"
+#include "core/integral.h"
+#include "core/model.h"
+#include "core/result.h"
+#include "core/transfer_function.h"
+#include "runtime/depth_peeling.h"
+#include "runtime/gpu_buffers.h"
+#include "runtime/gpu_pipeline.h"
+#include "runtime/vulkan_context.h"
+
+namespace xiray {
+
+/// The transfer function's points in the GPU layout (shaders/shared/direct.h GpuTransferPoint)
+/// as a uniform texel buffer (two RGBA32F texels a point), read by
+/// shaders/transfer_function.glsl; shared by the direct, proxy and resample modes.
+Result<GpuBuffer> uploadTransferFunction(const VulkanContext& ctx, const TransferFunction& tf);
+
+/// What the peeled modes (direct, proxy) set up per frame, the same for both: the transfer
+/// function (validated, and stretched onto the field's range when it asks for rescale), the
+/// resolved steps, and the per-pixel state, counter and transfer-function buffers, bound to the
+/// kernel's kBindingDirectState, kBindingDirectCounters and kBindingTransferFunction
+/// (bindTo, for further kernels).
+struct PeeledFrame {
+  TransferFunction transferFunction;
+  ResolvedSteps steps;
+  GpuBuffer transferPoints, pixelState, counters;
+
+  /// Points `kernel`'s kBindingDirectState, kBindingDirectCounters and (when
+  /// `withTransferFunction`) kBindingTransferFunction here.
+  void bindTo(const ComputeKernel& kernel, bool withTransferFunction = true) const;
+  /// The accumulated pixel states composited over `background` (core/integral.h finishRay).
+  Image readImage(int width, int height, const Eigen::Vector3d& background) const;
+};
+
+/// Builds a PeeledFrame for width × height pixels with `counterCount` uint32 counters; errors
+/// are prefixed with `mode` ("direct mode", "proxy mode").
+Result<PeeledFrame> preparePeeledFrame(const VulkanContext& ctx, const Model& model,
+                                       const ScalarFieldRef& field,
+                                       const TransferFunction& transferFunction,
+                                       const IntegralOptions& integral, int width, int height,
+                                       size_t counterCount, const ComputeKernel& kernel,
+                                       const std::string& mode);
+
+/// The layer consumer of the peeled modes (direct, proxy): records `kernel` over width ×
+/// height pixels for each peeled layer, sums its `counterCount` uint32 counters (zeroed
+/// between layers) and stops the peeling once no pixel is active (counter kCounterActive).
+/// `push` must outlive the consumer.
+class PeeledLayerConsumer : public LayerConsumer {
+ public:
+  PeeledLayerConsumer(const ComputeKernel& kernel, const void* push, int width, int height,
+                      GpuBuffer& counters, size_t counterCount);
+  void record(VkCommandBuffer cmd, const PeelLayerImages& images, int layer) override;
+  bool wantsMore() override;
+  /// Counter `index` summed over the layers consumed so far.
+  int64_t total(uint32_t index) const { return totals_[index]; }
+
+ private:
+  const ComputeKernel& kernel_;
+  const void* push_;
+  int width_, height_;
+  GpuBuffer& counters_;
+  std::vector<int64_t> totals_;
+};
+
+}  // namespace xiray

@@ -1,0 +1,65 @@
+#ifndef XIRAY_SHADERS_SHARED_SEGMENT_LIST_H
+#define XIRAY_SHADERS_SHARED_SEGMENT_LIST_H
+/// The segment work list of the peeled modes (docs/proxy-rays.md "Segment work list"; shared
+/// by runtime/segment_list.cpp, shaders/segment_collect.comp and the list variants of
+/// shaders/direct.comp and shaders/proxy.comp).
+///
+/// Per peeled layer, instead of one kernel over every pixel that integrates where a segment
+/// ends (on lavapipe a kernel costs its full body on every 8-pixel row, active or not):
+/// 1. segment_collect.comp, over the pixels: pairs entries and exits in the pixel state
+///    (DirectPixelState) as the per-pixel consumers do, and appends each completed segment,
+///    with the rasterised ends, to the list (SegmentItem) — a load and a store per pixel;
+/// 2. the mode's list kernel, an indirect dispatch over the list only: refines both ends on
+///    the exact faces, integrates the segment into the pixel's accumulated colour and marks the
+///    pixel opaque as before. A pixel has at most one segment per layer, so the lanes never
+///    share a pixel and the order of the samples along every ray is the per-pixel consumers';
+///    the images are the same;
+/// 3. proxy only: segments whose curve lookup falls back go to a second list (indices into the
+///    first, ends refined) that a Newton kernel integrates in its own indirect dispatch, so the
+///    Newton code is not carried by every proxy lane.
+/// The lists restart per layer (vkCmdUpdateBuffer of SegmentLists), so their capacity is one
+/// item per pixel.
+
+#include "common.h"
+#include "peel.h"
+
+XIRAY_GPU_BEGIN
+
+XIRAY_CONST(uint, kBindingSegmentLists, 21u);
+XIRAY_CONST(uint, kBindingSegmentItems, 22u);
+XIRAY_CONST(uint, kBindingSegmentFallbacks, 23u);
+
+/// Lanes per workgroup of the list kernels (1-D).
+XIRAY_CONST(uint, kSegmentWorkgroupSize, 64u);
+/// Face codes in SegmentItem::ids.z: faceIn | faceOut << kSegmentFaceOutShift.
+XIRAY_CONST(uint, kSegmentFaceOutShift, 4u);
+
+/// One segment: element e's entry and exit at one pixel, as rasterised (the list kernel
+/// refines them) or, in the fallback list, refined.
+struct SegmentItem {
+  vec4 xiSIn;   ///< ξ, s of the entry
+  vec4 xiSOut;  ///< ξ, s of the exit
+  uvec4 ids;    ///< x = pixel (y·width + x), y = element, z = faces, w = 0
+};
+
+/// The list counts and the indirect dispatch commands (VkDispatchIndirectCommand at
+/// segmentDispatch and fallbackDispatch: x = workgroups, y = z = 1), reset per layer.
+struct SegmentLists {
+  uint segmentCount;
+  uint fallbackCount;
+  uint pad0;
+  uint pad1;
+  uvec4 segmentDispatch;
+  uvec4 fallbackDispatch;
+};
+
+XIRAY_GPU_END
+
+#ifdef __cplusplus
+static_assert(sizeof(xiray::gpu::SegmentItem) == 48);
+static_assert(sizeof(xiray::gpu::SegmentLists) == 48);
+static_assert(offsetof(xiray::gpu::SegmentLists, segmentDispatch) == 16);
+static_assert(offsetof(xiray::gpu::SegmentLists, fallbackDispatch) == 32);
+#endif
+
+#endif
