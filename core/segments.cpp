@@ -18,6 +18,38 @@ constexpr int kMaxHitsPerFace = 16;
 /// |cos| between the ray and a face normal below which a hit counts as a touch.
 constexpr double kTangential = 1e-5;
 
+/// A seed triangle (p00, q1, q2): x − p00 = β e1 + γ e2 + h n̂ with the dual vectors g1, g2,
+/// and its enlargement: β >= −mBeta, γ >= −mGamma, 1 − β − γ >= −mAlpha. Each margin is the
+/// barycentric `margin` plus the prism half-thickness measured across that edge (thickness /
+/// the triangle's height there), so the prism also covers the face where it bends *within*
+/// the triangle's plane: a planar face with a curved edge (the heart's base ring) lies up to
+/// the deviation outside its seed triangles' edges, which a purely barycentric margin misses
+/// on thin triangles.
+struct SeedTriangle {
+  Eigen::Vector3d e1, e2, nHat, g1, g2;
+  double mBeta = 0.0, mGamma = 0.0, mAlpha = 0.0;
+  bool valid = false;
+};
+
+SeedTriangle seedTriangle(const Eigen::Vector3d& p00, const Eigen::Vector3d& q1,
+                          const Eigen::Vector3d& q2, double margin, double thickness) {
+  SeedTriangle t;
+  t.e1 = q1 - p00;
+  t.e2 = q2 - p00;
+  const Eigen::Vector3d normal = t.e1.cross(t.e2);
+  const double nn = normal.norm();
+  if (!(nn > 0.0)) return t;
+  t.nHat = normal / nn;
+  t.g1 = t.e2.cross(t.nHat) / nn;
+  t.g2 = t.nHat.cross(t.e1) / nn;
+  // |g| = 1 / (the height of the triangle across the edge where that barycentric is 0).
+  t.mBeta = margin + thickness * t.g1.norm();
+  t.mGamma = margin + thickness * t.g2.norm();
+  t.mAlpha = margin + thickness * (t.g1 + t.g2).norm();
+  t.valid = true;
+  return t;
+}
+
 }  // namespace
 
 RaySegmenter::RaySegmenter(const Model& model, const SegmentOptions& options)
@@ -85,8 +117,8 @@ RaySegmenter::RaySegmenter(const Model& model, const SegmentOptions& options)
       }
     const double thickness = 2.0 * deviation + 1e-9 * el.diameter();
     seedThickness_[c] = thickness;
-    // Bounding sphere of each cell's two seed prisms (the enlarged triangles reach 1 + 6·margin
-    // times the corner radius from the centre).
+    // Bounding sphere of each cell's two seed prisms: around the corners of the enlarged
+    // triangles (seedTriangle), plus the half-thickness.
     for (int b = 0; b < n; ++b)
       for (int a = 0; a < n; ++a) {
         const Eigen::Vector3d centre =
@@ -95,7 +127,20 @@ RaySegmenter::RaySegmenter(const Model& model, const SegmentOptions& options)
         for (const Eigen::Vector3d& q :
              {grid(a, b), grid(a + 1, b), grid(a, b + 1), grid(a + 1, b + 1)})
           radius = std::max(radius, (q - centre).norm());
-        radius = radius * (1.0 + 6.0 * options_.seedMargin) + thickness;
+        for (int t = 0; t < 2; ++t) {
+          const Eigen::Vector3d& p00 = grid(a, b);
+          const SeedTriangle tri =
+              seedTriangle(p00, t == 0 ? grid(a + 1, b) : grid(a + 1, b + 1),
+                           t == 0 ? grid(a + 1, b + 1) : grid(a, b + 1), options_.seedMargin,
+                           thickness);
+          if (!tri.valid) continue;
+          const double corners[3][2] = {{-tri.mBeta, -tri.mGamma},
+                                        {1.0 + tri.mAlpha + tri.mGamma, -tri.mGamma},
+                                        {-tri.mBeta, 1.0 + tri.mAlpha + tri.mBeta}};
+          for (const auto& bg : corners)
+            radius = std::max(radius, (p00 + bg[0] * tri.e1 + bg[1] * tri.e2 - centre).norm());
+        }
+        radius += thickness;
         cellSpheres_[c * n * n + b * n + a] = {centre[0], centre[1], centre[2], radius};
       }
   });
@@ -197,15 +242,11 @@ int RaySegmenter::intersectFace(int element, int face, const Eigen::Vector3d& o,
       // approach to the triangle's plane. This catches rays that graze the curved face without
       // crossing the flat triangles.
       for (int t = 0; t < 2; ++t) {
-        const Eigen::Vector3d& q1 = t == 0 ? p10 : p11;
-        const Eigen::Vector3d& q2 = t == 0 ? p11 : p01;
-        const Eigen::Vector3d e1 = q1 - p00, e2 = q2 - p00;
-        const Eigen::Vector3d normal = e1.cross(e2);
-        const double nn = normal.norm();
-        if (!(nn > 0.0)) continue;
-        const Eigen::Vector3d nHat = normal / nn;
+        const SeedTriangle tri =
+            seedTriangle(p00, t == 0 ? p10 : p11, t == 0 ? p11 : p01, margin, thickness);
+        if (!tri.valid) continue;
         // x − p00 = β e1 + γ e2 + h n̂ with the dual vectors (e2 × n̂)/|n|, (n̂ × e1)/|n|.
-        const Eigen::Vector3d g1 = e2.cross(nHat) / nn, g2 = nHat.cross(e1) / nn;
+        const Eigen::Vector3d &nHat = tri.nHat, &g1 = tri.g1, &g2 = tri.g2;
         const Eigen::Vector3d tv = o - p00;
         const double beta0 = tv.dot(g1), beta1 = d.dot(g1);
         const double gamma0 = tv.dot(g2), gamma1 = d.dot(g2);
@@ -223,9 +264,9 @@ int RaySegmenter::intersectFace(int element, int face, const Eigen::Vector3d& o,
         };
         clip(thickness - h0, -h1);
         clip(thickness + h0, h1);
-        clip(beta0 + margin, beta1);
-        clip(gamma0 + margin, gamma1);
-        clip(1.0 + margin - beta0 - gamma0, -beta1 - gamma1);
+        clip(beta0 + tri.mBeta, beta1);
+        clip(gamma0 + tri.mGamma, gamma1);
+        clip(1.0 + tri.mAlpha - beta0 - gamma0, -beta1 - gamma1);
         if (lo > hi) continue;
         auto seedAt = [&](double sSeed) {
           const double beta = beta0 + sSeed * beta1, gamma = gamma0 + sSeed * gamma1;

@@ -8,7 +8,8 @@
 /// canonical side, and gives the exit of one element and the entry of the other at the same s):
 /// the face's bounding box culls, its (n×n-cell) tessellation gives seeds (each triangle
 /// thickened into a prism by twice the tessellation's deviation from the face, so grazing rays
-/// seed too; oblique rays also seed at the ends and middle of their run through the prism, so
+/// seed too, and widened across each edge by as much plus a barycentric margin, for faces that
+/// bend within their plane such as the heart's flat base with its curved rim; oblique rays also seed at the ends and middle of their run through the prism, so
 /// both roots of a ray that dips into and out of a face are found), Newton on (u, v, s) refines
 /// each to |X(u,v) − r(s)| ≤ hitTolerance·diameter. Nearly tangential hits (|cos| < 1e-5) are
 /// not classified as entry or exit. Per element the hits are

@@ -13,6 +13,7 @@
 #include <Eigen/Geometry>
 
 #include "core/builtin.h"
+#include "core/camera.h"
 #include "core/locate.h"
 #include "core/parallel.h"
 #include "core/segments.h"
@@ -350,6 +351,41 @@ TEST_CASE("Segments through a node edge of the heart where 4 elements meet", "[c
     CHECK(matchLong(a, b, h, 6 * h, err));
     CHECK(matchLong(b, a, h, 6 * h, err));
   }
+}
+
+TEST_CASE("Segments agree with marching for rays that leave through the heart's base near its rim",
+          "[core]") {
+  // Pixel rays of the orbit camera 30,20 at 512² (the camera of docs/benchmarks.md) that enter
+  // the wall through the endocardium (ξ3 = 0) just below the base and leave through the flat
+  // base face (ξ2 = 1) next to its ring edge. The base face bends only within its plane: its
+  // seed triangles cut the ring's arcs as chords, and the exit lies outside them by more than a
+  // barycentric margin of the thin (transmural) triangles. Seeds missed it and the segment
+  // (0.3–7 mm) was lost.
+  const Model m = builtin("heart");
+  const RaySegmenter t(m);
+  const double h = 1e-4 * m.bounds().diagonal();
+  OrbitParameters orbit;
+  orbit.azimuthDegrees = 30.0;
+  orbit.elevationDegrees = 20.0;
+  const Camera camera = orbitCamera(m.bounds(), orbit);
+  const int pixels[][2] = {{250, 124}, {394, 167}, {410, 205}, {412, 221}, {412, 222},
+                           {412, 223}, {412, 224}, {411, 239}, {410, 244}};
+  int segments = 0;
+  for (const auto& [px, py] : pixels) {
+    const Ray ray = camera.ray(px, py, 512, 512);
+    const auto segs = traceOnce(t, ray.origin, ray.direction);
+    segments += int(segs.size());
+    std::vector<Piece> exact;
+    for (const auto& s : segs) exact.push_back({s.element, s.sIn, s.sOut});
+    double err = 0.0;
+    const auto a = simplify(exact, 2 * h, 2.5 * h);
+    const auto b = simplify(march(m, t.bvh(), ray.origin, ray.direction, h), 1.5 * h, 2.5 * h);
+    CAPTURE(px, py, segs.size(), b.size());
+    CHECK(!b.empty());
+    CHECK(matchLong(a, b, h, 6 * h, err));
+    CHECK(matchLong(b, a, h, 6 * h, err));
+  }
+  CHECK(segments >= 9);
 }
 
 namespace {
