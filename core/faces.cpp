@@ -121,6 +121,179 @@ FaceMesh tessellateFaces(const Model& model, int n, bool includeDegenerate) {
   return mesh;
 }
 
+namespace {
+
+// Exact outward unit normal of a face at (u, v); where the tangents are parallel (a collapsed
+// edge, the heart's apex) the normal a little inside the face; zero if none.
+Eigen::Vector3d outwardNormal(const Element& el, int face, int orientation, double u, double v) {
+  Eigen::Vector3d x, du, dv;
+  const double d2 = el.diameter() * el.diameter();
+  for (double nudge : {0.0, 1e-4, 1e-2}) {
+    faceTangents(el, face, u + nudge * (0.5 - u), v + nudge * (0.5 - v), x, du, dv);
+    const Eigen::Vector3d nrm = du.cross(dv);
+    if (nrm.norm() > 1e-12 * d2) return double(faceNormalSign(face) * orientation) * nrm.normalized();
+  }
+  return Eigen::Vector3d::Zero();
+}
+
+// Per vertex of a face's n×n-vertex tessellation (diagonal (a, b)–(a+1, b+1)), the largest
+// distance along the face normal between the face and the flat triangles of the cells that
+// share the vertex: at each cell's centre, triangle centroids and edge midpoints, against the
+// flat interpolation there (the tangential part only moves a point to another triangle).
+void tessellationDeviation(const Element& el, int face, int orientation, int n,
+                           const FaceVertex* grid, double* perVertex) {
+  const double h = 1.0 / (n - 1);
+  auto at = [&](double u, double v) { return el.worldFromXi(faceXi(face, u, v)); };
+  auto g = [&](int a, int b) -> const Eigen::Vector3d& { return grid[b * n + a].xWorld; };
+  std::fill(perVertex, perVertex + n * n, 0.0);
+  for (int b = 0; b + 1 < n; ++b)
+    for (int a = 0; a + 1 < n; ++a) {
+      const Eigen::Vector3d &p00 = g(a, b), &p10 = g(a + 1, b), &p01 = g(a, b + 1),
+                            &p11 = g(a + 1, b + 1);
+      const double u = a * h, v = b * h;
+      const Eigen::Vector3d nrm = outwardNormal(el, face, orientation, u + 0.5 * h, v + 0.5 * h);
+      auto off = [&](const Eigen::Vector3d& exact, const Eigen::Vector3d& flat) {
+        return std::abs((exact - flat).dot(nrm));
+      };
+      const double deviation = std::max(
+          {off(at(u + 0.5 * h, v + 0.5 * h), 0.5 * (p00 + p11)),
+           off(at(u + 2.0 * h / 3, v + h / 3), (p00 + p10 + p11) / 3.0),
+           off(at(u + h / 3, v + 2.0 * h / 3), (p00 + p11 + p01) / 3.0),
+           off(at(u + 0.5 * h, v), 0.5 * (p00 + p10)), off(at(u, v + 0.5 * h), 0.5 * (p00 + p01)),
+           off(at(u + 0.5 * h, v + h), 0.5 * (p01 + p11)),
+           off(at(u + h, v + 0.5 * h), 0.5 * (p10 + p11))});
+      for (int db = 0; db < 2; ++db)
+        for (int da = 0; da < 2; ++da) {
+          double& d = perVertex[(b + db) * n + a + da];
+          d = std::max(d, deviation);
+        }
+    }
+}
+
+}  // namespace
+
+double inflateBoundaryFaces(const Model& model, int n, FaceMesh& mesh) {
+  XIRAY_CHECK(n >= 2);
+  const size_t perFace = size_t(n) * n;
+  XIRAY_CHECK(mesh.vertices.size() % perFace == 0);
+  const size_t faceCount = mesh.vertices.size() / perFace;
+  const FaceAdjacency adjacency = computeFaceAdjacency(model);
+
+  // Per face of the mesh: boundary or not; per vertex of a boundary face, its normal and δ.
+  std::vector<char> boundary(faceCount, 0);
+  std::vector<double> delta(mesh.vertices.size(), 0.0);
+  std::vector<Eigen::Vector3d> normal(mesh.vertices.size(), Eigen::Vector3d::Zero());
+  for (size_t f = 0; f < faceCount; ++f) {
+    const FaceVertex& first = mesh.vertices[f * perFace];
+    boundary[f] = !adjacency.neighbour[first.element][first.face].valid();
+  }
+  parallelFor(faceCount, 0, [&](size_t f) {
+    if (!boundary[f]) return;
+    FaceVertex* grid = mesh.vertices.data() + f * perFace;
+    const Element& el = model.elements[grid[0].element];
+    const int face = grid[0].face, orientation = elementOrientation(el);
+    double* d = delta.data() + f * perFace;
+    tessellationDeviation(el, face, orientation, n, grid, d);
+    for (size_t i = 0; i < perFace; ++i) d[i] = 2.0 * d[i] + 1e-6 * el.diameter();
+    for (int b = 0; b < n; ++b)
+      for (int a = 0; a < n; ++a)
+        normal[f * perFace + b * n + a] =
+            outwardNormal(el, face, orientation, double(a) / (n - 1), double(b) / (n - 1));
+  });
+
+  // The vertices that can move: all of boundary faces, the rims of interior faces. Coincident
+  // ones are welded (union–find over a grid of cells twice the tolerance wide).
+  std::vector<uint32_t> candidates;
+  for (size_t f = 0; f < faceCount; ++f)
+    for (int b = 0; b < n; ++b)
+      for (int a = 0; a < n; ++a)
+        if (boundary[f] || a == 0 || b == 0 || a == n - 1 || b == n - 1)
+          candidates.push_back(uint32_t(f * perFace + b * n + a));
+  const double tolerance = 1e-7 * model.bounds().diagonal();
+  const double cell = 2.0 * tolerance;
+  auto keyOf = [&](const Eigen::Vector3d& x) {
+    return Eigen::Vector3i(int(std::floor(x[0] / cell)), int(std::floor(x[1] / cell)),
+                           int(std::floor(x[2] / cell)));
+  };
+  struct Keyed {
+    Eigen::Vector3i key;
+    uint32_t vertex;
+  };
+  std::vector<Keyed> keyed;
+  keyed.reserve(candidates.size());
+  for (uint32_t v : candidates) keyed.push_back({keyOf(mesh.vertices[v].xWorld), v});
+  auto less = [](const Eigen::Vector3i& a, const Eigen::Vector3i& b) {
+    return std::lexicographical_compare(a.data(), a.data() + 3, b.data(), b.data() + 3);
+  };
+  std::sort(keyed.begin(), keyed.end(),
+            [&](const Keyed& a, const Keyed& b) { return less(a.key, b.key); });
+  std::vector<uint32_t> parent(mesh.vertices.size());
+  for (size_t i = 0; i < parent.size(); ++i) parent[i] = uint32_t(i);
+  auto root = [&](uint32_t v) {
+    while (parent[v] != v) v = parent[v] = parent[parent[v]];
+    return v;
+  };
+  for (const Keyed& k : keyed) {
+    const Eigen::Vector3d& x = mesh.vertices[k.vertex].xWorld;
+    for (int dz = -1; dz <= 1; ++dz)
+      for (int dy = -1; dy <= 1; ++dy)
+        for (int dx = -1; dx <= 1; ++dx) {
+          const Eigen::Vector3i nb = k.key + Eigen::Vector3i(dx, dy, dz);
+          auto it = std::lower_bound(keyed.begin(), keyed.end(), nb,
+                                     [&](const Keyed& a, const Eigen::Vector3i& b) {
+                                       return less(a.key, b);
+                                     });
+          for (; it != keyed.end() && it->key == nb; ++it)
+            if (it->vertex != k.vertex &&
+                (mesh.vertices[it->vertex].xWorld - x).norm() <= tolerance)
+              parent[root(it->vertex)] = root(k.vertex);
+        }
+  }
+
+  // Per weld group: the boundary normals (distinct directions) and the largest δ.
+  struct Group {
+    std::vector<Eigen::Vector3d> normals;
+    double delta = 0.0;
+  };
+  std::vector<int> groupOf(mesh.vertices.size(), -1);
+  std::vector<Group> groups;
+  for (uint32_t v : candidates) {
+    const uint32_t r = root(v);
+    if (groupOf[r] < 0) {
+      groupOf[r] = int(groups.size());
+      groups.emplace_back();
+    }
+    const size_t f = v / perFace;
+    if (!boundary[f] || normal[v].isZero()) continue;
+    Group& g = groups[groupOf[r]];
+    g.delta = std::max(g.delta, delta[v]);
+    bool seen = false;
+    for (const Eigen::Vector3d& m : g.normals) seen = seen || m.dot(normal[v]) > 1.0 - 1e-9;
+    if (!seen) g.normals.push_back(normal[v]);
+  }
+  std::vector<Eigen::Vector3d> move(groups.size(), Eigen::Vector3d::Zero());
+  for (size_t i = 0; i < groups.size(); ++i) {
+    const Group& g = groups[i];
+    if (g.normals.empty()) continue;
+    Eigen::Vector3d mean = Eigen::Vector3d::Zero();
+    for (const Eigen::Vector3d& m : g.normals) mean += m;
+    if (!(mean.norm() > 1e-6)) continue;  // opposite normals (a knife edge): left in place
+    mean.normalize();
+    double minCos = 1.0;
+    for (const Eigen::Vector3d& m : g.normals) minCos = std::min(minCos, m.dot(mean));
+    move[i] = (g.delta / std::max(minCos, 0.25)) * mean;
+  }
+  for (uint32_t v : candidates) mesh.vertices[v].xWorld += move[groupOf[root(v)]];
+  double largest = 0.0;
+  for (size_t f = 0; f < faceCount; ++f)
+    if (boundary[f])
+      for (size_t i = 0; i < perFace; ++i) {
+        mesh.vertices[f * perFace + i].boundary = true;
+        largest = std::max(largest, delta[f * perFace + i]);
+      }
+  return largest;
+}
+
 // ---------------------------------------------------------------------------------------------
 
 Eigen::Vector2d FaceParameterMap::apply(const Eigen::Vector2d& uv) const {

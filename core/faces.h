@@ -54,6 +54,8 @@ struct FaceVertex {
   Eigen::Vector3d xi;
   int element = 0;
   int face = 0;
+  /// The face is on the model's exterior surface (no neighbour; set by inflateBoundaryFaces).
+  bool boundary = false;
 };
 
 /// Triangles over element faces. Each face contributes an n×n grid of vertices at
@@ -68,6 +70,22 @@ struct FaceMesh {
 /// Tessellates every face of every element with an n×n vertex grid (n >= 2). Degenerate faces
 /// (DESIGN.md §2) are left out unless `includeDegenerate`.
 FaceMesh tessellateFaces(const Model& model, int n, bool includeDegenerate = false);
+
+/// Makes the flat triangles of `mesh` = tessellateFaces(model, n) enclose the curved exterior
+/// surface, for rasterisation (runtime/depth_peeling.h): flat triangles lie inside a convex
+/// face by up to their sagitta, so a ray that grazes the surface between them and the face
+/// would miss an element it crosses (over millimetres at grazing incidence). Every vertex on a
+/// boundary face (FaceAdjacency: no neighbour) moves outward: one inside such a face by δ along
+/// the face's exact outward normal, where δ = 2 × the largest deviation along the normal of
+/// the face from the flat triangles of the cells around the vertex (at their centres, triangle
+/// centroids and edge midpoints, in world units) + 1e-6 × the element's diameter; one that
+/// several faces share (an edge or corner of the
+/// surface, or the rim of an interior face where it meets the surface) by the one vector m with
+/// m·n_i >= δ for the normals n_i of all boundary faces through it (along their normalised mean,
+/// at most 4δ long; δ the largest of theirs). Coincident vertices (within 1e-7 × the model's
+/// diagonal) move alike in every face that has them, so the mesh stays watertight and the two
+/// sides of an interior face stay coincident. Marks FaceVertex::boundary. Returns the largest δ.
+double inflateBoundaryFaces(const Model& model, int n, FaceMesh& mesh);
 
 // ---------------------------------------------------------------------------------------------
 // Adjacency

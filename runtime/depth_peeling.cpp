@@ -260,13 +260,15 @@ Result<std::unique_ptr<DepthPeeler>> DepthPeeler::create(const VulkanContext& ct
   if (!buffers) return Error{buffers.error()};
   p->model_ = std::move(*buffers);
 
-  const FaceMesh mesh = tessellateFaces(model, options.tessellation);
+  FaceMesh mesh = tessellateFaces(model, options.tessellation);
+  if (options.inflateBoundary)
+    p->inflation_ = inflateBoundaryFaces(model, options.tessellation, mesh);
   std::vector<gpu::PeelVertex> vertices;
   vertices.reserve(mesh.vertices.size());
   for (const FaceVertex& v : mesh.vertices)
     vertices.push_back({float(v.xWorld[0]), float(v.xWorld[1]), float(v.xWorld[2]),
                         float(v.xi[0]), float(v.xi[1]), float(v.xi[2]), gpu::uint(v.element),
-                        gpu::uint(v.face)});
+                        gpu::uint(v.face) | (v.boundary ? gpu::kPeelBoundaryBit : 0u)});
   Result<GpuBuffer> vb = GpuBuffer::fromSpan(ctx, std::span<const gpu::PeelVertex>(vertices),
                                              VK_BUFFER_USAGE_VERTEX_BUFFER_BIT);
   Result<GpuBuffer> ib = GpuBuffer::fromSpan(ctx, std::span<const uint32_t>(mesh.indices),

@@ -8,9 +8,23 @@
 /// layer adds no pixel (occlusion query), when the consumer needs no more (every pixel
 /// opaque), or at maxLayers.
 ///
-/// Limitations: the raster passes see flat triangles (tessellation n×n per face), so silhouette
-/// pixels may gain or lose a layer against the exact curved surface; consumers refine the hit
-/// on the exact face (shaders/face_hit.glsl). A ray inside an element at the eye gets no entry.
+/// The raster passes see flat triangles (tessellation n×n per face); consumers refine each hit
+/// on the exact face (shaders/face_hit.glsl). Flat triangles lie inside a convex face by up to
+/// their sagitta, and a ray that grazes the surface between the two crosses the element over
+/// millimetres (chord 2√(2Rh)) without any fragment. With DepthPeelingOptions::inflateBoundary
+/// (the direct mode) the faces on the model's exterior surface are inflated (core/faces.h
+/// inflateBoundaryFaces) so that their triangles enclose the curved surface: every ray that
+/// crosses an element through a boundary face gets its entry and exit fragments. Those
+/// fragments carry kPeelBoundaryBit and their s is conservative (at or before the true entry,
+/// at or after the true exit); a ray that grazes the inflated hull but misses the element still
+/// gets an entry/exit pair of it. Their consumer refines them with refineBoundaryHit, which
+/// keeps the conservative s unless it finds the true crossing, and decides per sample by point
+/// location (shaders/direct.comp: samples outside the element are skipped).
+/// Limitations: without inflation (the proxy mode, whose lookup takes the refined ends at face
+/// value) silhouette pixels may gain or lose a layer against the exact curved surface; ties
+/// (within ε) between an element's entry and its own exit are peeled exit first, which a
+/// consumer must tolerate (a sliver of the inflated hull beside a ray that enters the model at
+/// the rim of an interior face); a ray inside an element at the eye gets no entry.
 
 #include <cstdint>
 #include <memory>
@@ -37,10 +51,14 @@ struct DepthPeelingOptions {
   int maxLayers = 64;
   /// Tie tolerance ε on the ray distance s, relative to the model's bounding-box diagonal.
   double relativeEpsilon = 1e-5;
+  /// Inflate the exterior surface so that its flat triangles enclose the curved faces
+  /// (core/faces.h inflateBoundaryFaces); its fragments carry kPeelBoundaryBit. For consumers
+  /// that handle conservative hits (the direct mode turns it on).
+  bool inflateBoundary = false;
 };
 
-/// The current layer, VK_IMAGE_LAYOUT_GENERAL: ids (RG32UI: element + 1, face | facing·8;
-/// 0 = none) and xiS (RGBA32F: interpolated ξ, s). A consumer may store 0 into a pixel's ids
+/// The current layer, VK_IMAGE_LAYOUT_GENERAL: ids (RG32UI: element + 1, face | facing·8 |
+/// boundary·16; 0 = none) and xiS (RGBA32F: interpolated ξ, s). A consumer may store 0 into a pixel's ids
 /// to end the peeling there (an opaque ray): the pixel is then exhausted for later layers.
 struct PeelLayerImages {
   const GpuImage& ids;
@@ -90,6 +108,9 @@ class DepthPeeler {
   const GpuModelBuffers& modelBuffers() const { return model_; }
   int vertexCount() const { return vertexCount_; }
   int triangleCount() const { return indexCount_ / 3; }
+  /// The largest outward offset of the inflated exterior surface (world units; 0 when not
+  /// inflated).
+  double inflation() const { return inflation_; }
 
  private:
   struct Targets;
@@ -101,6 +122,7 @@ class DepthPeeler {
   const VulkanContext& ctx_;
   DepthPeelingOptions options_;
   double epsilon_ = 0.0;
+  double inflation_ = 0.0;
   Box3 bounds_;
   int elementCount_ = 0;
   GpuModelBuffers model_;

@@ -133,7 +133,7 @@ Result<Image> DirectRenderer::render(const Camera& camera, int width, int height
   const ComputeKernel& kernel = options.doublePrecision ? kernelDouble_ : kernel_;
   Result<PeeledFrame> frame = preparePeeledFrame(ctx_, model_, field_, transferFunction,
                                                  options.integral, width, height,
-                                                 gpu::kCounterCount, kernel, "direct mode");
+                                                 gpu::kDirectCounterCount, kernel, "direct mode");
   if (!frame) return Error{frame.error()};
 
   gpu::DirectPush push{};
@@ -147,7 +147,7 @@ Result<Image> DirectRenderer::render(const Camera& camera, int width, int height
                                                          : options.residualTolerance);
   push.xiSlack = float(options.xiSlack);
   PeeledLayerConsumer consumer(kernel, &push, width, height, frame->counters,
-                               gpu::kCounterCount);
+                               gpu::kDirectCounterCount);
   Result<PeelStatistics> peel = peeler_->peel(camera, width, height, consumer);
   if (!peel) return Error{"direct mode: " + peel.error()};
 
@@ -157,6 +157,7 @@ Result<Image> DirectRenderer::render(const Camera& camera, int width, int height
     statistics->samples = consumer.total(gpu::kCounterSamples);
     statistics->newtonFailures = consumer.total(gpu::kCounterFailures);
     statistics->newtonIterations = consumer.total(gpu::kCounterNewtonIterations);
+    statistics->samplesOutside = consumer.total(gpu::kDirectCounterOutside);
   }
   return image;
 }

@@ -2,7 +2,10 @@
 /// The `direct` mode (DESIGN.md §9): depth peeling (runtime/depth_peeling.h) + Newton per
 /// sample in a shader, float. Samples are the world points s_k = k·Δ of core/integral.h, the
 /// same as the CPU reference's (runtime/reference_renderer.h), so difference images measure
-/// the float mapping error and the peeling's silhouettes only.
+/// the float mapping error only: the peeling's exterior surface is inflated so that rays that
+/// graze it still get their segments (runtime/depth_peeling.h), and samples that the segment's
+/// conservative ends include outside the element are skipped by point location
+/// (DirectStatistics::samplesOutside).
 ///
 /// Fields: a component or the magnitude of a grid or Bernstein field, ξ1..3 or det J
 /// (packModel, shaders/grid_field.glsl fieldValue).
@@ -42,8 +45,13 @@ struct DirectOptions {
 struct DirectStatistics {
   PeelStatistics peel;
   int64_t samples = 0;         ///< samples composited
-  int64_t newtonFailures = 0;  ///< samples skipped: Newton not Inside after the seeded retry
+  /// Samples skipped: Newton not Inside after the seeded retry, and not Outside either (not
+  /// converged, or J singular).
+  int64_t newtonFailures = 0;
   int64_t newtonIterations = 0;  ///< Newton iterations, every attempt of every sample
+  /// Samples skipped because Newton placed them outside the element (Outside after the retry):
+  /// mostly between the inflated exterior surface and the element (runtime/depth_peeling.h).
+  int64_t samplesOutside = 0;
 };
 
 /// The transfer function's points in the GPU layout (shaders/shared/direct.h GpuTransferPoint)
@@ -96,11 +104,11 @@ class PeeledLayerConsumer : public LayerConsumer {
 
 class DirectRenderer {
  public:
-  /// Uploads the model with the field `field` and builds the peeling and the integrator.
-  static Result<std::unique_ptr<DirectRenderer>> create(const VulkanContext& ctx,
-                                                        const Model& model,
-                                                        const ScalarFieldRef& field,
-                                                        const DepthPeelingOptions& peeling = {});
+  /// Uploads the model with the field `field` and builds the peeling and the integrator. The
+  /// direct mode peels the inflated exterior surface (runtime/depth_peeling.h) by default.
+  static Result<std::unique_ptr<DirectRenderer>> create(
+      const VulkanContext& ctx, const Model& model, const ScalarFieldRef& field,
+      const DepthPeelingOptions& peeling = DepthPeelingOptions{.inflateBoundary = true});
 
   /// Renders width × height; a transfer function with rescale = true is stretched onto the
   /// field's range first (as the reference renderer does). DirectOptions::doublePrecision

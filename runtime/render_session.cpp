@@ -270,7 +270,8 @@ Result<FrameOutcome> RenderSession::renderDirect(const FrameSettings& s) {
                   {"newtonIterations", st.newtonIterations},
                   {"newtonIterationsPerSample",
                    st.samples > 0 ? double(st.newtonIterations) / double(st.samples) : 0.0},
-                  {"newtonFailures", st.newtonFailures}};
+                  {"newtonFailures", st.newtonFailures},
+                  {"samplesOutside", st.samplesOutside}};
   return frame;
 }
 

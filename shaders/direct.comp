@@ -33,6 +33,9 @@ layout(push_constant) uniform Push {
 
 // Integrates the samples of element e's segment [sIn, sOut) of the ray o + s·d
 // (shaders/newton_segment.glsl, shared with the proxy mode's fallback).
+// Samples that Newton places outside the element count as kDirectCounterOutside, not as
+// failures: with the inflated exterior surface (runtime/depth_peeling.h) a segment may begin
+// before the element, end after it or run through a gap outside it.
 void integrateSegment(uint e, VEC3 o, VEC3 d, VEC3 xiIn, REAL sIn, REAL sOut,
                       inout vec4 accumulated) {
   GpuNewtonOptions given;
@@ -41,12 +44,13 @@ void integrateSegment(uint e, VEC3 o, VEC3 d, VEC3 xiIn, REAL sIn, REAL sOut,
   given.polishIterations = 0u;
   given.residualTolerance = push.residualTolerance;
   given.xiSlack = push.xiSlack;
-  uint samples = 0u, failures = 0u, iterations = 0u;
-  integrateSegmentNewton(e, o, d, xiIn, sIn, sOut, REAL(push.step), push.stepRatio,
-                         push.transferPointCount, given, accumulated, samples, failures,
-                         iterations);
+  uint samples = 0u, failures = 0u, outside = 0u, iterations = 0u;
+  integrateSegmentNewtonSplit(e, o, d, xiIn, sIn, sOut, REAL(push.step), push.stepRatio,
+                              push.transferPointCount, given, accumulated, samples, failures,
+                              outside, iterations);
   atomicAdd(counters[kCounterSamples], samples);
   atomicAdd(counters[kCounterFailures], failures);
+  atomicAdd(counters[kDirectCounterOutside], outside);
   atomicAdd(counters[kCounterNewtonIterations], iterations);
 }
 
@@ -65,10 +69,27 @@ void main() {
   VEC3 o = VEC3(of), d = VEC3(df);
   VEC3 xi = VEC3(xiS.xyz);
   REAL s = REAL(xiS.w);
-  refineFaceHit(e, face, o, d, xi, s, 4);
-  if ((ids.y & kPeelEntryBit) != 0u) {
-    state.entry.x = e + 1u;
-    state.entryXiS = vec4(vec3(xi), float(s));
+  bool entry = (ids.y & kPeelEntryBit) != 0u;
+  // On the inflated exterior surface (shaders/shared/peel.h kPeelBoundaryBit) the raster s is
+  // conservative and stays so unless the exact crossing is found: the samples between it and
+  // the true surface fail point location and are skipped, and a ray that only grazes the
+  // inflated hull contributes nothing. A hit is confirmed when refined onto the exact face
+  // itself (an interior face's too: next to the surface the ray may cross its extension).
+  // An unconfirmed entry does not replace a confirmed pending one (entry.z = 1): where a ray
+  // meets the surface at the rim of an interior face, the hull of the element beside the one
+  // it enters gives an entry/exit sliver whose two fragments tie (within ε) with the crossing
+  // into the other element and so are peeled exit first.
+  bool confirmed;
+  if ((ids.y & kPeelBoundaryBit) != 0u)
+    confirmed = refineBoundaryHit(e, face, o, d, entry, xi, s, 8);
+  else
+    refineFaceHitExact(e, face, o, d, xi, s, 4, confirmed);
+  if (entry) {
+    if (confirmed || state.entry.x == 0u || state.entry.z == 0u) {
+      state.entry.x = e + 1u;
+      state.entry.z = confirmed ? 1u : 0u;
+      state.entryXiS = vec4(vec3(xi), float(s));
+    }
   } else if (state.entry.x == e + 1u) {
     integrateSegment(e, o, d, VEC3(state.entryXiS.xyz), REAL(state.entryXiS.w), s,
                      state.accumulated);

@@ -13,21 +13,26 @@ void faceParameterAxes(uint face, out int uAxis, out int vAxis) {
 }
 
 // Refines (ξ, s) of a hit of face `face` of element e by the ray o + s·d; ξ stays on the face.
-// False (ξ, s unchanged) where the iteration is singular or leaves the face.
-bool refineFaceHit(uint e, uint face, VEC3 o, VEC3 d, inout VEC3 xi, inout REAL s,
-                   int iterations) {
+// False (ξ, s unchanged) where the iteration is singular or leaves the face (by more than 1e-3
+// in u or v; within that it is clamped onto the face). `exact`: the refined hit is a crossing
+// of the face itself: the last step below 1e-5 × the element's diameter and (u, v) within 1e-5
+// of [0, 1]², not a crossing of the face's extension beyond its rim (a ray through the inflated
+// hull next to the model's surface, runtime/depth_peeling.h).
+bool refineFaceHitExact(uint e, uint face, VEC3 o, VEC3 d, inout VEC3 xi, inout REAL s,
+                        int iterations, out bool exact) {
+  exact = false;
   int ua, va;
   faceParameterAxes(face, ua, va);
   int axis = int(face) / 2;
   VEC3 x = xi;
   x[axis] = REAL(face % 2u);
   REAL t = s;
+  VEC3 delta = VEC3(0.0);
   for (int it = 0; it < iterations; ++it) {
     VEC3 p;
     MAT3 j;
     worldAndJacobian(e, x, p, j);
     VEC3 f = p - (o + t * d);
-    VEC3 delta;
     if (!solveJacobian(MAT3(j[ua], j[va], -d), -f, delta)) return false;
     x[ua] += delta.x;
     x[va] += delta.y;
@@ -35,6 +40,59 @@ bool refineFaceHit(uint e, uint face, VEC3 o, VEC3 d, inout VEC3 xi, inout REAL 
   }
   const REAL lo = REAL(-1e-3), hi = REAL(1.0 + 1e-3);
   if (x[ua] < lo || x[va] < lo || x[ua] > hi || x[va] > hi) return false;
+  const REAL loExact = REAL(-1e-5), hiExact = REAL(1.0 + 1e-5);
+  exact = abs(delta.z) <= REAL(1e-5) * elementScalars[e].y && x[ua] >= loExact &&
+          x[va] >= loExact && x[ua] <= hiExact && x[va] <= hiExact;
+  xi = clamp(x, VEC3(0.0), VEC3(1.0));
+  s = t;
+  return true;
+}
+
+bool refineFaceHit(uint e, uint face, VEC3 o, VEC3 d, inout VEC3 xi, inout REAL s,
+                   int iterations) {
+  bool exact;
+  return refineFaceHitExact(e, face, o, d, xi, s, iterations, exact);
+}
+
+// Refines a hit of a face on the inflated exterior surface (kPeelBoundaryBit,
+// runtime/depth_peeling.h), whose raster s is conservative: at or before the element's true
+// entry for an entry (`entry`), at or after its true exit for an exit. Newton as refineFaceHit
+// (the iterates kept within half a face of it, as RaySegmenter::newtonHit); the hit moves only
+// to a converged root (residual and last step <= 1e-5 × the element's diameter; a grazing ray
+// converges slowly, and a loose residual there leaves s far off) on the face where the ray
+// crosses it in the fragment's sense (into the element for an entry: ξ_axis leaves the face's
+// side, from J⁻¹·d). Otherwise ξ and s stay conservative: a ray that grazes the inflated hull
+// but misses the face, or a grazing ray whose iteration was drawn to the other of its two
+// nearby roots. The consumer then decides per sample by point location which samples lie in
+// the element (shaders/newton_segment.glsl skips the others). True when the hit moved.
+bool refineBoundaryHit(uint e, uint face, VEC3 o, VEC3 d, bool entry, inout VEC3 xi,
+                       inout REAL s, int iterations) {
+  int ua, va;
+  faceParameterAxes(face, ua, va);
+  int axis = int(face) / 2;
+  VEC3 x = xi;
+  x[axis] = REAL(face % 2u);
+  REAL t = s;
+  VEC3 p;
+  MAT3 j;
+  VEC3 delta = VEC3(0.0);
+  for (int it = 0; it < iterations; ++it) {
+    worldAndJacobian(e, x, p, j);
+    VEC3 f = p - (o + t * d);
+    if (!solveJacobian(MAT3(j[ua], j[va], -d), -f, delta)) return false;
+    x[ua] = clamp(x[ua] + delta.x, REAL(-0.5), REAL(1.5));
+    x[va] = clamp(x[va] + delta.y, REAL(-0.5), REAL(1.5));
+    t += delta.z;
+  }
+  worldAndJacobian(e, x, p, j);
+  const REAL tolerance = REAL(1e-5) * elementScalars[e].y;
+  if (length(p - (o + t * d)) > tolerance || abs(delta.z) > tolerance) return false;
+  const REAL lo = REAL(-1e-4), hi = REAL(1.0 + 1e-4);
+  if (x[ua] < lo || x[va] < lo || x[ua] > hi || x[va] > hi) return false;
+  VEC3 w;  // dξ/ds along the ray
+  if (!solveJacobian(j, d, w)) return false;
+  bool into = face % 2u == 0u ? w[axis] > REAL(0.0) : w[axis] < REAL(0.0);
+  if (into != entry) return false;
   xi = clamp(x, VEC3(0.0), VEC3(1.0));
   s = t;
   return true;

@@ -10,11 +10,15 @@
 // Integrates the samples s_k = k·Δ in [sIn, sOut) of element e's segment of the ray o + s·d
 // into `accumulated`: Newton from the previous ξ plus the predictor (options `given`,
 // kGuessGiven), retried from the best of the seed grid; a sample that still fails is skipped
-// and counted in `failures`, composited ones in `samples`, Newton iterations in `iterations`.
-void integrateSegmentNewton(uint e, VEC3 o, VEC3 d, VEC3 xiIn, REAL sIn, REAL sOut,
-                            REAL step, float stepRatio, uint transferPointCount,
-                            GpuNewtonOptions given, inout vec4 accumulated,
-                            inout uint samples, inout uint failures, inout uint iterations) {
+// and counted in `outside` when the retry ended outside the element (kStatusOutside: the
+// sample lies beyond the element's faces, as between an inflated raster hull and the element,
+// runtime/depth_peeling.h), else in `failures`; composited ones in `samples`, Newton iterations
+// in `iterations`.
+void integrateSegmentNewtonSplit(uint e, VEC3 o, VEC3 d, VEC3 xiIn, REAL sIn, REAL sOut,
+                                 REAL step, float stepRatio, uint transferPointCount,
+                                 GpuNewtonOptions given, inout vec4 accumulated,
+                                 inout uint samples, inout uint failures, inout uint outside,
+                                 inout uint iterations) {
   GpuNewtonOptions seeded = given;
   seeded.initialGuess = kGuessBestOfGrid;
   VEC3 xi = xiIn;
@@ -30,7 +34,10 @@ void integrateSegmentNewton(uint e, VEC3 o, VEC3 d, VEC3 xiIn, REAL sIn, REAL sO
       iterations += uint(r.iterations);
     }
     if (r.status != kStatusInside) {
-      ++failures;
+      if (r.status == kStatusOutside)
+        ++outside;
+      else
+        ++failures;
       continue;
     }
     xi = r.xi;
@@ -41,6 +48,17 @@ void integrateSegmentNewton(uint e, VEC3 o, VEC3 d, VEC3 xiIn, REAL sIn, REAL sO
     ++samples;
     if (rayTerminated(accumulated)) break;
   }
+}
+
+// integrateSegmentNewtonSplit counting every skipped sample in `failures`.
+void integrateSegmentNewton(uint e, VEC3 o, VEC3 d, VEC3 xiIn, REAL sIn, REAL sOut,
+                            REAL step, float stepRatio, uint transferPointCount,
+                            GpuNewtonOptions given, inout vec4 accumulated,
+                            inout uint samples, inout uint failures, inout uint iterations) {
+  uint outside = 0u;
+  integrateSegmentNewtonSplit(e, o, d, xiIn, sIn, sOut, step, stepRatio, transferPointCount,
+                              given, accumulated, samples, failures, outside, iterations);
+  failures += outside;
 }
 
 #endif

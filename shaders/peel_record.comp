@@ -37,9 +37,14 @@ void main() {
   cameraRayAt(push.camera, float(pixel.x) + 0.5, float(pixel.y) + 0.5, o, d);
   vec3 xi = xiS.xyz;
   float s = xiS.w;
-  bool refined = refineFaceHit(e, face, o, d, xi, s, 4);
+  bool entry = (ids.y & kPeelEntryBit) != 0u;
+  // As the direct mode refines (shaders/direct.comp).
+  bool refined;
+  if ((ids.y & kPeelBoundaryBit) != 0u)
+    refined = refineBoundaryHit(e, face, o, d, entry, xi, s, 8);
+  else
+    refineFaceHitExact(e, face, o, d, xi, s, 4, refined);
   records[p * push.maxLayers + n].xiS = vec4(xi, s);
-  records[p * push.maxLayers + n].ids =
-      uvec4(e, face, (ids.y & kPeelEntryBit) != 0u ? 1u : 0u, refined ? 1u : 0u);
+  records[p * push.maxLayers + n].ids = uvec4(e, face, entry ? 1u : 0u, refined ? 1u : 0u);
   counts[p] = n + 1u;
 }

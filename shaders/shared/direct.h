@@ -16,18 +16,27 @@ XIRAY_CONST(uint, kBindingTransferFunction, 12u);
 XIRAY_CONST(uint, kBindingDirectCounters, 13u);
 
 /// Counters (uint each): pixels that took a layer and are not opaque, samples composited,
-/// samples whose Newton failed after the retry, Newton iterations (all attempts).
+/// samples whose Newton failed after the retry (in the direct mode: without those it placed
+/// outside the element, kDirectCounterOutside), Newton iterations (all attempts).
 XIRAY_CONST(uint, kCounterActive, 0u);
 XIRAY_CONST(uint, kCounterSamples, 1u);
 XIRAY_CONST(uint, kCounterFailures, 2u);
 XIRAY_CONST(uint, kCounterNewtonIterations, 3u);
 XIRAY_CONST(uint, kCounterCount, 4u);
+/// The direct mode's fifth counter (its buffer holds kDirectCounterCount): skipped samples that
+/// Newton placed outside the element (kStatusOutside after the retry), e.g. between the
+/// inflated exterior surface (runtime/depth_peeling.h) and the element; kCounterFailures then
+/// counts the others (Newton did not converge, or J singular).
+XIRAY_CONST(uint, kDirectCounterOutside, 4u);
+XIRAY_CONST(uint, kDirectCounterCount, 5u);
 
 /// One pixel's ray state.
 struct DirectPixelState {
   vec4 accumulated;  ///< premultiplied (C, A) so far (core/integral.h compositeSample)
   vec4 entryXiS;     ///< pending entry: ξ, s
-  uvec4 entry;       ///< x = pending element + 1 (0 = none), y = 1 once terminated
+  uvec4 entry;       ///< x = pending element + 1 (0 = none), y = 1 once terminated; z: the
+                     ///< direct mode's 1 = the entry is confirmed (not an unrefined hit of
+                     ///< the inflated surface, shaders/direct.comp), the proxy mode's face
 };
 
 /// One transfer-function control point (core/transfer_function.h), sorted by x: two RGBA32F

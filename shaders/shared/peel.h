@@ -14,8 +14,8 @@
 ///   gl_FragDepth = s·depthScale), written to the kPeelSMin image;
 /// - pass "select": among fragments after the previous layer with |s − sMin| <= ε, the smallest
 ///   rank (gl_FragDepth = (rank + ½)/(2E + 1)); writes the layer: ξ and s (RGBA32F) and ids
-///   (RG32UI: element + 1, face | facing·8; 0 = no layer at this pixel). An occlusion query on
-///   this pass counts the pixels that got a layer; peeling stops at 0.
+///   (RG32UI: element + 1, face | facing·8 | boundary·16; 0 = no layer at this pixel). An
+///   occlusion query on this pass counts the pixels that got a layer; peeling stops at 0.
 /// - compute "advance" (peel_advance.comp): the layer becomes the previous layer, or the pixel
 ///   is marked exhausted where the layer is empty.
 
@@ -35,8 +35,13 @@ XIRAY_CONST(uint, kBindingLayerCounts, 10u);
 
 /// prevIds.x of a pixel whose rays have left the model: every later fragment is discarded.
 XIRAY_CONST(uint, kPeelExhausted, 0xffffffffu);
-/// Facing bit in the ids image (.y = face | facing·kPeelEntryBit).
+/// Facing bit in the ids image (.y = face | facing·kPeelEntryBit | boundary·kPeelBoundaryBit).
 XIRAY_CONST(uint, kPeelEntryBit, 8u);
+/// Set in PeelVertex::face and the ids image for a face on the model's exterior surface, whose
+/// triangles are inflated (DepthPeelingOptions::inflateBoundary): the fragment's s is then
+/// conservative (before the element's true entry, after its true exit), see
+/// shaders/face_hit.glsl refineBoundaryHit.
+XIRAY_CONST(uint, kPeelBoundaryBit, 16u);
 XIRAY_CONST(uint, kPeelWorkgroupSize, 8u);
 
 /// One vertex of the face tessellation (core/faces.h FaceMesh).
@@ -44,7 +49,7 @@ struct PeelVertex {
   float x, y, z;      ///< world position
   float xi0, xi1, xi2;  ///< element ξ
   uint element;
-  uint face;
+  uint face;  ///< face | kPeelBoundaryBit on an inflated boundary face
 };
 
 /// The camera as core/camera.h defines its rays, for shaders that make pixel rays.
@@ -70,7 +75,8 @@ struct PeelPush {
 /// One recorded layer at one pixel (peel_record.comp), s and ξ refined on the exact face.
 struct LayerRecord {
   vec4 xiS;    ///< xyz = ξ, w = s
-  uvec4 ids;   ///< x = element, y = face, z = 1 for entry / 0 for exit, w = 1 if refined
+  uvec4 ids;   ///< x = element, y = face, z = 1 for entry / 0 for exit, w = 1 if refined onto
+               ///< the face itself (as the direct mode confirms a hit, shaders/direct.comp)
 };
 
 /// Push constants of the layer consumers.

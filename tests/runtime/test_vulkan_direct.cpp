@@ -51,10 +51,10 @@ void checkDirectAgainstReference(VulkanContext& ctx, const Model& model, const C
               model.name.c_str(), spec, preset, size, size, diff.rmse, diff.maxAbsError,
               100.0 * diff.fractionAboveThreshold, (long long)stats.samples,
               (long long)stats.newtonFailures, stats.peel.layers);
-  // Stated thresholds (float Newton; the peeling's flat-triangle silhouettes, where a grazing
-  // ray may gain or lose a thin sliver, dominate): RMSE over RGBA <= 0.02 and at most 1 % of
-  // the pixels off by more than 0.05 in some channel; Newton fails on at most 0.01 % of the
-  // samples (measured 0.005 % at most).
+  // Stated thresholds (float Newton): RMSE over RGBA <= 0.02 and at most 1 % of the pixels off
+  // by more than 0.05 in some channel; Newton fails on at most 0.01 % of the samples (measured
+  // 0.005 % at most; the samples between the inflated exterior surface and the elements are
+  // DirectStatistics::samplesOutside, not failures).
   REQUIRE(stats.samples > 10000);
   REQUIRE(stats.newtonFailures <= stats.samples / 10000);
   // Newton from the ray-coherence predictor: about 1.4 iterations per sample on the CPU.
@@ -162,6 +162,59 @@ TEST_CASE("Direct mode: 128² tongue fibre fields match the CPU reference", "[gp
   // One component of a nodal tricubic vector field, and the magnitude of another.
   checkDirectAgainstReference(ctx, *tongue, camera, "fibre_longitudinal[2]", "cool-warm", 128);
   checkDirectAgainstReference(ctx, *tongue, camera, "fibre_transverse:magnitude", "viridis", 128);
+  test::requireNoValidationErrors(ctx);
+}
+
+TEST_CASE("Direct mode: rays that graze the exterior surface match the reference",
+          "[gpu][silhouette]") {
+  // The orbit camera 30,20 of docs/benchmarks.md at 192²: a few pixel rays graze the heart's
+  // endocardium near the base or the tongue's surface, crossing an element over 0.3–7 mm
+  // (chord 2√(2Rh)) between the flat peeling triangles and the curved face. Without the
+  // inflated exterior surface (runtime/depth_peeling.h) they got no fragment and came out black
+  // (6 pixels of the heart, 1 of the tongue off by more than 0.1), or an unrefined exit; with it
+  // every pixel is within 0.1 of the reference and the RMSE is about 3e-5.
+  VulkanContext& ctx = test::gpuTestContext();
+  OrbitParameters orbit;
+  orbit.azimuthDegrees = 30.0;
+  orbit.elevationDegrees = 20.0;
+  const int size = 192;
+  struct Case {
+    const char *model, *spec, *preset;
+  };
+  for (const Case& c : {Case{"heart", "radial_strain", "three-band"},
+                        Case{"tongue", "fibre_longitudinal[2]", "cool-warm"}}) {
+    Result<Model> model = makeBuiltinModel(c.model);
+    REQUIRE(model.ok());
+    CAPTURE(c.model, c.spec, c.preset);
+    const Camera camera = orbitCamera(model->bounds(), orbit);
+    Result<ScalarFieldRef> field = resolveScalarField(*model, c.spec);
+    REQUIRE(field.ok());
+    Result<TransferFunction> tf = transferFunctionPreset(c.preset);
+    REQUIRE(tf.ok());
+    ReferenceRenderer reference(*model);
+    Result<Image> expected = reference.render(camera, size, size, *field, *tf, ReferenceOptions{});
+    REQUIRE(expected.ok());
+    Result<std::unique_ptr<DirectRenderer>> direct = DirectRenderer::create(ctx, *model, *field);
+    if (!direct) FAIL(direct.error());
+    DirectStatistics stats;
+    Result<Image> image = (*direct)->render(camera, size, size, *tf, DirectOptions{}, &stats);
+    if (!image) FAIL(image.error());
+    const ImageDifference diff = compareImages(*image, *expected, 0.1);
+    const long above = std::lround(diff.fractionAboveThreshold * size * size);
+    CAPTURE(diff.rmse, diff.maxAbsError, above, stats.samples, stats.newtonFailures,
+            stats.samplesOutside);
+    std::printf("direct vs reference, %s %s / %s, %dx%d, orbit 30,20: RMSE %.2g, max %.3f, "
+                "%ld pixels > 0.1; %lld samples, %lld failures, %lld outside the elements\n",
+                c.model, c.spec, c.preset, size, size, diff.rmse, diff.maxAbsError, above,
+                (long long)stats.samples, (long long)stats.newtonFailures,
+                (long long)stats.samplesOutside);
+    CHECK(above == 0);
+    CHECK(diff.maxAbsError <= 0.1);
+    CHECK(diff.rmse <= 2e-4);
+    // The inflated hull is in use: some samples lie between it and the elements, a small part.
+    CHECK(stats.samplesOutside > 0);
+    CHECK(stats.samplesOutside <= stats.samples / 200);
+  }
   test::requireNoValidationErrors(ctx);
 }
 

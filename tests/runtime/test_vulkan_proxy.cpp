@@ -138,7 +138,10 @@ ModeErrors renderAndCompare(const Model& model, const char* fieldSpec, const cha
   Result<Image> expected = reference.render(camera, size, size, *field, *tf, ReferenceOptions{});
   if (!expected) FAIL(expected.error());
 
-  Result<std::unique_ptr<DirectRenderer>> direct = DirectRenderer::create(ctx, model, *field);
+  // Direct on the proxy mode's flat (not inflated) peeling, runtime/depth_peeling.h: the same
+  // silhouettes, so the two differ by their mapping only.
+  Result<std::unique_ptr<DirectRenderer>> direct =
+      DirectRenderer::create(ctx, model, *field, DepthPeelingOptions{});
   if (!direct) FAIL(direct.error());
   Result<Image> directImage = (*direct)->render(camera, size, size, *tf, DirectOptions{});
   if (!directImage) FAIL(directImage.error());
@@ -374,12 +377,14 @@ TEST_CASE("Proxy mode: 128² heart matches the CPU reference; blend beats neares
   REQUIRE(e.blendStats.segments > 1000);
   REQUIRE(e.blendStats.peelMs > 0.0);
   REQUIRE(e.blendStats.integrateMs > 0.0);
-  // Stated thresholds (k = 5, C = 8, K = 4096, float; measured RMSE 0.0016, 1 pixel, 0.7 %
-  // fallback): RMSE over RGBA <= 0.003 (the peeling's silhouettes dominate, as for direct)
-  // and at most 3 of the 16,384 pixels off by more than 0.05 in some channel; fallbacks below
-  // 1.5 % of the segments (the heart's invalid proxies: the collapsed apex and chords that
-  // leave the element).
-  REQUIRE(e.blend.rmse <= 0.003);
+  // Stated thresholds (k = 5, C = 8, K = 4096, float; measured RMSE 0.0039, 3 pixels, 0.7 %
+  // fallback): RMSE over RGBA <= 0.005 (the flat peeling's silhouettes dominate: 2 rays that
+  // enter the endocardium below the base and leave through the base face next to its rim get
+  // no fragment, 0.35 and 1.7 mm segments of the reference, RMSE 0.003 alone) and at most 3
+  // of the 16,384 pixels off by more than 0.05 in some channel; fallbacks below 1.5 % of the
+  // segments (the heart's invalid proxies: the collapsed apex and chords that leave the
+  // element).
+  REQUIRE(e.blend.rmse <= 0.005);
   REQUIRE(e.blend.fractionAboveThreshold <= 2e-4);
   REQUIRE(e.blendStats.fallbackFraction() < 0.015);
   // (c) the blend is closer to the reference than the seed's nearest proxy.
@@ -395,8 +400,9 @@ TEST_CASE("Proxy mode: with the fitted baselines the 128² heart is as close as 
   CAPTURE(e.blend.rmse, e.blend.maxAbsError, e.nearest.rmse, e.direct.rmse,
           e.blendStats.segments, e.blendStats.fallbackSegments, e.blendStats.samples);
   REQUIRE(e.blendStats.samples > 10000);
-  // The image differs from the reference by the peeling's silhouettes, as direct's does
-  // (measured: blend and direct RMSE 0.0014 each; the ξ-chord/coordinate table's 0.0016).
+  // The image differs from the reference by the flat peeling's silhouettes, as direct's does
+  // on the same peeling (measured: blend and direct RMSE 0.0014 each against the reference
+  // before its base-rim fix, core/segments.h; the ξ-chord/coordinate table's 0.0016).
   REQUIRE(e.blend.rmse <= 1.1 * e.direct.rmse);
   REQUIRE(e.nearest.rmse <= 1.1 * e.direct.rmse);
   REQUIRE(e.blendStats.fallbackFraction() < 0.003);  // measured 0.11 %
