@@ -78,7 +78,7 @@ Result<Image> DirectRenderer::render(const Camera& camera, int width, int height
                                     : (options.doublePrecision ? kernelDouble_ : kernel_);
   Result<PeeledFrame> frame = preparePeeledFrame(ctx_, model_, field_, transferFunction,
                                                  options.integral, width, height,
-                                                 gpu::kCounterCount, kernel, "direct mode");
+                                                 gpu::kDirectCounterCount, kernel, "direct mode");
   if (!frame) return Error{frame.error()};
 
   gpu::DirectPush push{};
@@ -97,10 +97,10 @@ Result<Image> DirectRenderer::render(const Camera& camera, int width, int height
     if (Status s = workList_.prepare(ctx_, width, height, *frame, passes); !s)
       return Error{"direct mode: " + s.error()};
     consumer = std::make_unique<SegmentListConsumer>(workList_, passes, push.camera,
-                                                     frame->counters, gpu::kCounterCount);
+                                                     frame->counters, gpu::kDirectCounterCount);
   } else {
     consumer = std::make_unique<PeeledLayerConsumer>(kernel, &push, width, height,
-                                                     frame->counters, gpu::kCounterCount);
+                                                     frame->counters, gpu::kDirectCounterCount);
   }
   Result<PeelStatistics> peel = peeler_->peel(camera, width, height, *consumer);
   if (!peel) return Error{"direct mode: " + peel.error()};
@@ -111,6 +111,7 @@ Result<Image> DirectRenderer::render(const Camera& camera, int width, int height
     statistics->samples = consumer->total(gpu::kCounterSamples);
     statistics->newtonFailures = consumer->total(gpu::kCounterFailures);
     statistics->newtonIterations = consumer->total(gpu::kCounterNewtonIterations);
+    statistics->samplesOutside = consumer->total(gpu::kDirectCounterOutside);
   }
   return image;
 }

@@ -14,8 +14,11 @@
 /// it some.
 ///
 /// Fields: as DirectRenderer (packModel).
-/// Limitations: the segment ends come from the peeling refined on the exact face (shaders/face_hit.glsl);
-/// where that refinement fails the rasterised ξ is used.
+/// Silhouettes: the peeling's exterior surface is inflated by default (runtime/depth_peeling.h),
+/// as for the direct mode; a segment with an end on it whose exact crossing is not found goes
+/// to the Newton fallback, whose point location skips the samples outside the element.
+/// Limitations: an interior segment end whose refinement on the exact face fails keeps the
+/// rasterised ξ.
 
 #include <cstdint>
 #include <memory>
@@ -108,7 +111,8 @@ class ProxyRenderer {
                                                        const Model& model,
                                                        const ScalarFieldRef& field,
                                                        const ProxyTable& proxyTable,
-                                                       const DepthPeelingOptions& peeling = {});
+                                                       const DepthPeelingOptions& peeling =
+                                                           DepthPeelingOptions{.inflateBoundary = true});
 
   /// Renders width × height; a transfer function with rescale = true is stretched onto the
   /// field's range first (as the reference renderer does).

@@ -154,6 +154,18 @@ void integrateCurve(ProxyCurve curve, uint e, vec3 o, vec3 d, vec3 xiIn, float s
   atomicAdd(counters[kCounterSamples], samples);
 }
 
+// Refines a segment end on the exact face. On the inflated exterior surface
+// (runtime/depth_peeling.h, kPeelBoundaryBit) the end stays conservative unless the exact
+// crossing is found (refineBoundaryHit): false then, and the segment goes to the Newton
+// fallback, whose point location skips the samples outside the element (the curve of a segment
+// whose ends are off the element would be wrong there).
+bool refineProxyEnd(uint e, uint face, bool boundary, bool entry, vec3 o, vec3 d,
+                    inout vec3 xi, inout float s) {
+  if (boundary) return refineBoundaryHit(e, face, o, d, entry, xi, s, 8);
+  refineFaceHit(e, face, o, d, xi, s, 4);
+  return true;
+}
+
 // The segment's curve (shaders/proxy.glsl lookupProxyCurve).
 ProxyCurve segmentCurve(uint e, uint faceIn, vec3 xiIn, uint faceOut, vec3 xiOut) {
   return lookupProxyCurve(e, int(faceIn), faceUv(faceIn, xiIn), int(faceOut),
@@ -201,11 +213,13 @@ void main() {
   cameraRayAt(push.camera, float(pixel.x) + 0.5, float(pixel.y) + 0.5, o, d);
   vec3 xiIn = item.xiSIn.xyz, xiOut = item.xiSOut.xyz;
   float sIn = item.xiSIn.w, sOut = item.xiSOut.w;
-  refineFaceHit(e, faceIn, o, d, xiIn, sIn, 4);
-  refineFaceHit(e, faceOut, o, d, xiOut, sOut, 4);
+  bool exactIn = refineProxyEnd(e, faceIn, (item.ids.w & kSegmentEntryBoundary) != 0u, true, o,
+                                d, xiIn, sIn);
+  bool exactOut = refineProxyEnd(e, faceOut, (item.ids.w & kSegmentExitBoundary) != 0u, false,
+                                 o, d, xiOut, sOut);
   atomicAdd(counters[kCounterSegments], 1u);
   ProxyCurve curve = segmentCurve(e, faceIn, xiIn, faceOut, xiOut);
-  if (curve.kind == kProxyFallback) {
+  if (curve.kind == kProxyFallback || !exactIn || !exactOut) {
     items[n].xiSIn = vec4(xiIn, sIn);
     items[n].xiSOut = vec4(xiOut, sOut);
     uint f = atomicAdd(lists.fallbackCount, 1u);
@@ -236,16 +250,18 @@ void main() {
   cameraRayAt(push.camera, float(pixel.x) + 0.5, float(pixel.y) + 0.5, o, d);
   vec3 xi = xiS.xyz;
   float s = xiS.w;
-  refineFaceHit(e, face, o, d, xi, s, 4);
-  if ((ids.y & kPeelEntryBit) != 0u) {
+  bool entry = (ids.y & kPeelEntryBit) != 0u;
+  bool exact = refineProxyEnd(e, face, (ids.y & kPeelBoundaryBit) != 0u, entry, o, d, xi, s);
+  if (entry) {
     state.entry.x = e + 1u;
     state.entry.z = face;
+    state.entry.w = exact ? 0u : 1u;
     state.entryXiS = vec4(xi, s);
   } else if (state.entry.x == e + 1u) {
     vec3 xiIn = state.entryXiS.xyz;
     float sIn = state.entryXiS.w;
     ProxyCurve curve = segmentCurve(e, state.entry.z, xiIn, face, xi);
-    if (curve.kind == kProxyFallback)
+    if (curve.kind == kProxyFallback || state.entry.w != 0u || !exact)
       integrateFallback(e, o, d, xiIn, sIn, s, state.accumulated);
     else
       integrateCurve(curve, e, o, d, xiIn, sIn, xi, s, state.accumulated);

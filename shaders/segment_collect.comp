@@ -38,8 +38,9 @@ void main() {
   if (entry.y != 0u) return;  // opaque
   uint e = ids.x - 1u, face = ids.y & 7u;
   vec4 xiS = imageLoad(layerXiS, ivec2(pixel));
+  uint boundary = ids.y & kPeelBoundaryBit;  // a fragment of the inflated exterior surface
   if ((ids.y & kPeelEntryBit) != 0u) {
-    states[p].entry = uvec4(e + 1u, 0u, face, 0u);
+    states[p].entry = uvec4(e + 1u, 0u, face | boundary, 0u);
     states[p].entryXiS = xiS;
   } else if (entry.x == e + 1u) {
     uint n = atomicAdd(lists.segmentCount, 1u);
@@ -47,7 +48,9 @@ void main() {
     SegmentItem item;
     item.xiSIn = states[p].entryXiS;
     item.xiSOut = xiS;
-    item.ids = uvec4(p, e, entry.z | (face << kSegmentFaceOutShift), 0u);
+    item.ids = uvec4(p, e, (entry.z & 7u) | (face << kSegmentFaceOutShift),
+                     ((entry.z & kPeelBoundaryBit) != 0u ? kSegmentEntryBoundary : 0u) |
+                         (boundary != 0u ? kSegmentExitBoundary : 0u));
     items[n] = item;
     states[p].entry.x = 0u;
   }

@@ -33,13 +33,18 @@ XIRAY_CONST(uint, kBindingSegmentFallbacks, 23u);
 XIRAY_CONST(uint, kSegmentWorkgroupSize, 64u);
 /// Face codes in SegmentItem::ids.z: faceIn | faceOut << kSegmentFaceOutShift.
 XIRAY_CONST(uint, kSegmentFaceOutShift, 4u);
+/// Flags in SegmentItem::ids.w: the entry or the exit is a fragment of the inflated exterior
+/// surface (shaders/shared/peel.h kPeelBoundaryBit; the direct mode refines it with
+/// refineBoundaryHit).
+XIRAY_CONST(uint, kSegmentEntryBoundary, 1u);
+XIRAY_CONST(uint, kSegmentExitBoundary, 2u);
 
 /// One segment: element e's entry and exit at one pixel, as rasterised (the list kernel
 /// refines them) or, in the fallback list, refined.
 struct SegmentItem {
   vec4 xiSIn;   ///< ξ, s of the entry
   vec4 xiSOut;  ///< ξ, s of the exit
-  uvec4 ids;    ///< x = pixel (y·width + x), y = element, z = faces, w = 0
+  uvec4 ids;    ///< x = pixel (y·width + x), y = element, z = faces, w = kSegment*Boundary flags
 };
 
 /// The list counts and the indirect dispatch commands (VkDispatchIndirectCommand at
