@@ -14,9 +14,13 @@
 /// it some.
 ///
 /// Fields: as DirectRenderer (packModel).
-/// Silhouettes: the peeling's exterior surface is inflated by default (runtime/depth_peeling.h),
-/// as for the direct mode; a segment with an end on it whose exact crossing is not found goes
-/// to the Newton fallback, whose point location skips the samples outside the element.
+/// Silhouettes: with DepthPeelingOptions::inflateBoundary (runtime/depth_peeling.h; off by
+/// default here, on in the direct mode) a segment with an end on the inflated surface whose
+/// exact crossing is not found goes to the Newton fallback, whose point location skips the
+/// samples outside the element. On the 512² heart that cut the pixels off by more than 0.1
+/// from 19 to 13 and the RMSE from 0.0032 to 0.0010, but the 64² tongue:2 got a pixel off by
+/// 0.17 (RMSE 0.0021, was 0.00015): the direct mode's rule for entries at the rim of an
+/// interior face is not ported yet, so the proxy mode keeps the flat peeling.
 /// Limitations: an interior segment end whose refinement on the exact face fails keeps the
 /// rasterised ξ.
 
@@ -111,8 +115,7 @@ class ProxyRenderer {
                                                        const Model& model,
                                                        const ScalarFieldRef& field,
                                                        const ProxyTable& proxyTable,
-                                                       const DepthPeelingOptions& peeling =
-                                                           DepthPeelingOptions{.inflateBoundary = true});
+                                                       const DepthPeelingOptions& peeling = {});
 
   /// Renders width × height; a transfer function with rescale = true is stretched onto the
   /// field's range first (as the reference renderer does).
