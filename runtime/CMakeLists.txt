@@ -25,9 +25,8 @@ xiray_embed_spirv(TARGET xiray_runtime
     differential.comp|differential_f
     differential.comp|differential_d|XIRAY_DOUBLE
     peel.vert|peel_vert
-    peel.frag|peel_nearest_frag
-    peel.frag|peel_select_frag|PEEL_SELECT
-    peel_advance.comp|peel_advance
+    peel.frag|peel_frag
+    peel_select.comp|peel_select
     peel_record.comp|peel_record
     direct.comp|direct
     direct.comp|direct_d|XIRAY_DOUBLE

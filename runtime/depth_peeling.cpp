@@ -16,9 +16,8 @@ namespace {
 
 constexpr VkFormat kIdsFormat = VK_FORMAT_R32G32_UINT;
 constexpr VkFormat kXiSFormat = VK_FORMAT_R32G32B32A32_SFLOAT;
-constexpr VkFormat kSMinFormat = VK_FORMAT_R32_SFLOAT;
-constexpr VkFormat kDepthFormat = VK_FORMAT_D32_SFLOAT;
-constexpr float kFarS = 3.0e38f;
+// Bytes per fragment in the two arrays (shaders/shared/peel.h).
+constexpr VkDeviceSize kFragmentXiSBytes = 16, kLinkBytes = 8;
 
 gpu::vec4 vec4Of(const Eigen::Vector3d& v, double w) {
   return {float(v[0]), float(v[1]), float(v[2]), float(w)};
@@ -71,41 +70,11 @@ Eigen::Matrix4d clipFromWorld(const Camera& camera, int width, int height, doubl
   return proj * view;
 }
 
-VkAttachmentDescription colourAttachment(VkFormat format) {
-  VkAttachmentDescription a{};
-  a.format = format;
-  a.samples = VK_SAMPLE_COUNT_1_BIT;
-  a.loadOp = VK_ATTACHMENT_LOAD_OP_CLEAR;
-  a.storeOp = VK_ATTACHMENT_STORE_OP_STORE;
-  a.stencilLoadOp = VK_ATTACHMENT_LOAD_OP_DONT_CARE;
-  a.stencilStoreOp = VK_ATTACHMENT_STORE_OP_DONT_CARE;
-  a.initialLayout = VK_IMAGE_LAYOUT_GENERAL;
-  a.finalLayout = VK_IMAGE_LAYOUT_GENERAL;
-  return a;
-}
-
-Result<VkRenderPass> createRenderPass(VkDevice device, std::span<const VkFormat> colours) {
-  std::vector<VkAttachmentDescription> attachments;
-  std::vector<VkAttachmentReference> refs;
-  for (VkFormat f : colours) {
-    refs.push_back({uint32_t(attachments.size()), VK_IMAGE_LAYOUT_GENERAL});
-    attachments.push_back(colourAttachment(f));
-  }
-  VkAttachmentDescription depth = colourAttachment(kDepthFormat);
-  depth.storeOp = VK_ATTACHMENT_STORE_OP_DONT_CARE;
-  depth.initialLayout = VK_IMAGE_LAYOUT_UNDEFINED;
-  depth.finalLayout = VK_IMAGE_LAYOUT_DEPTH_STENCIL_ATTACHMENT_OPTIMAL;
-  const VkAttachmentReference depthRef{uint32_t(attachments.size()),
-                                       VK_IMAGE_LAYOUT_DEPTH_STENCIL_ATTACHMENT_OPTIMAL};
-  attachments.push_back(depth);
+// The gather pass: one subpass without attachments (the fragment lists are its output).
+Result<VkRenderPass> createGatherPass(VkDevice device) {
   VkSubpassDescription subpass{};
   subpass.pipelineBindPoint = VK_PIPELINE_BIND_POINT_GRAPHICS;
-  subpass.colorAttachmentCount = uint32_t(refs.size());
-  subpass.pColorAttachments = refs.data();
-  subpass.pDepthStencilAttachment = &depthRef;
   auto info = vkStruct<VkRenderPassCreateInfo>(VK_STRUCTURE_TYPE_RENDER_PASS_CREATE_INFO);
-  info.attachmentCount = uint32_t(attachments.size());
-  info.pAttachments = attachments.data();
   info.subpassCount = 1;
   info.pSubpasses = &subpass;
   VkRenderPass pass = VK_NULL_HANDLE;
@@ -115,9 +84,9 @@ Result<VkRenderPass> createRenderPass(VkDevice device, std::span<const VkFormat>
   return pass;
 }
 
-Result<VkPipeline> createPeelPipeline(const VulkanContext& ctx, VkRenderPass pass,
-                                      VkPipelineLayout layout, const char* fragmentShader,
-                                      uint32_t colourCount) {
+Result<VkPipeline> createGatherPipeline(const VulkanContext& ctx, VkRenderPass pass,
+                                        VkPipelineLayout layout) {
+  const char* fragmentShader = "peel_frag";
   Result<VkShaderModule> vert = createShaderModule(ctx, "peel_vert");
   if (!vert) return Error{vert.error()};
   Result<VkShaderModule> frag = createShaderModule(ctx, fragmentShader);
@@ -166,21 +135,11 @@ Result<VkPipeline> createPeelPipeline(const VulkanContext& ctx, VkRenderPass pas
   auto multisample = vkStruct<VkPipelineMultisampleStateCreateInfo>(
       VK_STRUCTURE_TYPE_PIPELINE_MULTISAMPLE_STATE_CREATE_INFO);
   multisample.rasterizationSamples = VK_SAMPLE_COUNT_1_BIT;
+  // No depth test and no colour: every fragment is shaded once and appended to its list.
   auto depth = vkStruct<VkPipelineDepthStencilStateCreateInfo>(
       VK_STRUCTURE_TYPE_PIPELINE_DEPTH_STENCIL_STATE_CREATE_INFO);
-  depth.depthTestEnable = VK_TRUE;
-  depth.depthWriteEnable = VK_TRUE;
-  depth.depthCompareOp = VK_COMPARE_OP_LESS;
-  std::vector<VkPipelineColorBlendAttachmentState> blends(colourCount);
-  for (auto& b : blends) {
-    b = {};
-    b.colorWriteMask = VK_COLOR_COMPONENT_R_BIT | VK_COLOR_COMPONENT_G_BIT |
-                       VK_COLOR_COMPONENT_B_BIT | VK_COLOR_COMPONENT_A_BIT;
-  }
   auto blend = vkStruct<VkPipelineColorBlendStateCreateInfo>(
       VK_STRUCTURE_TYPE_PIPELINE_COLOR_BLEND_STATE_CREATE_INFO);
-  blend.attachmentCount = colourCount;
-  blend.pAttachments = blends.data();
   const VkDynamicState dynamicStates[] = {VK_DYNAMIC_STATE_VIEWPORT, VK_DYNAMIC_STATE_SCISSOR};
   auto dynamic = vkStruct<VkPipelineDynamicStateCreateInfo>(
       VK_STRUCTURE_TYPE_PIPELINE_DYNAMIC_STATE_CREATE_INFO);
@@ -213,9 +172,15 @@ Result<VkPipeline> createPeelPipeline(const VulkanContext& ctx, VkRenderPass pas
 
 }  // namespace
 
-double PeelStatistics::totalMs() const {
-  double t = 0;
-  for (size_t i = 0; i < nearestMs.size(); ++i) t += nearestMs[i] + selectMs[i] + consumeMs[i];
+double PeelStatistics::peelMs() const {
+  double t = gatherMs;
+  for (double ms : selectMs) t += ms;
+  return t;
+}
+
+double PeelStatistics::consumerMs() const {
+  double t = 0.0;
+  for (double ms : consumeMs) t += ms;
   return t;
 }
 
@@ -233,8 +198,9 @@ gpu::GpuCamera toGpuCamera(const Camera& camera, int width, int height) {
 // The full-screen images of one size, their framebuffers.
 struct DepthPeeler::Targets {
   int width = 0, height = 0;
-  GpuImage sMin, depth, ids, xiS, prevIds, prevXiS;
-  VkFramebuffer nearest = VK_NULL_HANDLE, select = VK_NULL_HANDLE;
+  GpuImage ids, xiS;
+  GpuBuffer heads, counters;
+  VkFramebuffer gather = VK_NULL_HANDLE;
 };
 
 DepthPeeler::DepthPeeler(const VulkanContext& ctx) : ctx_(ctx) {}
@@ -248,6 +214,9 @@ Result<std::unique_ptr<DepthPeeler>> DepthPeeler::create(const VulkanContext& ct
                  std::to_string(options.tessellation)};
   if (model.elements.empty())
     return Error{"depth peeling, model '" + model.name + "': expected elements, found none"};
+  if (!ctx.hasFragmentStores())
+    return Error{"depth peeling: the Vulkan device " + ctx.deviceName() +
+                 " lacks fragmentStoresAndAtomics (the gather pass writes fragment lists)"};
   std::unique_ptr<DepthPeeler> p(new DepthPeeler(ctx));
   p->options_ = options;
   p->bounds_ = model.bounds();
@@ -284,44 +253,27 @@ Result<std::unique_ptr<DepthPeeler>> DepthPeeler::create(const VulkanContext& ct
 }
 
 Status DepthPeeler::createPipelines() {
-  const ResourceBinding bindings[] = {
-      {gpu::kBindingPeelPrevIds, VK_DESCRIPTOR_TYPE_STORAGE_IMAGE},
-      {gpu::kBindingPeelPrevXiS, VK_DESCRIPTOR_TYPE_STORAGE_IMAGE},
-      {gpu::kBindingPeelSMin, VK_DESCRIPTOR_TYPE_STORAGE_IMAGE}};
+  const ResourceBinding gatherBindings[] = {
+      {gpu::kBindingPeelHeads, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER},
+      {gpu::kBindingPeelFragmentXiS, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER},
+      {gpu::kBindingPeelLinks, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER},
+      {gpu::kBindingPeelCounters, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER}};
   Result<PipelineResources> r = PipelineResources::create(
-      ctx_, bindings, sizeof(gpu::PeelPush), VK_SHADER_STAGE_VERTEX_BIT | VK_SHADER_STAGE_FRAGMENT_BIT);
+      ctx_, gatherBindings, sizeof(gpu::PeelPush),
+      VK_SHADER_STAGE_VERTEX_BIT | VK_SHADER_STAGE_FRAGMENT_BIT);
   if (!r) return Error{r.error()};
   resources_ = std::move(*r);
-  const VkFormat nearestColours[] = {kSMinFormat};
-  const VkFormat selectColours[] = {kXiSFormat, kIdsFormat};
-  Result<VkRenderPass> nearest = createRenderPass(ctx_.device(), nearestColours);
-  if (!nearest) return Error{nearest.error()};
-  nearestPass_ = *nearest;
-  Result<VkRenderPass> select = createRenderPass(ctx_.device(), selectColours);
+  Result<VkRenderPass> pass = createGatherPass(ctx_.device());
+  if (!pass) return Error{pass.error()};
+  gatherPass_ = *pass;
+  Result<VkPipeline> pipeline = createGatherPipeline(ctx_, gatherPass_, resources_.layout());
+  if (!pipeline) return Error{pipeline.error()};
+  gatherPipeline_ = *pipeline;
+  Result<ComputeKernel> select =
+      ComputeKernel::create(ctx_, "peel_select", kPeelSelectBindings, sizeof(gpu::PeelPush));
   if (!select) return Error{select.error()};
-  selectPass_ = *select;
-  Result<VkPipeline> np = createPeelPipeline(ctx_, nearestPass_, resources_.layout(), "peel_nearest_frag", 1);
-  if (!np) return Error{np.error()};
-  nearestPipeline_ = *np;
-  Result<VkPipeline> sp = createPeelPipeline(ctx_, selectPass_, resources_.layout(), "peel_select_frag", 2);
-  if (!sp) return Error{sp.error()};
-  selectPipeline_ = *sp;
-  const ResourceBinding advanceBindings[] = {
-      {gpu::kBindingLayerIds, VK_DESCRIPTOR_TYPE_STORAGE_IMAGE},
-      {gpu::kBindingLayerXiS, VK_DESCRIPTOR_TYPE_STORAGE_IMAGE},
-      {gpu::kBindingPeelPrevIds, VK_DESCRIPTOR_TYPE_STORAGE_IMAGE},
-      {gpu::kBindingPeelPrevXiS, VK_DESCRIPTOR_TYPE_STORAGE_IMAGE}};
-  Result<ComputeKernel> advance = ComputeKernel::create(ctx_, "peel_advance", advanceBindings, 0);
-  if (!advance) return Error{advance.error()};
-  advance_ = std::move(*advance);
-  auto query = vkStruct<VkQueryPoolCreateInfo>(VK_STRUCTURE_TYPE_QUERY_POOL_CREATE_INFO);
-  query.queryType = VK_QUERY_TYPE_OCCLUSION;
-  query.queryCount = 1;
-  if (Status s = vkCheck(vkCreateQueryPool(ctx_.device(), &query, nullptr, &occlusion_),
-                         "vkCreateQueryPool (occlusion)");
-      !s)
-    return s;
-  Result<GpuTimestamps> t = GpuTimestamps::create(ctx_, 3);
+  select_ = std::move(*select);
+  Result<GpuTimestamps> t = GpuTimestamps::create(ctx_, 2);
   if (!t) return Error{t.error()};
   timestamps_ = std::move(*t);
   return Ok{};
@@ -331,18 +283,18 @@ DepthPeeler::~DepthPeeler() {
   VkDevice d = ctx_.device();
   vkDeviceWaitIdle(d);
   destroyTargets();
-  if (occlusion_) vkDestroyQueryPool(d, occlusion_, nullptr);
-  if (nearestPipeline_) vkDestroyPipeline(d, nearestPipeline_, nullptr);
-  if (selectPipeline_) vkDestroyPipeline(d, selectPipeline_, nullptr);
-  if (nearestPass_) vkDestroyRenderPass(d, nearestPass_, nullptr);
-  if (selectPass_) vkDestroyRenderPass(d, selectPass_, nullptr);
+  if (gatherPipeline_) vkDestroyPipeline(d, gatherPipeline_, nullptr);
+  if (gatherPass_) vkDestroyRenderPass(d, gatherPass_, nullptr);
 }
 
 void DepthPeeler::destroyTargets() {
   if (!targets_) return;
-  if (targets_->nearest) vkDestroyFramebuffer(ctx_.device(), targets_->nearest, nullptr);
-  if (targets_->select) vkDestroyFramebuffer(ctx_.device(), targets_->select, nullptr);
+  if (targets_->gather) vkDestroyFramebuffer(ctx_.device(), targets_->gather, nullptr);
   targets_.reset();
+}
+
+std::array<const PipelineResources*, 2> DepthPeeler::gatherAndSelect() const {
+  return {&resources_, &select_.resources()};
 }
 
 Status DepthPeeler::ensureTargets(int width, int height) {
@@ -351,61 +303,72 @@ Status DepthPeeler::ensureTargets(int width, int height) {
   auto t = std::make_unique<Targets>();
   t->width = width;
   t->height = height;
-  const VkImageUsageFlags colour = VK_IMAGE_USAGE_COLOR_ATTACHMENT_BIT |
-                                   VK_IMAGE_USAGE_STORAGE_BIT | VK_IMAGE_USAGE_TRANSFER_SRC_BIT |
-                                   VK_IMAGE_USAGE_TRANSFER_DST_BIT;
-  const VkImageUsageFlags stored = VK_IMAGE_USAGE_STORAGE_BIT | VK_IMAGE_USAGE_TRANSFER_DST_BIT |
-                                   VK_IMAGE_USAGE_TRANSFER_SRC_BIT;
-  struct Spec {
-    GpuImage* image;
-    VkFormat format;
-    VkImageUsageFlags usage;
-    VkImageAspectFlags aspect;
-  };
-  const Spec specs[] = {
-      {&t->sMin, kSMinFormat, colour, VK_IMAGE_ASPECT_COLOR_BIT},
-      {&t->depth, kDepthFormat, VK_IMAGE_USAGE_DEPTH_STENCIL_ATTACHMENT_BIT,
-       VK_IMAGE_ASPECT_DEPTH_BIT},
-      {&t->ids, kIdsFormat, colour, VK_IMAGE_ASPECT_COLOR_BIT},
-      {&t->xiS, kXiSFormat, colour, VK_IMAGE_ASPECT_COLOR_BIT},
-      {&t->prevIds, kIdsFormat, stored, VK_IMAGE_ASPECT_COLOR_BIT},
-      {&t->prevXiS, kXiSFormat, stored, VK_IMAGE_ASPECT_COLOR_BIT}};
-  for (const Spec& s : specs) {
-    Result<GpuImage> im = GpuImage::create2D(ctx_, uint32_t(width), uint32_t(height), s.format,
-                                             s.usage, s.aspect);
+  const VkImageUsageFlags usage = VK_IMAGE_USAGE_STORAGE_BIT | VK_IMAGE_USAGE_TRANSFER_DST_BIT |
+                                  VK_IMAGE_USAGE_TRANSFER_SRC_BIT;
+  for (auto [image, format] : {std::pair{&t->ids, kIdsFormat}, std::pair{&t->xiS, kXiSFormat}}) {
+    Result<GpuImage> im = GpuImage::create2D(ctx_, uint32_t(width), uint32_t(height), format,
+                                             usage, VK_IMAGE_ASPECT_COLOR_BIT);
     if (!im) return Error{"depth peeling targets: " + im.error()};
-    *s.image = std::move(*im);
+    *image = std::move(*im);
   }
-  auto makeFramebuffer = [&](VkRenderPass pass, std::vector<VkImageView> views,
-                             VkFramebuffer& out) {
-    auto info = vkStruct<VkFramebufferCreateInfo>(VK_STRUCTURE_TYPE_FRAMEBUFFER_CREATE_INFO);
-    info.renderPass = pass;
-    info.attachmentCount = uint32_t(views.size());
-    info.pAttachments = views.data();
-    info.width = uint32_t(width);
-    info.height = uint32_t(height);
-    info.layers = 1;
-    return vkCheck(vkCreateFramebuffer(ctx_.device(), &info, nullptr, &out), "vkCreateFramebuffer");
-  };
-  if (Status s = makeFramebuffer(nearestPass_, {t->sMin.view(), t->depth.view()}, t->nearest); !s)
-    return s;
-  if (Status s = makeFramebuffer(selectPass_, {t->xiS.view(), t->ids.view(), t->depth.view()},
-                                 t->select);
+  const VkBufferUsageFlags buffers =
+      VK_BUFFER_USAGE_STORAGE_BUFFER_BIT | VK_BUFFER_USAGE_TRANSFER_DST_BIT;
+  Result<GpuBuffer> heads = GpuBuffer::create(ctx_, VkDeviceSize(width) * height * 4, buffers);
+  if (!heads) return Error{"depth peeling targets: " + heads.error()};
+  t->heads = std::move(*heads);
+  Result<GpuBuffer> counters = GpuBuffer::create(ctx_, gpu::kPeelCounterCount * 4, buffers);
+  if (!counters) return Error{"depth peeling targets: " + counters.error()};
+  t->counters = std::move(*counters);
+  auto info = vkStruct<VkFramebufferCreateInfo>(VK_STRUCTURE_TYPE_FRAMEBUFFER_CREATE_INFO);
+  info.renderPass = gatherPass_;
+  info.width = uint32_t(width);
+  info.height = uint32_t(height);
+  info.layers = 1;
+  if (Status s = vkCheck(vkCreateFramebuffer(ctx_.device(), &info, nullptr, &t->gather),
+                         "vkCreateFramebuffer");
       !s)
     return s;
   Status s = ctx_.submitAndWait([&](VkCommandBuffer cmd) {
-    for (GpuImage* im : {&t->sMin, &t->ids, &t->xiS, &t->prevIds, &t->prevXiS})
+    for (GpuImage* im : {&t->ids, &t->xiS})
       im->transition(cmd, VK_IMAGE_LAYOUT_UNDEFINED, VK_IMAGE_LAYOUT_GENERAL);
   });
   if (!s) return s;
-  resources_.setStorageImage(gpu::kBindingPeelPrevIds, t->prevIds);
-  resources_.setStorageImage(gpu::kBindingPeelPrevXiS, t->prevXiS);
-  resources_.setStorageImage(gpu::kBindingPeelSMin, t->sMin);
-  advance_.resources().setStorageImage(gpu::kBindingLayerIds, t->ids);
-  advance_.resources().setStorageImage(gpu::kBindingLayerXiS, t->xiS);
-  advance_.resources().setStorageImage(gpu::kBindingPeelPrevIds, t->prevIds);
-  advance_.resources().setStorageImage(gpu::kBindingPeelPrevXiS, t->prevXiS);
+  for (const PipelineResources* r : gatherAndSelect()) {
+    r->setBuffer(gpu::kBindingPeelHeads, t->heads);
+    r->setBuffer(gpu::kBindingPeelCounters, t->counters);
+  }
+  select_.resources().setStorageImage(gpu::kBindingLayerIds, t->ids);
+  select_.resources().setStorageImage(gpu::kBindingLayerXiS, t->xiS);
   targets_ = std::move(t);
+  return Ok{};
+}
+
+Status DepthPeeler::ensureCapacity(uint64_t fragments) {
+  if (fragments <= capacity_) return Ok{};
+  const uint64_t limit = ctx_.properties().limits.maxStorageBufferRange / kFragmentXiSBytes;
+  if (fragments > limit)
+    return Error{"depth peeling: the view has " + std::to_string(fragments) +
+                 " fragments of element faces, the device holds at most " +
+                 std::to_string(limit) +
+                 " (maxStorageBufferRange / 16 bytes); render a smaller image"};
+  // Room to spare, so that a view turning a little does not gather twice.
+  const uint64_t capacity = std::min(limit, fragments + fragments / 4 + 1024);
+  const VkBufferUsageFlags usage = VK_BUFFER_USAGE_STORAGE_BUFFER_BIT;
+  // The old arrays first: on lavapipe device memory is host memory.
+  fragmentXiS_ = GpuBuffer();
+  links_ = GpuBuffer();
+  capacity_ = 0;
+  Result<GpuBuffer> xiS = GpuBuffer::create(ctx_, capacity * kFragmentXiSBytes, usage);
+  if (!xiS) return Error{"depth peeling, fragment arrays: " + xiS.error()};
+  Result<GpuBuffer> links = GpuBuffer::create(ctx_, capacity * kLinkBytes, usage);
+  if (!links) return Error{"depth peeling, fragment arrays: " + links.error()};
+  fragmentXiS_ = std::move(*xiS);
+  links_ = std::move(*links);
+  capacity_ = capacity;
+  for (const PipelineResources* r : gatherAndSelect()) {
+    r->setBuffer(gpu::kBindingPeelFragmentXiS, fragmentXiS_);
+    r->setBuffer(gpu::kBindingPeelLinks, links_);
+  }
   return Ok{};
 }
 
@@ -430,82 +393,80 @@ Result<PeelStatistics> DepthPeeler::peel(const Camera& camera, int width, int he
   push.epsilon = float(epsilon_);
   push.elementCount = gpu::uint(elementCount_);
 
-  const VkViewport viewport{0.0f, 0.0f, float(width), float(height), 0.0f, 1.0f};
-  const VkRect2D scissor{{0, 0}, {uint32_t(width), uint32_t(height)}};
-  auto draw = [&](VkCommandBuffer cmd, VkRenderPass pass, VkFramebuffer fb, VkPipeline pipeline,
-                  std::span<const VkClearValue> clears) {
-    auto begin = vkStruct<VkRenderPassBeginInfo>(VK_STRUCTURE_TYPE_RENDER_PASS_BEGIN_INFO);
-    begin.renderPass = pass;
-    begin.framebuffer = fb;
-    begin.renderArea = scissor;
-    begin.clearValueCount = uint32_t(clears.size());
-    begin.pClearValues = clears.data();
-    vkCmdBeginRenderPass(cmd, &begin, VK_SUBPASS_CONTENTS_INLINE);
-    vkCmdBindPipeline(cmd, VK_PIPELINE_BIND_POINT_GRAPHICS, pipeline);
-    resources_.bind(cmd, VK_PIPELINE_BIND_POINT_GRAPHICS, &push);
-    vkCmdSetViewport(cmd, 0, 1, &viewport);
-    vkCmdSetScissor(cmd, 0, 1, &scissor);
-    const VkDeviceSize offset = 0;
-    const VkBuffer vb = vertices_.handle();
-    vkCmdBindVertexBuffers(cmd, 0, 1, &vb, &offset);
-    vkCmdBindIndexBuffer(cmd, indices_.handle(), 0, VK_INDEX_TYPE_UINT32);
-    vkCmdDrawIndexed(cmd, uint32_t(indexCount_), 1, 0, 0, 0);
-    vkCmdEndRenderPass(cmd);
-  };
-  VkClearValue nearestClears[2];
-  nearestClears[0].color.float32[0] = kFarS;
-  nearestClears[1].depthStencil = {1.0f, 0};
-  VkClearValue selectClears[3];
-  selectClears[0].color = {{0.0f, 0.0f, 0.0f, 0.0f}};
-  selectClears[1].color.uint32[0] = selectClears[1].color.uint32[1] = 0;
-  selectClears[2].depthStencil = {1.0f, 0};
-  const VkImageSubresourceRange range{VK_IMAGE_ASPECT_COLOR_BIT, 0, 1, 0, 1};
-  const PeelLayerImages images{t.ids, t.xiS};
+  push.width = gpu::uint(width);
+  push.height = gpu::uint(height);
 
   PeelStatistics stats;
-  for (int layer = 0; layer < options_.maxLayers; ++layer) {
+  // Gather every fragment into its pixel's list; when the arrays were too small (the count
+  // includes the fragments that did not fit), grow them and gather again.
+  auto* counters = static_cast<const uint32_t*>(t.counters.mapped());
+  const uint64_t expected = std::max<uint64_t>(lastFragments_, uint64_t(width) * height * 2);
+  if (Status s = ensureCapacity(expected); !s) return Error{s.error()};
+  for (stats.gathers = 1;; ++stats.gathers) {
+    push.capacity = gpu::uint(std::min<uint64_t>(capacity_, 0xffffffffu));
     Status s = ctx_.submitAndWait([&](VkCommandBuffer cmd) {
-      vkCmdResetQueryPool(cmd, occlusion_, 0, 1);
       timestamps_.reset(cmd);
-      if (layer == 0) {
-        const VkClearColorValue zero{};
-        vkCmdClearColorImage(cmd, t.prevIds.handle(), VK_IMAGE_LAYOUT_GENERAL, &zero, 1, &range);
-        fullBarrier(cmd);
-      }
-      timestamps_.begin(cmd, "nearest");
-      draw(cmd, nearestPass_, t.nearest, nearestPipeline_, nearestClears);
+      vkCmdFillBuffer(cmd, t.heads.handle(), 0, VK_WHOLE_SIZE, gpu::kPeelEnd);
+      vkCmdFillBuffer(cmd, t.counters.handle(), 0, VK_WHOLE_SIZE, 0u);
+      fullBarrier(cmd);
+      timestamps_.begin(cmd, "gather");
+      auto begin = vkStruct<VkRenderPassBeginInfo>(VK_STRUCTURE_TYPE_RENDER_PASS_BEGIN_INFO);
+      begin.renderPass = gatherPass_;
+      begin.framebuffer = t.gather;
+      begin.renderArea = {{0, 0}, {uint32_t(width), uint32_t(height)}};
+      vkCmdBeginRenderPass(cmd, &begin, VK_SUBPASS_CONTENTS_INLINE);
+      vkCmdBindPipeline(cmd, VK_PIPELINE_BIND_POINT_GRAPHICS, gatherPipeline_);
+      resources_.bind(cmd, VK_PIPELINE_BIND_POINT_GRAPHICS, &push);
+      const VkViewport viewport{0.0f, 0.0f, float(width), float(height), 0.0f, 1.0f};
+      vkCmdSetViewport(cmd, 0, 1, &viewport);
+      vkCmdSetScissor(cmd, 0, 1, &begin.renderArea);
+      const VkDeviceSize offset = 0;
+      const VkBuffer vb = vertices_.handle();
+      vkCmdBindVertexBuffers(cmd, 0, 1, &vb, &offset);
+      vkCmdBindIndexBuffer(cmd, indices_.handle(), 0, VK_INDEX_TYPE_UINT32);
+      vkCmdDrawIndexed(cmd, uint32_t(indexCount_), 1, 0, 0, 0);
+      vkCmdEndRenderPass(cmd);
       timestamps_.end(cmd);
       fullBarrier(cmd);
+    });
+    if (!s) return Error{"depth peeling, gather: " + s.error()};
+    stats.fragments = counters[gpu::kPeelCounterFragments];
+    Result<std::vector<PassTiming>> timings = timestamps_.read();
+    if (!timings) return Error{timings.error()};
+    stats.gatherMs = (*timings)[0].milliseconds;
+    if (stats.fragments <= capacity_) break;
+    if (stats.gathers == 2)  // cannot happen: the second pass had room for the first's count
+      return Error{"depth peeling: the fragment count changed between two gathers"};
+    if (Status g = ensureCapacity(stats.fragments); !g) return Error{g.error()};
+  }
+  lastFragments_ = stats.fragments;
+
+  const PeelLayerImages images{t.ids, t.xiS};
+  const uint32_t g = gpu::kPeelWorkgroupSize;
+  for (int layer = 0; layer < options_.maxLayers; ++layer) {
+    push.layer = gpu::uint(layer);
+    Status s = ctx_.submitAndWait([&](VkCommandBuffer cmd) {
+      timestamps_.reset(cmd);
+      vkCmdFillBuffer(cmd, t.counters.handle(), gpu::kPeelCounterLayerPixels * 4, 4, 0u);
+      fullBarrier(cmd);
       timestamps_.begin(cmd, "select");
-      vkCmdBeginQuery(cmd, occlusion_, 0, 0);
-      draw(cmd, selectPass_, t.select, selectPipeline_, selectClears);
-      vkCmdEndQuery(cmd, occlusion_, 0);
+      select_.record(cmd, &push, (uint32_t(width) + g - 1) / g, (uint32_t(height) + g - 1) / g);
       timestamps_.end(cmd);
       fullBarrier(cmd);
       timestamps_.begin(cmd, "consume");
       consumer.record(cmd, images, layer);
       timestamps_.end(cmd);
       fullBarrier(cmd);
-      const uint32_t g = gpu::kPeelWorkgroupSize;
-      advance_.record(cmd, nullptr, (uint32_t(width) + g - 1) / g, (uint32_t(height) + g - 1) / g);
-      fullBarrier(cmd);
     });
     if (!s) return Error{"depth peeling, layer " + std::to_string(layer) + ": " + s.error()};
-    uint64_t pixels = 0;
-    if (Status q = vkCheck(vkGetQueryPoolResults(ctx_.device(), occlusion_, 0, 1, sizeof(pixels),
-                                                 &pixels, sizeof(pixels),
-                                                 VK_QUERY_RESULT_64_BIT | VK_QUERY_RESULT_WAIT_BIT),
-                           "vkGetQueryPoolResults (occlusion)");
-        !q)
-      return Error{q.error()};
+    const uint64_t pixels = counters[gpu::kPeelCounterLayerPixels];
     Result<std::vector<PassTiming>> timings = timestamps_.read();
     if (!timings) return Error{timings.error()};
-    if (pixels == 0) break;  // the pass added nothing: every ray has left the model
+    if (pixels == 0) break;  // the layer is empty: every ray has left the model
     stats.layers = layer + 1;
     stats.pixelsPerLayer.push_back(pixels);
-    stats.nearestMs.push_back((*timings)[0].milliseconds);
-    stats.selectMs.push_back((*timings)[1].milliseconds);
-    stats.consumeMs.push_back((*timings)[2].milliseconds);
+    stats.selectMs.push_back((*timings)[0].milliseconds);
+    stats.consumeMs.push_back((*timings)[1].milliseconds);
     if (!consumer.wantsMore()) break;
   }
   return stats;

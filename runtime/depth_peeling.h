@@ -1,14 +1,21 @@
 #pragma once
-/// Depth peeling of the tessellated element faces (DESIGN.md §5 GPU path; the seed's method):
-/// one layer per step, each layer handed to a LayerConsumer (a rendering mode) before the next
-/// is peeled, so memory stays bounded by a few full-screen images whatever the depth
-/// complexity. Ties between coincident faces of neighbouring elements are ordered by
-/// (depth, exit-before-entry, element id) within a tolerance ε, so they never z-fight
-/// (shaders/shared/peel.h documents the two raster passes per layer). Peeling stops when a
-/// layer adds no pixel (occlusion query), when the consumer needs no more (every pixel
-/// opaque), or at maxLayers.
+/// Depth peeling of the tessellated element faces (DESIGN.md §5 GPU path; the seed's method,
+/// with the layers taken from per-pixel fragment lists): one raster pass per frame gathers
+/// every fragment into its pixel's list, then one layer per step is selected from the lists
+/// and handed to a LayerConsumer (a rendering mode) before the next, so a consumer holds a few
+/// full-screen images whatever the depth complexity. Ties between coincident faces of
+/// neighbouring elements are ordered by (depth, exit-before-entry, element id) within a
+/// tolerance ε, so they never z-fight (shaders/shared/peel.h documents the passes). Peeling
+/// stops when a layer adds no pixel, when the consumer needs no more (every pixel opaque), or
+/// at maxLayers.
 ///
-/// The raster passes see flat triangles (tessellation n×n per face); consumers refine each hit
+/// Cost: the raster pass shades every fragment once, and a layer costs one compute pass that
+/// walks the pixel's list twice (the classic peel rasterised all faces twice per layer; on
+/// lavapipe the heart at 512² took 0.9 s of peeling for 12 layers that way). Memory: 24 bytes
+/// per fragment (arrays grown on demand, kept between frames) and 4 per pixel; a frame with
+/// more fragments than the device's maxStorageBufferRange / 16 allows is an error that says so.
+///
+/// The raster pass sees flat triangles (tessellation n×n per face); consumers refine each hit
 /// on the exact face (shaders/face_hit.glsl). Flat triangles lie inside a convex face by up to
 /// their sagitta, and a ray that grazes the surface between the two crosses the element over
 /// millimetres (chord 2√(2Rh)) without any fragment. With DepthPeelingOptions::inflateBoundary
@@ -26,6 +33,7 @@
 /// consumer must tolerate (a sliver of the inflated hull beside a ray that enters the model at
 /// the rim of an interior face); a ray inside an element at the eye gets no entry.
 
+#include <array>
 #include <cstdint>
 #include <memory>
 #include <vector>
@@ -69,22 +77,38 @@ struct PeelLayerImages {
 class LayerConsumer {
  public:
   virtual ~LayerConsumer() = default;
-  /// Records the consumption of layer `layer` into `cmd` (after the select pass; the images
+  /// Records the consumption of layer `layer` into `cmd` (after the layer's select pass; the images
   /// are in GENERAL layout and may be read as storage images).
   virtual void record(VkCommandBuffer cmd, const PeelLayerImages& images, int layer) = 0;
   /// After the layer's commands completed: false stops the peeling.
   virtual bool wantsMore() { return true; }
 };
 
-/// Per-peel statistics: layer count, per-layer pixels and pass timings.
+/// Per-peel statistics: layer count, per-layer pixels, fragments and pass timings.
 struct PeelStatistics {
   int layers = 0;
   std::vector<uint64_t> pixelsPerLayer;
-  /// Per layer: the nearest pass, the select pass and the consumer (milliseconds, from
-  /// timestamp queries).
-  std::vector<double> nearestMs, selectMs, consumeMs;
-  double totalMs() const;
+  uint64_t fragments = 0;  ///< fragments gathered
+  int gathers = 1;         ///< gather passes (2 when the fragment arrays had to grow)
+  /// The gather pass (the last one), and per layer the select pass and the consumer
+  /// (milliseconds, from timestamp queries).
+  double gatherMs = 0.0;
+  std::vector<double> selectMs, consumeMs;
+  /// The peeling itself: gather + select passes.
+  double peelMs() const;
+  /// The consumer, summed over the layers.
+  double consumerMs() const;
+  double totalMs() const { return peelMs() + consumerMs(); }
 };
+
+/// The bindings of the select kernel (shaders/peel_select.comp).
+inline constexpr ResourceBinding kPeelSelectBindings[] = {
+    {gpu::kBindingLayerIds, VK_DESCRIPTOR_TYPE_STORAGE_IMAGE},
+    {gpu::kBindingLayerXiS, VK_DESCRIPTOR_TYPE_STORAGE_IMAGE},
+    {gpu::kBindingPeelHeads, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER},
+    {gpu::kBindingPeelFragmentXiS, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER},
+    {gpu::kBindingPeelLinks, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER},
+    {gpu::kBindingPeelCounters, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER}};
 
 /// The camera of core/camera.h for shaders (shaders/shared/peel.h GpuCamera).
 gpu::GpuCamera toGpuCamera(const Camera& camera, int width, int height);
@@ -117,7 +141,11 @@ class DepthPeeler {
   explicit DepthPeeler(const VulkanContext& ctx);
   Status createPipelines();
   Status ensureTargets(int width, int height);
+  /// Fragment arrays for at least `fragments` fragments (grown, never shrunk).
+  Status ensureCapacity(uint64_t fragments);
   void destroyTargets();
+  /// The resources of the gather pass and of the select kernel (they share the buffers).
+  std::array<const PipelineResources*, 2> gatherAndSelect() const;
 
   const VulkanContext& ctx_;
   DepthPeelingOptions options_;
@@ -128,13 +156,16 @@ class DepthPeeler {
   GpuModelBuffers model_;
   GpuBuffer vertices_, indices_;
   int vertexCount_ = 0, indexCount_ = 0;
-  PipelineResources resources_;
-  VkRenderPass nearestPass_ = VK_NULL_HANDLE, selectPass_ = VK_NULL_HANDLE;
-  VkPipeline nearestPipeline_ = VK_NULL_HANDLE, selectPipeline_ = VK_NULL_HANDLE;
-  ComputeKernel advance_;
-  VkQueryPool occlusion_ = VK_NULL_HANDLE;
+  PipelineResources resources_;  ///< the gather pass's
+  VkRenderPass gatherPass_ = VK_NULL_HANDLE;
+  VkPipeline gatherPipeline_ = VK_NULL_HANDLE;
+  ComputeKernel select_;
   GpuTimestamps timestamps_;
   std::unique_ptr<Targets> targets_;
+  /// The fragment arrays (kept across sizes and frames) and the count they hold.
+  GpuBuffer fragmentXiS_, links_;
+  uint64_t capacity_ = 0;
+  uint64_t lastFragments_ = 0;
 };
 
 /// A consumer that records every pixel's layer list (element, face, entry/exit, ξ and s

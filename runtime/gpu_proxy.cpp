@@ -251,12 +251,8 @@ Result<Image> ProxyRenderer::render(const Camera& camera, int width, int height,
     statistics->fallbackSegments = consumer->total(gpu::kCounterFallbackSegments);
     statistics->newtonFailures = consumer->total(gpu::kCounterFailures);
     statistics->newtonIterations = consumer->total(gpu::kCounterNewtonIterations);
-    statistics->peelMs = 0.0;
-    statistics->integrateMs = 0.0;
-    for (size_t i = 0; i < peel->nearestMs.size(); ++i) {
-      statistics->peelMs += peel->nearestMs[i] + peel->selectMs[i];
-      statistics->integrateMs += peel->consumeMs[i];
-    }
+    statistics->peelMs = peel->peelMs();
+    statistics->integrateMs = peel->consumerMs();
   }
   return image;
 }

@@ -34,12 +34,6 @@ Result<FrameOutcome> timedGpuFrame(const VulkanContext& ctx, Render&& render) {
   return out;
 }
 
-double sum(const std::vector<double>& v) {
-  double s = 0.0;
-  for (double x : v) s += x;
-  return s;
-}
-
 }  // namespace
 
 const char* toString(RenderMode mode) {
@@ -262,8 +256,7 @@ Result<FrameOutcome> RenderSession::renderDirect(const FrameSettings& s) {
   });
   if (!frame) return frame;
   FrameOutcome& out = *frame;
-  out.passes = {{"peel", sum(st.peel.nearestMs) + sum(st.peel.selectMs)},
-                {"integrate", sum(st.peel.consumeMs)}};
+  out.passes = {{"peel", st.peel.peelMs()}, {"integrate", st.peel.consumerMs()}};
   out.counters = {{"precision", s.doublePrecision ? "double" : "float"},
                   {"layers", st.peel.layers},
                   {"samples", st.samples},

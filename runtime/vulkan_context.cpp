@@ -364,10 +364,10 @@ Result<std::unique_ptr<VulkanContext>> VulkanContextBuilder::build() const {
   VkPhysicalDeviceFeatures enabled{};
   enabled.shaderFloat64 = available.shaderFloat64;
   enabled.fragmentStoresAndAtomics = available.fragmentStoresAndAtomics;
-  enabled.occlusionQueryPrecise = available.occlusionQueryPrecise;
-  // rg32ui / rgba32f storage images of the depth peeling (shaders/peel.frag).
+  // rg32ui / rgba32f storage images of the depth peeling (shaders/peel_select.comp).
   enabled.shaderStorageImageExtendedFormats = available.shaderStorageImageExtendedFormats;
   ctx->float64_ = available.shaderFloat64 == VK_TRUE;
+  ctx->fragmentStores_ = available.fragmentStoresAndAtomics == VK_TRUE;
   const float priority = 1.0f;
   auto queueInfo = vkStruct<VkDeviceQueueCreateInfo>(VK_STRUCTURE_TYPE_DEVICE_QUEUE_CREATE_INFO);
   queueInfo.queueFamilyIndex = ctx->queueFamily_;

@@ -122,6 +122,8 @@ class VulkanContext {
   uint32_t timestampValidBits() const { return timestampValidBits_; }
   /// shaderFloat64 is enabled: the double shader variants may be used.
   bool hasShaderFloat64() const { return float64_; }
+  /// fragmentStoresAndAtomics is enabled (the depth peeling's gather pass needs it).
+  bool hasFragmentStores() const { return fragmentStores_; }
   bool validationEnabled() const { return validation_; }
   /// Validation messages of severity error seen so far (0 without validation).
   int validationErrorCount() const { return validationErrors_; }
@@ -163,6 +165,7 @@ class VulkanContext {
   std::string deviceName_;
   uint32_t timestampValidBits_ = 0;
   bool float64_ = false;
+  bool fragmentStores_ = false;
   bool validation_ = false;
   int validationErrors_ = 0;
   std::string lastValidationError_;

@@ -1,5 +1,5 @@
 #version 450
-// Depth peeling, both raster passes (shaders/shared/peel.h): world → clip with the camera of
+// Depth peeling, the gather pass (shaders/shared/peel.h): world → clip with the camera of
 // core/camera.h, ξ and ids passed on.
 #extension GL_GOOGLE_include_directive : require
 #include "shared/peel.h"

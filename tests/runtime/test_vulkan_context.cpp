@@ -13,6 +13,7 @@
 
 #include <catch2/catch.hpp>
 
+#include "runtime/depth_peeling.h"
 #include "runtime/gpu_buffers.h"
 #include "runtime/gpu_pipeline.h"
 #include "runtime/pipeline_cache.h"
@@ -184,11 +185,8 @@ std::unique_ptr<VulkanContext> contextWithCache(const std::filesystem::path& pat
                  .setPipelineCachePath(path)
                  .build();
   if (!ctx) FAIL(ctx.error());
-  const ResourceBinding bindings[] = {{gpu::kBindingPeelPrevIds, VK_DESCRIPTOR_TYPE_STORAGE_IMAGE},
-                                      {gpu::kBindingPeelPrevXiS, VK_DESCRIPTOR_TYPE_STORAGE_IMAGE},
-                                      {gpu::kBindingLayerIds, VK_DESCRIPTOR_TYPE_STORAGE_IMAGE},
-                                      {gpu::kBindingLayerXiS, VK_DESCRIPTOR_TYPE_STORAGE_IMAGE}};
-  auto kernel = ComputeKernel::create(**ctx, "peel_advance", bindings, 0);
+  auto kernel =
+      ComputeKernel::create(**ctx, "peel_select", kPeelSelectBindings, sizeof(gpu::PeelPush));
   if (!kernel) FAIL(kernel.error());
   return std::move(*ctx);
 }

@@ -119,7 +119,7 @@ TEST_CASE("Depth peeling: per-pixel layers match the CPU exact segments on the h
     // Silhouette pixels may differ (flat triangles vs the curved surface): at most 3 %.
     REQUIRE(mismatched <= covered * 3 / 100);
     REQUIRE(maxError <= tolS);
-    // Peeling stopped by the occlusion query right after the deepest layer.
+    // Peeling stopped by the empty layer right after the deepest layer.
     REQUIRE(size_t(stats->layers) == longest);
   }
   test::requireNoValidationErrors(ctx);
@@ -156,17 +156,12 @@ TEST_CASE("Depth peeling: pass timings at 128² and 512²", "[gpu][slow]") {
     Result<PeelStatistics> stats = (*peeler)->peel(camera, size, size, **recorder);
     REQUIRE(stats.ok());
     REQUIRE(stats->layers > 0);
-    double nearest = 0, select = 0, consume = 0;
-    for (int l = 0; l < stats->layers; ++l) {
-      nearest += stats->nearestMs[l];
-      select += stats->selectMs[l];
-      consume += stats->consumeMs[l];
-    }
-    std::printf("depth peeling %dx%d on %s: %d layers, %d triangles; per layer nearest %.2f ms, "
-                "select %.2f ms, record %.2f ms; total %.1f ms\n",
+    std::printf("depth peeling %dx%d on %s: %d layers, %d triangles, %llu fragments; gather "
+                "%.2f ms, per layer select %.2f ms, record %.2f ms; total %.1f ms\n",
                 size, size, ctx.deviceName().c_str(), stats->layers, (*peeler)->triangleCount(),
-                nearest / stats->layers, select / stats->layers, consume / stats->layers,
-                stats->totalMs());
+                static_cast<unsigned long long>(stats->fragments), stats->gatherMs,
+                (stats->peelMs() - stats->gatherMs) / stats->layers,
+                stats->consumerMs() / stats->layers, stats->totalMs());
     REQUIRE(stats->totalMs() > 0.0);
   }
 }

@@ -612,11 +612,7 @@ TEST_CASE("Proxy mode: frame times of direct and proxy at 128² and 512²", "[gp
         REQUIRE((*proxy)->render(camera, size, size, *tf, ProxyOptions{}, &ps).ok());
       }));
     }
-    double directIntegrate = 0.0, directPeel = 0.0;
-    for (size_t i = 0; i < ds.peel.consumeMs.size(); ++i) {
-      directIntegrate += ds.peel.consumeMs[i];
-      directPeel += ds.peel.nearestMs[i] + ds.peel.selectMs[i];
-    }
+    const double directIntegrate = ds.peel.consumerMs(), directPeel = ds.peel.peelMs();
     std::printf("%dx%d heart: direct %.1f ms (peel %.1f, integrate %.1f GPU ms), proxy %.1f ms "
                 "(peel %.1f, integrate %.1f GPU ms, %.2f %% fallback segments)\n",
                 size, size, 1e3 * directS, directPeel, directIntegrate, 1e3 * proxyS,
