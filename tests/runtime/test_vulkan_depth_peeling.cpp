@@ -165,3 +165,47 @@ TEST_CASE("Depth peeling: pass timings at 128² and 512²", "[gpu][slow]") {
     REQUIRE(stats->totalMs() > 0.0);
   }
 }
+
+TEST_CASE("Depth peeling: the fragment arrays grow when a view needs more, same layers", "[gpu]") {
+  VulkanContext& ctx = test::gpuTestContext();
+  Result<Model> heart = makeBuiltinModel("heart");
+  REQUIRE(heart.ok());
+  // An orthographic close-up of the middle of the heart: most rays cross the wall twice, so
+  // there are more fragments than the first guess of the arrays (2 per pixel) holds.
+  Camera camera = orbitCamera(heart->bounds(), OrbitParameters{}, 30.0, true);
+  camera.viewHeight *= 0.05;
+  const int size = 64;
+  Result<std::unique_ptr<DepthPeeler>> peeler = DepthPeeler::create(ctx, *heart);
+  REQUIRE(peeler.ok());
+  std::vector<std::vector<gpu::LayerRecord>> lists[2];
+  PeelStatistics stats[2];
+  for (int run = 0; run < 2; ++run) {
+    Result<std::unique_ptr<LayerRecorder>> recorder =
+        LayerRecorder::create(ctx, **peeler, camera, size, size, 32);
+    REQUIRE(recorder.ok());
+    Result<PeelStatistics> s = (*peeler)->peel(camera, size, size, **recorder);
+    if (!s) FAIL(s.error());
+    stats[run] = *s;
+    lists[run] = (*recorder)->lists();
+  }
+  CAPTURE(stats[0].fragments, stats[0].layers);
+  REQUIRE(stats[0].fragments > uint64_t(2 * size * size));
+  CHECK(stats[0].gathers == 2);  // grown, then gathered again
+  CHECK(stats[1].gathers == 1);  // the grown arrays are kept
+  CHECK(stats[1].fragments == stats[0].fragments);
+  int covered = 0;
+  size_t recorded = 0;
+  for (size_t p = 0; p < lists[0].size(); ++p) {
+    covered += lists[0][p].size() >= 4 ? 1 : 0;
+    recorded += lists[0][p].size();
+    REQUIRE(lists[0][p].size() == lists[1][p].size());
+    for (size_t k = 0; k < lists[0][p].size(); ++k) {
+      REQUIRE(lists[0][p][k].ids.x == lists[1][p][k].ids.x);
+      REQUIRE(lists[0][p][k].xiS.w == lists[1][p][k].xiS.w);
+    }
+  }
+  CHECK(covered >= size * size * 9 / 10);
+  // Every fragment is a layer but for the duplicates of a tie (the same key twice).
+  CHECK(recorded <= stats[0].fragments);
+  CHECK(recorded >= stats[0].fragments * 9 / 10);
+}
