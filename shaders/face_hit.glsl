@@ -12,6 +12,63 @@ void faceParameterAxes(uint face, out int uAxis, out int vAxis) {
   vAxis = a == 2 ? 1 : 2;
 }
 
+// X at ξ on face `face` of element e (ξ_axis = 0 or 1 there) and its tangents ∂X/∂ξ_ua,
+// ∂X/∂ξ_va (faceParameterAxes): worldAndJacobian (element.glsl) restricted to the control points
+// whose basis function does not vanish on the face, (p+1)² of (p+1)³, summed in the same order
+// (the terms left out are exact zeros), and without the derivative across the face. The face
+// refinements below need no more.
+// What faceWorldAndTangents reads of element e, loaded once per refinement.
+struct FacePatch {
+  ivec3 degrees;
+  uint first;   ///< first control point
+  uint system;  ///< kCoordinate*
+  REAL focus;
+};
+
+FacePatch facePatchOf(uint e) {
+  FacePatch f;
+  f.degrees = ivec3(elements[e].degrees.xyz);
+  f.first = elements[e].offsets.x;
+  f.system = elementCoordinateSystem(e);
+  f.focus = elementScalars[e].x;
+  return f;
+}
+
+void faceWorldAndTangents(FacePatch el, uint face, VEC3 xi, out VEC3 x, out VEC3 tu,
+                          out VEC3 tv) {
+  ivec3 p = el.degrees;
+  int ua, va;
+  faceParameterAxes(face, ua, va);
+  int axis = int(face) / 2;
+  REAL b0[4], b1[4], b2[4], d0[4], d1[4], d2[4];
+  bernsteinWithDerivative(p.x, xi.x, b0, d0);
+  bernsteinWithDerivative(p.y, xi.y, b1, d1);
+  bernsteinWithDerivative(p.z, xi.z, b2, d2);
+  ivec3 lo = ivec3(0), hi = p;
+  lo[axis] = hi[axis] = face % 2u == 1u ? p[axis] : 0;
+  VEC3 q = VEC3(0);
+  MAT3 dq = MAT3(0);
+  for (int k = lo.z; k <= hi.z; ++k)
+    for (int j = lo.y; j <= hi.y; ++j)
+      for (int i = lo.x; i <= hi.x; ++i) {
+        VEC3 c = controlPointAt(el.first + uint(i + (p.x + 1) * (j + (p.y + 1) * k)));
+        q += (b0[i] * b1[j] * b2[k]) * c;
+        dq[0] += (d0[i] * b1[j] * b2[k]) * c;
+        dq[1] += (b0[i] * d1[j] * b2[k]) * c;
+        dq[2] += (b0[i] * b1[j] * d2[k]) * c;
+      }
+  if (el.system == kCoordinateRectangular) {
+    x = q;
+    tu = dq[ua];
+    tv = dq[va];
+    return;
+  }
+  MAT3 dxdq;
+  toCartesianWithJacobian(el.system, el.focus, q, x, dxdq);
+  tu = dxdq * dq[ua];
+  tv = dxdq * dq[va];
+}
+
 // Refines (ξ, s) of a hit of face `face` of element e by the ray o + s·d; ξ stays on the face.
 // False (ξ, s unchanged) where the iteration is singular or leaves the face (by more than 1e-3
 // in u or v; within that it is clamped onto the face). `exact`: the refined hit is a crossing
@@ -28,15 +85,20 @@ bool refineFaceHitExact(uint e, uint face, VEC3 o, VEC3 d, inout VEC3 xi, inout 
   x[axis] = REAL(face % 2u);
   REAL t = s;
   VEC3 delta = VEC3(0.0);
+  FacePatch facePatch = facePatchOf(e);
+  const REAL converged = REAL(1e-5) * elementScalars[e].y;
   for (int it = 0; it < iterations; ++it) {
-    VEC3 p;
-    MAT3 j;
-    worldAndJacobian(e, x, p, j);
+    VEC3 p, tu, tv;
+    faceWorldAndTangents(facePatch, face, x, p, tu, tv);
     VEC3 f = p - (o + t * d);
-    if (!solveJacobian(MAT3(j[ua], j[va], -d), -f, delta)) return false;
+    if (!solveJacobian(MAT3(tu, tv, -d), -f, delta)) return false;
     x[ua] += delta.x;
     x[va] += delta.y;
     t += delta.z;
+    // Newton converges quadratically: after a step this small the next one would be below
+    // the precision (the raster start is typically 1e-3 off, then 1e-6). On lavapipe the loop
+    // ends when every lane of a row is done.
+    if (max(abs(delta.x), abs(delta.y)) <= REAL(1e-5) && abs(delta.z) <= converged) break;
   }
   const REAL lo = REAL(-1e-3), hi = REAL(1.0 + 1e-3);
   if (x[ua] < lo || x[va] < lo || x[ua] > hi || x[va] > hi) return false;
@@ -76,10 +138,12 @@ bool refineBoundaryHit(uint e, uint face, VEC3 o, VEC3 d, bool entry, inout VEC3
   VEC3 p;
   MAT3 j;
   VEC3 delta = VEC3(0.0);
+  FacePatch facePatch = facePatchOf(e);
   for (int it = 0; it < iterations; ++it) {
-    worldAndJacobian(e, x, p, j);
+    VEC3 tu, tv;
+    faceWorldAndTangents(facePatch, face, x, p, tu, tv);
     VEC3 f = p - (o + t * d);
-    if (!solveJacobian(MAT3(j[ua], j[va], -d), -f, delta)) return false;
+    if (!solveJacobian(MAT3(tu, tv, -d), -f, delta)) return false;
     x[ua] = clamp(x[ua] + delta.x, REAL(-0.5), REAL(1.5));
     x[va] = clamp(x[va] + delta.y, REAL(-0.5), REAL(1.5));
     t += delta.z;
