@@ -26,6 +26,7 @@ xiray_embed_spirv(TARGET xiray_runtime
     differential.comp|differential_d|XIRAY_DOUBLE
     peel.vert|peel_vert
     peel.frag|peel_frag
+    peel_sort.comp|peel_sort
     peel_select.comp|peel_select
     peel_record.comp|peel_record
     direct.comp|direct

@@ -17,7 +17,7 @@ namespace {
 constexpr VkFormat kIdsFormat = VK_FORMAT_R32G32_UINT;
 constexpr VkFormat kXiSFormat = VK_FORMAT_R32G32B32A32_SFLOAT;
 // Bytes per fragment in the two arrays (shaders/shared/peel.h).
-constexpr VkDeviceSize kFragmentXiSBytes = 16, kLinkBytes = 8;
+constexpr VkDeviceSize kFragmentXiSBytes = 16, kLinkBytes = 8, kOrderBytes = 4;
 
 gpu::vec4 vec4Of(const Eigen::Vector3d& v, double w) {
   return {float(v[0]), float(v[1]), float(v[2]), float(w)};
@@ -173,7 +173,7 @@ Result<VkPipeline> createGatherPipeline(const VulkanContext& ctx, VkRenderPass p
 }  // namespace
 
 double PeelStatistics::peelMs() const {
-  double t = gatherMs;
+  double t = gatherMs + sortMs;
   for (double ms : selectMs) t += ms;
   return t;
 }
@@ -269,11 +269,20 @@ Status DepthPeeler::createPipelines() {
   Result<VkPipeline> pipeline = createGatherPipeline(ctx_, gatherPass_, resources_.layout());
   if (!pipeline) return Error{pipeline.error()};
   gatherPipeline_ = *pipeline;
+  const ResourceBinding sortBindings[] = {
+      {gpu::kBindingPeelHeads, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER},
+      {gpu::kBindingPeelFragmentXiS, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER},
+      {gpu::kBindingPeelLinks, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER},
+      {gpu::kBindingPeelOrder, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER}};
+  Result<ComputeKernel> sort =
+      ComputeKernel::create(ctx_, "peel_sort", sortBindings, sizeof(gpu::PeelPush));
+  if (!sort) return Error{sort.error()};
+  sort_ = std::move(*sort);
   Result<ComputeKernel> select =
       ComputeKernel::create(ctx_, "peel_select", kPeelSelectBindings, sizeof(gpu::PeelPush));
   if (!select) return Error{select.error()};
   select_ = std::move(*select);
-  Result<GpuTimestamps> t = GpuTimestamps::create(ctx_, 2);
+  Result<GpuTimestamps> t = GpuTimestamps::create(ctx_, 3);
   if (!t) return Error{t.error()};
   timestamps_ = std::move(*t);
   return Ok{};
@@ -293,8 +302,8 @@ void DepthPeeler::destroyTargets() {
   targets_.reset();
 }
 
-std::array<const PipelineResources*, 2> DepthPeeler::gatherAndSelect() const {
-  return {&resources_, &select_.resources()};
+std::array<const PipelineResources*, 3> DepthPeeler::peelPasses() const {
+  return {&resources_, &sort_.resources(), &select_.resources()};
 }
 
 Status DepthPeeler::ensureTargets(int width, int height) {
@@ -333,10 +342,9 @@ Status DepthPeeler::ensureTargets(int width, int height) {
       im->transition(cmd, VK_IMAGE_LAYOUT_UNDEFINED, VK_IMAGE_LAYOUT_GENERAL);
   });
   if (!s) return s;
-  for (const PipelineResources* r : gatherAndSelect()) {
-    r->setBuffer(gpu::kBindingPeelHeads, t->heads);
-    r->setBuffer(gpu::kBindingPeelCounters, t->counters);
-  }
+  for (const PipelineResources* r : peelPasses()) r->setBuffer(gpu::kBindingPeelHeads, t->heads);
+  resources_.setBuffer(gpu::kBindingPeelCounters, t->counters);
+  select_.resources().setBuffer(gpu::kBindingPeelCounters, t->counters);
   select_.resources().setStorageImage(gpu::kBindingLayerIds, t->ids);
   select_.resources().setStorageImage(gpu::kBindingLayerXiS, t->xiS);
   targets_ = std::move(t);
@@ -357,18 +365,24 @@ Status DepthPeeler::ensureCapacity(uint64_t fragments) {
   // The old arrays first: on lavapipe device memory is host memory.
   fragmentXiS_ = GpuBuffer();
   links_ = GpuBuffer();
+  order_ = GpuBuffer();
   capacity_ = 0;
   Result<GpuBuffer> xiS = GpuBuffer::create(ctx_, capacity * kFragmentXiSBytes, usage);
   if (!xiS) return Error{"depth peeling, fragment arrays: " + xiS.error()};
   Result<GpuBuffer> links = GpuBuffer::create(ctx_, capacity * kLinkBytes, usage);
   if (!links) return Error{"depth peeling, fragment arrays: " + links.error()};
+  Result<GpuBuffer> order = GpuBuffer::create(ctx_, capacity * kOrderBytes, usage);
+  if (!order) return Error{"depth peeling, fragment arrays: " + order.error()};
   fragmentXiS_ = std::move(*xiS);
   links_ = std::move(*links);
+  order_ = std::move(*order);
   capacity_ = capacity;
-  for (const PipelineResources* r : gatherAndSelect()) {
+  for (const PipelineResources* r : peelPasses()) {
     r->setBuffer(gpu::kBindingPeelFragmentXiS, fragmentXiS_);
     r->setBuffer(gpu::kBindingPeelLinks, links_);
   }
+  sort_.resources().setBuffer(gpu::kBindingPeelOrder, order_);
+  select_.resources().setBuffer(gpu::kBindingPeelOrder, order_);
   return Ok{};
 }
 
@@ -395,6 +409,7 @@ Result<PeelStatistics> DepthPeeler::peel(const Camera& camera, int width, int he
 
   push.width = gpu::uint(width);
   push.height = gpu::uint(height);
+  push.maxLayers = gpu::uint(options_.maxLayers);
 
   PeelStatistics stats;
   // Gather every fragment into its pixel's list; when the arrays were too small (the count
@@ -448,6 +463,11 @@ Result<PeelStatistics> DepthPeeler::peel(const Camera& camera, int width, int he
     Status s = ctx_.submitAndWait([&](VkCommandBuffer cmd) {
       timestamps_.reset(cmd);
       vkCmdFillBuffer(cmd, t.counters.handle(), gpu::kPeelCounterLayerPixels * 4, 4, 0u);
+      if (layer == 0) {  // chain the fragments in layer order
+        timestamps_.begin(cmd, "sort");
+        sort_.record(cmd, &push, (uint32_t(width) + g - 1) / g, (uint32_t(height) + g - 1) / g);
+        timestamps_.end(cmd);
+      }
       fullBarrier(cmd);
       timestamps_.begin(cmd, "select");
       select_.record(cmd, &push, (uint32_t(width) + g - 1) / g, (uint32_t(height) + g - 1) / g);
@@ -462,11 +482,13 @@ Result<PeelStatistics> DepthPeeler::peel(const Camera& camera, int width, int he
     const uint64_t pixels = counters[gpu::kPeelCounterLayerPixels];
     Result<std::vector<PassTiming>> timings = timestamps_.read();
     if (!timings) return Error{timings.error()};
+    const size_t first = layer == 0 ? 1 : 0;  // the sort's timing comes first in layer 0
+    if (layer == 0) stats.sortMs = (*timings)[0].milliseconds;
     if (pixels == 0) break;  // the layer is empty: every ray has left the model
     stats.layers = layer + 1;
     stats.pixelsPerLayer.push_back(pixels);
-    stats.selectMs.push_back((*timings)[0].milliseconds);
-    stats.consumeMs.push_back((*timings)[1].milliseconds);
+    stats.selectMs.push_back((*timings)[first].milliseconds);
+    stats.consumeMs.push_back((*timings)[first + 1].milliseconds);
     if (!consumer.wantsMore()) break;
   }
   return stats;

@@ -9,10 +9,11 @@
 /// stops when a layer adds no pixel, when the consumer needs no more (every pixel opaque), or
 /// at maxLayers.
 ///
-/// Cost: the raster pass shades every fragment once, and a layer costs one compute pass that
-/// walks the pixel's list twice (the classic peel rasterised all faces twice per layer; on
-/// lavapipe the heart at 512² took 0.9 s of peeling for 12 layers that way). Memory: 24 bytes
-/// per fragment (arrays grown on demand, kept between frames) and 4 per pixel; a frame with
+/// Cost: the raster pass shades every fragment once, one compute pass chains each pixel's
+/// fragments in layer order, and a layer costs a compute pass that takes the next of the chain
+/// (the classic peel rasterised all faces twice per layer; on lavapipe the heart at 512² took
+/// 0.9 s of peeling for 12 layers that way). Memory: 28 bytes per fragment (arrays grown on
+/// demand, kept between frames) and 4 per pixel; a frame with
 /// more fragments than the device's maxStorageBufferRange / 16 allows is an error that says so.
 ///
 /// The raster pass sees flat triangles (tessellation n×n per face); consumers refine each hit
@@ -90,11 +91,11 @@ struct PeelStatistics {
   std::vector<uint64_t> pixelsPerLayer;
   uint64_t fragments = 0;  ///< fragments gathered
   int gathers = 1;         ///< gather passes (2 when the fragment arrays had to grow)
-  /// The gather pass (the last one), and per layer the select pass and the consumer
-  /// (milliseconds, from timestamp queries).
-  double gatherMs = 0.0;
+  /// The gather pass (the last one), the sort pass, and per layer the select pass and the
+  /// consumer (milliseconds, from timestamp queries).
+  double gatherMs = 0.0, sortMs = 0.0;
   std::vector<double> selectMs, consumeMs;
-  /// The peeling itself: gather + select passes.
+  /// The peeling itself: gather + sort + select passes.
   double peelMs() const;
   /// The consumer, summed over the layers.
   double consumerMs() const;
@@ -108,7 +109,8 @@ inline constexpr ResourceBinding kPeelSelectBindings[] = {
     {gpu::kBindingPeelHeads, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER},
     {gpu::kBindingPeelFragmentXiS, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER},
     {gpu::kBindingPeelLinks, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER},
-    {gpu::kBindingPeelCounters, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER}};
+    {gpu::kBindingPeelCounters, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER},
+    {gpu::kBindingPeelOrder, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER}};
 
 /// The camera of core/camera.h for shaders (shaders/shared/peel.h GpuCamera).
 gpu::GpuCamera toGpuCamera(const Camera& camera, int width, int height);
@@ -144,8 +146,9 @@ class DepthPeeler {
   /// Fragment arrays for at least `fragments` fragments (grown, never shrunk).
   Status ensureCapacity(uint64_t fragments);
   void destroyTargets();
-  /// The resources of the gather pass and of the select kernel (they share the buffers).
-  std::array<const PipelineResources*, 2> gatherAndSelect() const;
+  /// The resources of the gather pass and of the sort and select kernels (they share the
+  /// buffers; the gather pass binds no order, the sort kernel no counters).
+  std::array<const PipelineResources*, 3> peelPasses() const;
 
   const VulkanContext& ctx_;
   DepthPeelingOptions options_;
@@ -159,11 +162,11 @@ class DepthPeeler {
   PipelineResources resources_;  ///< the gather pass's
   VkRenderPass gatherPass_ = VK_NULL_HANDLE;
   VkPipeline gatherPipeline_ = VK_NULL_HANDLE;
-  ComputeKernel select_;
+  ComputeKernel sort_, select_;
   GpuTimestamps timestamps_;
   std::unique_ptr<Targets> targets_;
   /// The fragment arrays (kept across sizes and frames) and the count they hold.
-  GpuBuffer fragmentXiS_, links_;
+  GpuBuffer fragmentXiS_, links_, order_;
   uint64_t capacity_ = 0;
   uint64_t lastFragments_ = 0;
 };

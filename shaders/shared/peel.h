@@ -4,16 +4,19 @@
 /// shaders/peel.vert, peel.frag, peel_select.comp, peel_record.comp.
 ///
 /// One raster pass per frame ("gather", peel.frag) appends every fragment of the tessellated
-/// faces to its pixel's list (an A-buffer: PeelFragment xiS and link arrays, heads per pixel,
-/// kPeelCounterFragments counts them); then each layer costs one compute pass over the
-/// pixels ("select", peel_select.comp) that walks the pixel's list. A fragment's key is
+/// faces to its pixel's list (an A-buffer: fragment xiS and link arrays, heads per pixel,
+/// kPeelCounterFragments counts them); one compute pass ("sort", peel_sort.comp) chains each
+/// pixel's fragments in layer order (kBindingPeelOrder); then each layer costs one light
+/// compute pass over the pixels ("select", peel_select.comp) that takes the next fragment of
+/// the chain. A fragment's key is
 /// (s, rank) with s its distance along the pixel ray (world units, core/camera.h) and
 /// rank = order·E + element, order 0 for an exit (back-facing) and 1 for an entry: ties between
 /// coincident faces of neighbouring elements go exit-before-entry, then by element id, so the
 /// exit of one element always precedes the entry of the next and they never z-fight. Keys
 /// compare with a tolerance: a fragment comes after the previous layer (s_p, rank_p) when
 /// s > s_p + ε, or |s − s_p| <= ε and rank > rank_p. The next layer is, among the fragments
-/// after the previous layer, the smallest rank of those within ε of the smallest s. The select
+/// after the previous layer, the smallest rank of those within ε of the smallest s (fragments
+/// that are not after the previous layer are left out: the duplicates of a tie). The select
 /// pass writes it in place of the previous layer: ξ and s (RGBA32F) and ids (RG32UI:
 /// element + 1, face | facing·8 | boundary·16; 0 = no layer at this pixel, which stays so for
 /// every later layer: the pixel is exhausted) and counts the pixels that got a layer
@@ -28,6 +31,7 @@ XIRAY_CONST(uint, kBindingPeelHeads, 4u);      ///< per pixel the newest fragmen
 XIRAY_CONST(uint, kBindingPeelFragmentXiS, 5u);  ///< per fragment vec4(ξ, s)
 XIRAY_CONST(uint, kBindingPeelLinks, 6u);      ///< per fragment uvec2(packed ids, next)
 XIRAY_CONST(uint, kBindingPeelCounters, 11u);  ///< kPeelCounter*
+XIRAY_CONST(uint, kBindingPeelOrder, 12u);     ///< per fragment the next in layer order
 /// Storage images and buffers of the layer consumers (set 0, beside the element buffers).
 XIRAY_CONST(uint, kBindingLayerIds, 7u);
 XIRAY_CONST(uint, kBindingLayerXiS, 8u);
@@ -70,7 +74,7 @@ struct GpuCamera {
   uvec4 size;    ///< x = width, y = height (pixels)
 };
 
-/// Push constants of the gather and select passes.
+/// Push constants of the gather, sort and select passes.
 struct PeelPush {
   vec4 clipFromWorld[4];  ///< columns of the 4×4 projection·view matrix
   vec4 eye;               ///< xyz eye, w = 1 for orthographic
@@ -81,7 +85,7 @@ struct PeelPush {
   uint width;             ///< image width (pixel index y·width + x)
   uint height;
   uint layer;             ///< select: the layer to peel (0 = nearest)
-  uint pad0;
+  uint maxLayers;         ///< sort: layers chained per pixel at most
   uint pad1;
 };
 

@@ -157,10 +157,10 @@ TEST_CASE("Depth peeling: pass timings at 128² and 512²", "[gpu][slow]") {
     REQUIRE(stats.ok());
     REQUIRE(stats->layers > 0);
     std::printf("depth peeling %dx%d on %s: %d layers, %d triangles, %llu fragments; gather "
-                "%.2f ms, per layer select %.2f ms, record %.2f ms; total %.1f ms\n",
+                "%.2f ms, sort %.2f ms, per layer select %.2f ms, record %.2f ms; total %.1f ms\n",
                 size, size, ctx.deviceName().c_str(), stats->layers, (*peeler)->triangleCount(),
-                static_cast<unsigned long long>(stats->fragments), stats->gatherMs,
-                (stats->peelMs() - stats->gatherMs) / stats->layers,
+                static_cast<unsigned long long>(stats->fragments), stats->gatherMs, stats->sortMs,
+                (stats->peelMs() - stats->gatherMs - stats->sortMs) / stats->layers,
                 stats->consumerMs() / stats->layers, stats->totalMs());
     REQUIRE(stats->totalMs() > 0.0);
   }
