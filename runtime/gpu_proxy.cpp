@@ -158,7 +158,11 @@ Result<std::unique_ptr<ProxyRenderer>> ProxyRenderer::create(const VulkanContext
   for (uint8_t b : proxyTable.baseline) {
     if (b == static_cast<uint8_t>(ProxyBaseline::Polynomial)) forms |= gpu::kSpecFormPolynomial;
     if (b == static_cast<uint8_t>(ProxyBaseline::Spline)) forms |= gpu::kSpecFormSpline;
+    if (b == static_cast<uint8_t>(ProxyBaseline::XiChord)) forms |= gpu::kSpecFormXiChord;
+    if (b == static_cast<uint8_t>(ProxyBaseline::Coordinates)) forms |= gpu::kSpecFormCoordinates;
   }
+  for (uint8_t affine : proxyTable.affine)
+    if (!affine) forms |= gpu::kSpecFormCurves;
   r->specialisations_ = r->peeler_->modelBuffers().specialisations;
   r->specialisations_.push_back({gpu::kSpecProxyBaselineForms, forms});
   uint32_t stationForms = 0;

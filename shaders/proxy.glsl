@@ -17,10 +17,14 @@
 
 // The lookup mode (kProxyLookup*) of every segment, or kSpecGeneric: lookupProxyCurve's `mode`.
 layout(constant_id = kSpecProxyLookup) const uint kTableLookup = kSpecGeneric;
-// The fitted baseline forms the table holds (kSpecForm* bits; generic: both).
+// The baseline forms the table holds and whether it has curves (kSpecForm* bits; generic: all).
 layout(constant_id = kSpecProxyBaselineForms) const uint kTableBaselineForms = kSpecGeneric;
 const bool kTableHasPolynomial = (kTableBaselineForms & kSpecFormPolynomial) != 0u;
 const bool kTableHasSpline = (kTableBaselineForms & kSpecFormSpline) != 0u;
+const bool kTableHasXiChord = (kTableBaselineForms & kSpecFormXiChord) != 0u;
+const bool kTableHasCoordinates = (kTableBaselineForms & kSpecFormCoordinates) != 0u;
+const bool kTableHasFitted = kTableHasPolynomial || kTableHasSpline;
+const bool kTableHasCurves = (kTableBaselineForms & kSpecFormCurves) != 0u;
 // How the table's elements sample their curves (kSpecStations* bits; generic: both): with
 // stations, or exactly at every sample (ProxyTable::stations 0).
 layout(constant_id = kSpecProxyStationForms) const uint kTableStationForms = kSpecGeneric;
@@ -201,10 +205,14 @@ ProxySegmentBaseline proxySegmentBaseline(uint e, int coordinates, float focus, 
 }
 
 // xiray::proxyBaselineXi: b(t) at the world point x = x(t).
+// Only the forms the table holds are compiled (kTableBaselineForms): on lavapipe a branch
+// no lane takes costs as much as one they all take.
 vec3 proxyBaselineXi(ProxySegmentBaseline b, float t, vec3 x) {
-  if (b.kind == kProxyBaselineXiChord) return b.xiIn + t * b.rest;
+  if (kTableHasXiChord &&
+      (!(kTableHasFitted || kTableHasCoordinates) || b.kind == kProxyBaselineXiChord))
+    return b.xiIn + t * b.rest;
   int a = proxyAngleComponent(b.coordinates);
-  if (proxyFittedBaseline(b.kind)) {
+  if (kTableHasFitted && (!kTableHasCoordinates || proxyFittedBaseline(b.kind))) {
     if (t <= 0.0) return b.xiIn;
     if (t >= 1.0) return b.xiIn + b.rest;
     vec3 qp = proxyCoordinatesOf(b.coordinates, b.focus, x, a >= 0 ? b.centre[a] : 0.0);
@@ -322,9 +330,10 @@ vec3 proxyCatmullRom(ProxyCurve curve, float t) {
   return sum;
 }
 
-// xiray::proxyDeviation: δ(t), zero for an affine curve. Requires kind != kProxyFallback.
+// xiray::proxyDeviation: δ(t), zero for an affine curve (compiled so for a table of affine
+// elements only, kTableHasCurves). Requires kind != kProxyFallback.
 vec3 proxyDeviation(ProxyCurve curve, float t) {
-  if (curve.kind == kProxyAffineCurve) return vec3(0.0);
+  if (!kTableHasCurves || curve.kind == kProxyAffineCurve) return vec3(0.0);
   return proxyCatmullRom(curve, t);
 }
 

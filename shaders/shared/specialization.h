@@ -30,11 +30,15 @@ XIRAY_CONST(uint, kSpecFieldComponents, 4u);
 /// constant_id of the proxy lookup mode (kProxyLookup*, shaders/shared/proxy.h), the
 /// caller's argument (ProxyPush::lookupMode, ProxyLookupItem) when generic.
 XIRAY_CONST(uint, kSpecProxyLookup, 2u);
-/// constant_id of the fitted baseline forms a proxy table holds, a mask of the two bits
-/// below (generic: both). Elements of other baselines (ξ-chord, coordinates) are unaffected.
+/// constant_id of the baseline forms a proxy table holds, a mask of the bits below (generic:
+/// all), and whether any of its elements has proxy curves (kSpecFormCurves; without it every
+/// element is affine and δ = 0 is compiled in).
 XIRAY_CONST(uint, kSpecProxyBaselineForms, 3u);
 XIRAY_CONST(uint, kSpecFormPolynomial, 1u);
 XIRAY_CONST(uint, kSpecFormSpline, 2u);
+XIRAY_CONST(uint, kSpecFormXiChord, 4u);
+XIRAY_CONST(uint, kSpecFormCoordinates, 8u);
+XIRAY_CONST(uint, kSpecFormCurves, 16u);
 /// constant_id of how a proxy table's elements sample their curves, a mask of the two bits
 /// below (generic: both): by stations (ProxyTable::stations 2..8) or exactly per sample (0).
 XIRAY_CONST(uint, kSpecProxyStationForms, 5u);
