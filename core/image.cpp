@@ -50,7 +50,8 @@ ImageDifference compareImages(const Image& a, const Image& b, double threshold,
 }
 
 Rgba heatColour(double t) {
-  t = std::clamp(t, 0.0, 1.0);
+  // Not a number (a NaN pixel in either image) is drawn as the largest error, white.
+  t = std::isnan(t) ? 1.0 : std::clamp(t, 0.0, 1.0);
   // Piecewise-linear through black, blue, magenta, red, yellow, white at equal spacing.
   static constexpr float kStops[6][3] = {{0, 0, 0}, {0, 0, 1}, {1, 0, 1},
                                          {1, 0, 0}, {1, 1, 0}, {1, 1, 1}};

@@ -101,7 +101,9 @@ bool refineFaceHitExact(uint e, uint face, VEC3 o, VEC3 d, inout VEC3 xi, inout 
     if (max(abs(delta.x), abs(delta.y)) <= REAL(1e-5) && abs(delta.z) <= converged) break;
   }
   const REAL lo = REAL(-1e-3), hi = REAL(1.0 + 1e-3);
-  if (x[ua] < lo || x[va] < lo || x[ua] > hi || x[va] > hi) return false;
+  // (Written so that a NaN fails too.)
+  if (!(x[ua] >= lo && x[va] >= lo && x[ua] <= hi && x[va] <= hi) || isnan(t) || isinf(t))
+    return false;
   const REAL loExact = REAL(-1e-5), hiExact = REAL(1.0 + 1e-5);
   exact = abs(delta.z) <= REAL(1e-5) * elementScalars[e].y && x[ua] >= loExact &&
           x[va] >= loExact && x[ua] <= hiExact && x[va] <= hiExact;

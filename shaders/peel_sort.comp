@@ -47,15 +47,28 @@ void main() {
                    (abs(s - prevS) <= push.epsilon && rank > prevRank);
       if (after) sMin = min(sMin, s);
     }
+    // Equal ranks (two fragments of one element and facing within ε, beside an edge of the
+    // inflated surface) go by s, then ξ: the gather appends in no fixed order, the choice
+    // must not depend on it.
     uint best = kPeelEnd, bestRank = 0xffffffffu;
+    vec4 bestXiS = vec4(0.0);
     for (uint i = head; i != kPeelEnd; i = links[i].y) {
-      float s = fragmentXiS[i].w;
+      vec4 xiS = fragmentXiS[i];
+      float s = xiS.w;
       uint rank = rankOf(links[i].x);
       bool after = layer == 0u || s > prevS + push.epsilon ||
                    (abs(s - prevS) <= push.epsilon && rank > prevRank);
-      if (after && abs(s - sMin) <= push.epsilon && rank < bestRank) {
+      bool before = rank < bestRank ||
+                    (rank == bestRank &&
+                     (s < bestXiS.w ||
+                      (s == bestXiS.w &&
+                       (xiS.x < bestXiS.x ||
+                        (xiS.x == bestXiS.x &&
+                         (xiS.y < bestXiS.y || (xiS.y == bestXiS.y && xiS.z < bestXiS.z)))))));
+      if (after && abs(s - sMin) <= push.epsilon && before) {
         best = i;
         bestRank = rank;
+        bestXiS = xiS;
       }
     }
     if (best == kPeelEnd) break;

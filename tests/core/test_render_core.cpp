@@ -1,4 +1,5 @@
 // Camera, image, transfer function, rendering integral, and their files (PNG, PFM, JSON).
+#include <limits>
 #include <catch2/catch.hpp>
 
 #include <cmath>
@@ -344,6 +345,8 @@ TEST_CASE("image comparison metrics on known images", "[core]") {
   REQUIRE(heat.at(1, 0) == heatColour(1.0));
   REQUIRE(heatColour(1.0) == Rgba{1, 1, 1, 1});
   REQUIRE(heatColour(0.2) == Rgba{0, 0, 1, 1});
+  // A NaN pixel is the largest error (it crashed the benchmark's heatmaps once).
+  REQUIRE(heatColour(std::numeric_limits<double>::quiet_NaN()) == Rgba{1, 1, 1, 1});
 }
 
 TEST_CASE("PNG and PFM write → read round trips, and rejection of bad files", "[core][formats]") {
