@@ -76,18 +76,24 @@ void main() {
   VEC3 xiIn = VEC3(item.xiSIn.xyz), xiOut = VEC3(item.xiSOut.xyz);
   REAL sIn = REAL(item.xiSIn.w), sOut = REAL(item.xiSOut.w);
   // As the per-pixel consumer below: a hit on the inflated exterior surface stays
-  // conservative unless the exact crossing is found. (The per-pixel consumer's rule that an
-  // unconfirmed entry does not replace a confirmed pending one needs the refinement when the
-  // entry is peeled; the list refines at the exit, so here the last entry is paired.)
+  // conservative unless the exact crossing is found. A conflict (kSegmentConflict) holds the
+  // pending entry, of the element in the pixel state, and a new entry of element e: both are
+  // refined here to apply the per-pixel consumer's rule, and the one it keeps stays pending,
+  // unrefined as the collect pass stored it.
+  bool conflict = (item.ids.w & kSegmentConflict) != 0u;
+  uint eIn = conflict ? states[p].entry.x - 1u : e;
   uint faceIn = item.ids.z & 7u, faceOut = (item.ids.z >> kSegmentFaceOutShift) & 7u;
-  if ((item.ids.w & kSegmentEntryBoundary) != 0u)
-    refineBoundaryHit(e, faceIn, o, d, true, xiIn, sIn, 8);
-  else
-    refineFaceHit(e, faceIn, o, d, xiIn, sIn, 4);
-  if ((item.ids.w & kSegmentExitBoundary) != 0u)
-    refineBoundaryHit(e, faceOut, o, d, false, xiOut, sOut, 8);
-  else
-    refineFaceHit(e, faceOut, o, d, xiOut, sOut, 4);
+  bool confirmedIn = refinePeeledHit(eIn, faceIn, (item.ids.w & kSegmentEntryBoundary) != 0u,
+                                     true, o, d, xiIn, sIn);
+  bool confirmedOut = refinePeeledHit(e, faceOut, (item.ids.w & kSegmentExitBoundary) != 0u,
+                                      conflict, o, d, xiOut, sOut);
+  if (conflict) {
+    if (conflictReplaces(confirmedIn, confirmedOut)) {
+      states[p].entry = conflictEntry(item);
+      states[p].entryXiS = item.xiSOut;
+    }
+    return;
+  }
   // The per-pixel consumer keeps the refined entry in float (DirectPixelState).
   vec4 accumulated = states[p].accumulated;
   integrateSegment(e, o, d, VEC3(vec3(xiIn)), REAL(float(sIn)), sOut, accumulated);
@@ -125,11 +131,7 @@ void main() {
   // meets the surface at the rim of an interior face, the hull of the element beside the one
   // it enters gives an entry/exit sliver whose two fragments tie (within ε) with the crossing
   // into the other element and so are peeled exit first.
-  bool confirmed;
-  if ((ids.y & kPeelBoundaryBit) != 0u)
-    confirmed = refineBoundaryHit(e, face, o, d, entry, xi, s, 8);
-  else
-    refineFaceHitExact(e, face, o, d, xi, s, 4, confirmed);
+  bool confirmed = refinePeeledHit(e, face, (ids.y & kPeelBoundaryBit) != 0u, entry, o, d, xi, s);
   if (entry) {
     if (confirmed || state.entry.x == 0u || state.entry.z == 0u) {
       state.entry.x = e + 1u;

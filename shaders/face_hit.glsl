@@ -98,4 +98,19 @@ bool refineBoundaryHit(uint e, uint face, VEC3 o, VEC3 d, bool entry, inout VEC3
   return true;
 }
 
+// Refines a peeled fragment's hit (ξ, s) of face `face` of element e, an entry or an exit, on
+// the exact face: refineBoundaryHit for a fragment of the inflated exterior surface
+// (`boundary`, kPeelBoundaryBit), else refineFaceHitExact. True when the hit is confirmed: the
+// exact crossing of the face itself was found (an interior face's too: next to the surface a
+// ray through the inflated hull may cross an interior face's extension beyond its rim, and the
+// refinement then clamps ξ onto the rim, off the ray). An unconfirmed end is not the element's
+// true entry or exit; its consumer must locate the samples near it (runtime/depth_peeling.h).
+bool refinePeeledHit(uint e, uint face, bool boundary, bool entry, VEC3 o, VEC3 d,
+                     inout VEC3 xi, inout REAL s) {
+  if (boundary) return refineBoundaryHit(e, face, o, d, entry, xi, s, 8);
+  bool exact;
+  refineFaceHitExact(e, face, o, d, xi, s, 4, exact);
+  return exact;
+}
+
 #endif

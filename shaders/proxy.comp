@@ -154,18 +154,6 @@ void integrateCurve(ProxyCurve curve, uint e, vec3 o, vec3 d, vec3 xiIn, float s
   atomicAdd(counters[kCounterSamples], samples);
 }
 
-// Refines a segment end on the exact face. On the inflated exterior surface
-// (runtime/depth_peeling.h, kPeelBoundaryBit) the end stays conservative unless the exact
-// crossing is found (refineBoundaryHit): false then, and the segment goes to the Newton
-// fallback, whose point location skips the samples outside the element (the curve of a segment
-// whose ends are off the element would be wrong there).
-bool refineProxyEnd(uint e, uint face, bool boundary, bool entry, vec3 o, vec3 d,
-                    inout vec3 xi, inout float s) {
-  if (boundary) return refineBoundaryHit(e, face, o, d, entry, xi, s, 8);
-  refineFaceHit(e, face, o, d, xi, s, 4);
-  return true;
-}
-
 // The segment's curve (shaders/proxy.glsl lookupProxyCurve).
 ProxyCurve segmentCurve(uint e, uint faceIn, vec3 xiIn, uint faceOut, vec3 xiOut) {
   return lookupProxyCurve(e, int(faceIn), faceUv(faceIn, xiIn), int(faceOut),
@@ -213,13 +201,29 @@ void main() {
   cameraRayAt(push.camera, float(pixel.x) + 0.5, float(pixel.y) + 0.5, o, d);
   vec3 xiIn = item.xiSIn.xyz, xiOut = item.xiSOut.xyz;
   float sIn = item.xiSIn.w, sOut = item.xiSOut.w;
-  bool exactIn = refineProxyEnd(e, faceIn, (item.ids.w & kSegmentEntryBoundary) != 0u, true, o,
-                                d, xiIn, sIn);
-  bool exactOut = refineProxyEnd(e, faceOut, (item.ids.w & kSegmentExitBoundary) != 0u, false,
-                                 o, d, xiOut, sOut);
+  // A conflict (kSegmentConflict): the pending entry, of the element in the pixel state, and
+  // a new entry of element e, refined as the ends to keep the one the per-pixel consumer keeps
+  // (shaders/direct.comp), unrefined.
+  bool conflict = (item.ids.w & kSegmentConflict) != 0u;
+  uint eIn = conflict ? states[p].entry.x - 1u : e;
+  bool confirmedIn = refinePeeledHit(eIn, faceIn, (item.ids.w & kSegmentEntryBoundary) != 0u,
+                                     true, o, d, xiIn, sIn);
+  bool confirmedOut = refinePeeledHit(e, faceOut, (item.ids.w & kSegmentExitBoundary) != 0u,
+                                      conflict, o, d, xiOut, sOut);
+  if (conflict) {
+    if (conflictReplaces(confirmedIn, confirmedOut)) {
+      states[p].entry = conflictEntry(item);
+      states[p].entryXiS = item.xiSOut;
+    }
+    return;
+  }
   atomicAdd(counters[kCounterSegments], 1u);
+  // An unconfirmed end (shaders/face_hit.glsl refinePeeledHit: on the inflated exterior
+  // surface, or an interior face's extension next to it) is not on the element, and the
+  // curve of such a segment would be wrong there: the Newton fallback, whose point location
+  // skips the samples outside the element, takes it.
   ProxyCurve curve = segmentCurve(e, faceIn, xiIn, faceOut, xiOut);
-  if (curve.kind == kProxyFallback || !exactIn || !exactOut) {
+  if (curve.kind == kProxyFallback || !confirmedIn || !confirmedOut) {
     items[n].xiSIn = vec4(xiIn, sIn);
     items[n].xiSOut = vec4(xiOut, sOut);
     uint f = atomicAdd(lists.fallbackCount, 1u);
@@ -251,17 +255,22 @@ void main() {
   vec3 xi = xiS.xyz;
   float s = xiS.w;
   bool entry = (ids.y & kPeelEntryBit) != 0u;
-  bool exact = refineProxyEnd(e, face, (ids.y & kPeelBoundaryBit) != 0u, entry, o, d, xi, s);
+  // Unconfirmed ends (refinePeeledHit) send the segment to the Newton fallback; an unconfirmed
+  // entry does not replace a confirmed pending one (entry.w = 0), as in shaders/direct.comp.
+  bool confirmed =
+      refinePeeledHit(e, face, (ids.y & kPeelBoundaryBit) != 0u, entry, o, d, xi, s);
   if (entry) {
-    state.entry.x = e + 1u;
-    state.entry.z = face;
-    state.entry.w = exact ? 0u : 1u;
-    state.entryXiS = vec4(xi, s);
+    if (confirmed || state.entry.x == 0u || state.entry.w != 0u) {
+      state.entry.x = e + 1u;
+      state.entry.z = face;
+      state.entry.w = confirmed ? 0u : 1u;
+      state.entryXiS = vec4(xi, s);
+    }
   } else if (state.entry.x == e + 1u) {
     vec3 xiIn = state.entryXiS.xyz;
     float sIn = state.entryXiS.w;
     ProxyCurve curve = segmentCurve(e, state.entry.z, xiIn, face, xi);
-    if (curve.kind == kProxyFallback || state.entry.w != 0u || !exact)
+    if (curve.kind == kProxyFallback || state.entry.w != 0u || !confirmed)
       integrateFallback(e, o, d, xiIn, sIn, s, state.accumulated);
     else
       integrateCurve(curve, e, o, d, xiIn, sIn, xi, s, state.accumulated);

@@ -3,7 +3,9 @@
 // layer, pairs entries and exits in the pixel state as the per-pixel consumers of
 // shaders/direct.comp and shaders/proxy.comp do, and appends every completed segment, with the
 // rasterised ends, to the list; the mode's list kernel refines and integrates it. An exit of
-// another element than the pending entry leaves the entry waiting, as there.
+// another element than the pending entry leaves the entry waiting, as there. An entry while
+// another is pending is appended as a conflict (kSegmentConflict) and leaves the pixel state
+// as it is: the list kernel refines both and keeps the one the per-pixel consumers keep.
 #extension GL_GOOGLE_include_directive : require
 #include "shared/direct.h"
 #include "shared/segment_list.h"
@@ -39,10 +41,12 @@ void main() {
   uint e = ids.x - 1u, face = ids.y & 7u;
   vec4 xiS = imageLoad(layerXiS, ivec2(pixel));
   uint boundary = ids.y & kPeelBoundaryBit;  // a fragment of the inflated exterior surface
-  if ((ids.y & kPeelEntryBit) != 0u) {
+  bool isEntry = (ids.y & kPeelEntryBit) != 0u;
+  if (isEntry && entry.x == 0u) {
     states[p].entry = uvec4(e + 1u, 0u, face | boundary, 0u);
     states[p].entryXiS = xiS;
-  } else if (entry.x == e + 1u) {
+  } else if (isEntry || entry.x == e + 1u) {
+    // A segment, or a conflict: the pending entry and this one (shaders/shared/segment_list.h).
     uint n = atomicAdd(lists.segmentCount, 1u);
     atomicMax(lists.segmentDispatch.x, n / kSegmentWorkgroupSize + 1u);
     SegmentItem item;
@@ -50,9 +54,10 @@ void main() {
     item.xiSOut = xiS;
     item.ids = uvec4(p, e, (entry.z & 7u) | (face << kSegmentFaceOutShift),
                      ((entry.z & kPeelBoundaryBit) != 0u ? kSegmentEntryBoundary : 0u) |
-                         (boundary != 0u ? kSegmentExitBoundary : 0u));
+                         (boundary != 0u ? kSegmentExitBoundary : 0u) |
+                         (isEntry ? kSegmentConflict : 0u));
     items[n] = item;
-    states[p].entry.x = 0u;
+    if (!isEntry) states[p].entry.x = 0u;
   }
   atomicAdd(counters[kCounterActive], 1u);
 }

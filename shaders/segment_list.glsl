@@ -19,4 +19,17 @@ layout(std430, set = 0, binding = kBindingSegmentFallbacks) buffer Fallbacks {
 // The pixel of item p = y·width + x.
 uvec2 segmentPixel(uint p, uint width) { return uvec2(p % width, p / width); }
 
+// A conflict item's (kSegmentConflict) new entry as the pixel state's pending entry
+// (DirectPixelState::entry as segment_collect.comp stores it).
+uvec4 conflictEntry(SegmentItem item) {
+  uint boundary = (item.ids.w & kSegmentExitBoundary) != 0u ? kPeelBoundaryBit : 0u;
+  return uvec4(item.ids.y + 1u, 0u, ((item.ids.z >> kSegmentFaceOutShift) & 7u) | boundary, 0u);
+}
+
+// Whether a conflict's new entry replaces the pending one (the per-pixel consumers' rule,
+// shaders/direct.comp): unless it is unconfirmed and the pending one confirmed.
+bool conflictReplaces(bool pendingConfirmed, bool newConfirmed) {
+  return newConfirmed || !pendingConfirmed;
+}
+
 #endif

@@ -8,7 +8,8 @@
 /// ends (on lavapipe a kernel costs its full body on every 8-pixel row, active or not):
 /// 1. segment_collect.comp, over the pixels: pairs entries and exits in the pixel state
 ///    (DirectPixelState) as the per-pixel consumers do, and appends each completed segment,
-///    with the rasterised ends, to the list (SegmentItem) — a load and a store per pixel;
+///    with the rasterised ends, to the list (SegmentItem) — a load and a store per pixel; an
+///    entry while another is pending is listed as a conflict (kSegmentConflict) for step 2;
 /// 2. the mode's list kernel, an indirect dispatch over the list only: refines both ends on
 ///    the exact faces, integrates the segment into the pixel's accumulated colour and marks the
 ///    pixel opaque as before. A pixel has at most one segment per layer, so the lanes never
@@ -34,17 +35,29 @@ XIRAY_CONST(uint, kSegmentWorkgroupSize, 64u);
 /// Face codes in SegmentItem::ids.z: faceIn | faceOut << kSegmentFaceOutShift.
 XIRAY_CONST(uint, kSegmentFaceOutShift, 4u);
 /// Flags in SegmentItem::ids.w: the entry or the exit is a fragment of the inflated exterior
-/// surface (shaders/shared/peel.h kPeelBoundaryBit; the direct mode refines it with
-/// refineBoundaryHit).
+/// surface (shaders/shared/peel.h kPeelBoundaryBit; the list kernels refine it with
+/// refineBoundaryHit, shaders/face_hit.glsl refinePeeledHit).
 XIRAY_CONST(uint, kSegmentEntryBoundary, 1u);
 XIRAY_CONST(uint, kSegmentExitBoundary, 2u);
+/// An entry conflict, not a segment (SegmentItem). The per-pixel consumers keep a confirmed
+/// pending entry against an unconfirmed new one (shaders/direct.comp: at the rim of an
+/// interior face the inflated hull of the element beside the one a ray enters gives an
+/// entry/exit sliver whose two fragments tie with the real crossing and are peeled exit first,
+/// so the sliver's entry follows the real one). Which of the two is confirmed is known only
+/// after refinement, so the collect pass, at an entry while one is pending, lists the two
+/// instead of choosing; the list kernel refines both with the ends of the segments (the same
+/// code, no extra pass) and leaves the one the rule keeps pending in the pixel state. Rare: a
+/// pending entry at the next entry means a lost exit or such a sliver (6 entries on the 512²
+/// heart at orbit 30,20, whose rays cover 57,000 pixels).
+XIRAY_CONST(uint, kSegmentConflict, 4u);
 
 /// One segment: element e's entry and exit at one pixel, as rasterised (the list kernel
-/// refines them) or, in the fallback list, refined.
+/// refines them) or, in the fallback list, refined. A conflict (kSegmentConflict): "in" is
+/// the pending entry (its element in the pixel state), "out" the new entry, of element e.
 struct SegmentItem {
   vec4 xiSIn;   ///< ξ, s of the entry
   vec4 xiSOut;  ///< ξ, s of the exit
-  uvec4 ids;    ///< x = pixel (y·width + x), y = element, z = faces, w = kSegment*Boundary flags
+  uvec4 ids;    ///< x = pixel (y·width + x), y = element, z = faces, w = kSegment* flags
 };
 
 /// The list counts and the indirect dispatch commands (VkDispatchIndirectCommand at
