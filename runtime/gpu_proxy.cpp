@@ -1,6 +1,7 @@
 #include "runtime/gpu_proxy.h"
 
 #include <algorithm>
+#include <bit>
 #include <string>
 #include <vector>
 
@@ -165,6 +166,11 @@ Result<std::unique_ptr<ProxyRenderer>> ProxyRenderer::create(const VulkanContext
   for (int e = 0; e < proxyTable.elementCount; ++e)
     stationForms |= proxyTable.stationsOf(e) > 0 ? gpu::kSpecStationsSpline : gpu::kSpecStationsExact;
   r->specialisations_.push_back({gpu::kSpecProxyStationForms, stationForms});
+  // Samples whose curve ξ lies beyond the unit cube by more than the table's tolerance are
+  // outside the element (shaders/proxy.comp integrateCurve).
+  r->specialisations_.push_back(
+      {gpu::kSpecProxyXiSlack,
+       std::bit_cast<uint32_t>(static_cast<float>(std::max(proxyTable.tolerance, 1e-5)))});
   // The blend kernels now (the default lookup); the nearest ones when a frame asks for them.
   if (Result<const Kernels*> k = r->kernelsFor(gpu::kProxyLookupBlend); !k)
     return Error{k.error()};

@@ -145,6 +145,13 @@ void integrateCurve(ProxyCurve curve, uint e, vec3 o, vec3 d, vec3 xiIn, float s
     float t = span > 0.0 ? (s - sIn) / span : 0.0;
     vec3 xi = kTableHasExact && !useStations ? proxyXi(curve, baseline, t, o + s * d)
                                              : proxyStationXi(stations, t);
+    // Outside the element (beyond the table's tolerance): skipped, as the direct mode's point
+    // location skips it. With the inflated peeling (runtime/depth_peeling.h) a segment's
+    // confirmed ends may enclose a stretch outside the element: a ray that dips out of it
+    // through a concave part of the surface by less than the inflation, as a chord across the
+    // edge of the heart's cavity, gets no fragments there.
+    if (any(lessThan(xi, vec3(-kTableXiSlack))) || any(greaterThan(xi, vec3(1.0 + kTableXiSlack))))
+      continue;
     float value;
     if (!fieldValueOf(e, el, xi, value)) continue;
     compositeSample(accumulated, transferLookup(value, push.transferPointCount), push.stepRatio);

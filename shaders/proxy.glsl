@@ -26,6 +26,9 @@ const bool kTableHasSpline = (kTableBaselineForms & kSpecFormSpline) != 0u;
 layout(constant_id = kSpecProxyStationForms) const uint kTableStationForms = kSpecGeneric;
 const bool kTableHasStations = (kTableStationForms & kSpecStationsSpline) != 0u;
 const bool kTableHasExact = (kTableStationForms & kSpecStationsExact) != 0u;
+// The table's ξ tolerance (kSpecProxyXiSlack): how far a curve's ξ may lie beyond the element's
+// unit cube and still be taken for a point inside it.
+layout(constant_id = kSpecProxyXiSlack) const float kTableXiSlack = 1e-3;
 
 // The tables as uniform texel buffers (runtime/gpu_proxy.cpp GpuProxyTable::upload; lavapipe
 // reads them faster at a per-lane index than storage buffers): affine flags and cluster

@@ -9,7 +9,7 @@
 /// which the shader reads the property at run time (per element from the buffers, or from the
 /// push constants); kernels that are created without specialisations get it.
 /// Chosen by runtime/gpu_model.cpp modelSpecialisations (coordinates, field kind) and
-/// runtime/gpu_proxy.cpp (lookup mode, baseline forms).
+/// runtime/gpu_proxy.cpp (lookup mode, baseline forms, station forms, ξ slack).
 
 #include "common.h"
 
@@ -40,6 +40,10 @@ XIRAY_CONST(uint, kSpecFormSpline, 2u);
 XIRAY_CONST(uint, kSpecProxyStationForms, 5u);
 XIRAY_CONST(uint, kSpecStationsSpline, 1u);
 XIRAY_CONST(uint, kSpecStationsExact, 2u);
+/// constant_id of the proxy table's ξ tolerance (ProxyTable::tolerance, the bits of a float; not
+/// generic: the shader's default is the default tolerance, 1e-3): a sample whose curve ξ lies
+/// beyond the unit cube by more than it is outside the element (shaders/proxy.comp).
+XIRAY_CONST(uint, kSpecProxyXiSlack, 6u);
 
 XIRAY_GPU_END
 
