@@ -14,15 +14,27 @@
 /// it some.
 ///
 /// Fields: as DirectRenderer (packModel).
-/// Silhouettes: with DepthPeelingOptions::inflateBoundary (runtime/depth_peeling.h; off by
-/// default here, on in the direct mode) a segment with an end on the inflated surface whose
-/// exact crossing is not found goes to the Newton fallback, whose point location skips the
-/// samples outside the element. On the 512² heart that cut the pixels off by more than 0.1
-/// from 19 to 13 and the RMSE from 0.0032 to 0.0010, but the 64² tongue:2 got a pixel off by
-/// 0.17 (RMSE 0.0021, was 0.00015): the direct mode's rule for entries at the rim of an
-/// interior face is not ported yet, so the proxy mode keeps the flat peeling.
-/// Limitations: an interior segment end whose refinement on the exact face fails keeps the
-/// rasterised ξ.
+/// Silhouettes: the proxy mode peels the inflated exterior surface by default, as the direct
+/// mode does (DepthPeelingOptions::inflateBoundary, runtime/depth_peeling.h), so that rays
+/// grazing the curved surface keep their segments. An end is confirmed when its refinement
+/// finds the crossing of the exact face itself (shaders/face_hit.glsl refinePeeledHit): not a
+/// conservative hit of the inflated surface, nor a crossing of an interior face's extension
+/// beyond its rim next to the surface. A segment with an unconfirmed end goes to the Newton
+/// fallback, whose point location skips the samples outside the element; an unconfirmed entry
+/// does not replace a confirmed pending one (the rim of an interior face, shaders/direct.comp;
+/// on the work list shaders/shared/segment_list.h kSegmentConflict). Between confirmed ends a
+/// ray may still leave the element and re-enter it where it dips out through a concave part
+/// of the surface by less than the inflation (a chord across the edge of the heart's cavity),
+/// with no fragment there: curve samples whose ξ lies beyond the unit cube by more than the
+/// table's tolerance (ProxyTable::tolerance) are skipped. On the 512² heart (orbit 30,20,
+/// radial_strain, three-band, the bench cache) pixels off by more than 0.1 against the
+/// reference: 19 on the flat peeling (RMSE 0.0032), 13 on the inflated one before these rules
+/// (RMSE 0.00097), 0 now (RMSE 0.00013); fallbacks 0 → 1.6 % of the segments. The flat
+/// peeling (DepthPeelingOptions{}) stays available.
+/// Limitations: a stretch outside the element whose curve ξ stays within the tolerance of the
+/// unit cube (a curve less accurate than the table says, or the first and last samples of such
+/// a dip) is sampled; the fallback's Newton runs in its own kernel, so a sample at an element's
+/// surface may locate differently there than on the per-pixel path (ProxyOptions::workList).
 
 #include <cstdint>
 #include <memory>
@@ -115,7 +127,9 @@ class ProxyRenderer {
                                                        const Model& model,
                                                        const ScalarFieldRef& field,
                                                        const ProxyTable& proxyTable,
-                                                       const DepthPeelingOptions& peeling = {});
+                                                       const DepthPeelingOptions& peeling =
+                                                           DepthPeelingOptions{
+                                                               .inflateBoundary = true});
 
   /// Renders width × height; a transfer function with rescale = true is stretched onto the
   /// field's range first (as the reference renderer does).

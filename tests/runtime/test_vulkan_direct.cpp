@@ -17,6 +17,7 @@
 #include "runtime/gpu_model.h"
 #include "runtime/reference_renderer.h"
 #include "tests/runtime/gpu_test_context.h"
+#include "tests/runtime/silhouette_camera.h"
 
 using namespace xiray;
 
@@ -187,9 +188,6 @@ TEST_CASE("Direct mode: rays that graze the exterior surface match the reference
   // (6 pixels of the heart, 1 of the tongue off by more than 0.1), or an unrefined exit; with it
   // every pixel is within 0.1 of the reference and the RMSE is about 3e-5.
   VulkanContext& ctx = test::gpuTestContext();
-  OrbitParameters orbit;
-  orbit.azimuthDegrees = 30.0;
-  orbit.elevationDegrees = 20.0;
   const int size = 192;
   struct Case {
     const char *model, *spec, *preset;
@@ -199,7 +197,7 @@ TEST_CASE("Direct mode: rays that graze the exterior surface match the reference
     Result<Model> model = makeBuiltinModel(c.model);
     REQUIRE(model.ok());
     CAPTURE(c.model, c.spec, c.preset);
-    const Camera camera = orbitCamera(model->bounds(), orbit);
+    const Camera camera = test::silhouetteCamera(*model);
     Result<ScalarFieldRef> field = resolveScalarField(*model, c.spec);
     REQUIRE(field.ok());
     Result<TransferFunction> tf = transferFunctionPreset(c.preset);

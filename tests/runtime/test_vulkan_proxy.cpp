@@ -28,6 +28,7 @@
 #include "runtime/reference_renderer.h"
 #include "shaders/shared/proxy.h"
 #include "tests/runtime/gpu_test_context.h"
+#include "tests/runtime/silhouette_camera.h"
 
 using namespace xiray;
 
@@ -154,10 +155,9 @@ ModeErrors renderAndCompare(const Model& model, const char* fieldSpec, const cha
   Result<Image> expected = reference.render(camera, size, size, *field, *tf, ReferenceOptions{});
   if (!expected) FAIL(expected.error());
 
-  // Direct on the proxy mode's flat (not inflated) peeling, runtime/depth_peeling.h: the same
-  // silhouettes, so the two differ by their mapping only.
-  Result<std::unique_ptr<DirectRenderer>> direct =
-      DirectRenderer::create(ctx, model, *field, DepthPeelingOptions{});
+  // Direct and proxy both peel the inflated exterior surface (runtime/depth_peeling.h) by
+  // default: the same silhouettes, so the two differ by their mapping only.
+  Result<std::unique_ptr<DirectRenderer>> direct = DirectRenderer::create(ctx, model, *field);
   if (!direct) FAIL(direct.error());
   Result<Image> directImage = (*direct)->render(camera, size, size, *tf, DirectOptions{});
   if (!directImage) FAIL(directImage.error());
@@ -410,16 +410,16 @@ TEST_CASE("Proxy mode: 128² heart matches the CPU reference; blend beats neares
   REQUIRE(e.blendStats.segments > 1000);
   REQUIRE(e.blendStats.peelMs > 0.0);
   REQUIRE(e.blendStats.integrateMs > 0.0);
-  // Stated thresholds (k = 5, C = 8, K = 4096, float; measured RMSE 0.0039, 3 pixels, 0.7 %
-  // fallback): RMSE over RGBA <= 0.005 (the flat peeling's silhouettes dominate: 2 rays that
-  // enter the endocardium below the base and leave through the base face next to its rim get
-  // no fragment, 0.35 and 1.7 mm segments of the reference, RMSE 0.003 alone) and at most 3
-  // of the 16,384 pixels off by more than 0.05 in some channel; fallbacks below 1.5 % of the
-  // segments (the heart's invalid proxies: the collapsed apex and chords that leave the
-  // element).
-  REQUIRE(e.blend.rmse <= 0.005);
-  REQUIRE(e.blend.fractionAboveThreshold <= 2e-4);
-  REQUIRE(e.blendStats.fallbackFraction() < 0.015);
+  // Stated thresholds (k = 5, C = 8, K = 4096, float; measured RMSE 0.0008, max 0.015, 1.9 %
+  // fallback): RMSE over RGBA <= 0.0015 and no pixel off by more than 0.05 in some channel (on
+  // the flat peeling, before the inflated one, 2 rays that enter the endocardium below the base
+  // and leave through the base face next to its rim got no fragment: RMSE 0.0039, 3 pixels);
+  // fallbacks below 2.5 % of the segments: the heart's invalid proxies (the collapsed apex and
+  // chords that leave the element, 0.7 %) and the segments with an unconfirmed end next to the
+  // exterior surface (runtime/gpu_proxy.h "Silhouettes").
+  REQUIRE(e.blend.rmse <= 0.0015);
+  REQUIRE(e.blend.fractionAboveThreshold == 0.0);
+  REQUIRE(e.blendStats.fallbackFraction() < 0.025);
   // (c) the blend is closer to the reference than the seed's nearest proxy.
   REQUIRE(e.blend.rmse < e.nearest.rmse);
   test::requireNoValidationErrors(ctx);
@@ -433,14 +433,16 @@ TEST_CASE("Proxy mode: with the fitted baselines the 128² heart is as close as 
   CAPTURE(e.blend.rmse, e.blend.maxAbsError, e.nearest.rmse, e.direct.rmse,
           e.blendStats.segments, e.blendStats.fallbackSegments, e.blendStats.samples);
   REQUIRE(e.blendStats.samples > 10000);
-  // The image differs from the reference by the flat peeling's silhouettes, as direct's does
-  // on the same peeling (measured: blend and direct RMSE 0.0014 each against the reference
-  // before its base-rim fix, core/segments.h; the ξ-chord/coordinate table's 0.0016).
-  REQUIRE(e.blend.rmse <= 1.1 * e.direct.rmse);
-  REQUIRE(e.nearest.rmse <= 1.1 * e.direct.rmse);
-  // Measured 0.65 %: 0.11 % lookup fallbacks, the rest segments with an end on the inflated
-  // exterior surface whose exact crossing was not found (runtime/gpu_proxy.h "Silhouettes").
-  REQUIRE(e.blendStats.fallbackFraction() < 0.01);
+  // On the same (inflated) peeling as direct's, the image is as close to the reference as
+  // direct's (on the flat peeling both had RMSE 0.0014, its silhouettes; the ξ-chord/coordinate
+  // table's 0.0016).
+  std::printf("fitted baselines, 128² heart RMSE vs reference: blend %.2g, nearest %.2g, "
+              "direct %.2g\n", e.blend.rmse, e.nearest.rmse, e.direct.rmse);
+  REQUIRE(e.blend.rmse <= 1.1 * e.direct.rmse + 5e-5);
+  REQUIRE(e.nearest.rmse <= 1.1 * e.direct.rmse + 5e-5);
+  // Measured 1.4 %: 0.11 % lookup fallbacks, the rest segments with an unconfirmed end next to
+  // the exterior surface (runtime/gpu_proxy.h "Silhouettes").
+  REQUIRE(e.blendStats.fallbackFraction() < 0.02);
   test::requireNoValidationErrors(ctx);
 }
 
@@ -485,6 +487,64 @@ TEST_CASE("Proxy mode: the blend beats resample at 256³ on the 128² heart", "[
   test::requireNoValidationErrors(ctx);
 }
 
+TEST_CASE("Proxy mode: rays that graze the exterior surface match the reference",
+          "[gpu][silhouette]") {
+  // The direct mode's case (tests/runtime/test_vulkan_direct.cpp) for the proxy mode, which
+  // peels the same inflated exterior surface (runtime/gpu_proxy.h "Silhouettes"), with the
+  // fitted baselines, whose lookup error (RMSE ~1e-5 on the 128² heart) leaves the
+  // silhouettes: no pixel off by more than 0.1 (measured RMSE 2.2e-4 and 2.4e-4). The flat
+  // peeling, on the same table, loses rays that graze the surface (3 heart and 2 tongue:2
+  // pixels here, RMSE 0.002 and 0.0037; 19 heart pixels at 512²); the inflated one, while the
+  // proxy took unconfirmed interior ends at face value and sampled its curves outside the
+  // element, had 13 heart pixels at 512² and 0.17 on one tongue:2 pixel at 64² (orbit 35,25,
+  // the 64² tongue:2 case).
+  VulkanContext& ctx = test::gpuTestContext();
+  struct Case {
+    const Model* model;
+    const char *spec, *preset;
+    int size;
+  };
+  for (const Case& c : {Case{&heartModel(), "radial_strain", "three-band", 256},
+                        Case{&tongueModel("tongue:2"), "fibre_grid", "cool-warm", 128}}) {
+    const Model& model = *c.model;
+    CAPTURE(model.name, c.spec, c.preset, c.size);
+    const Camera camera = test::silhouetteCamera(model);
+    const TestScene scene = sceneFor(model, c.spec, c.preset);
+    ReferenceRenderer reference(model);
+    Result<Image> expected =
+        reference.render(camera, c.size, c.size, scene.field, scene.tf, ReferenceOptions{});
+    REQUIRE(expected.ok());
+    long above[2] = {0, 0};  // the default (inflated) peeling, the flat one
+    for (int flat = 0; flat < 2; ++flat) {
+      Result<std::unique_ptr<ProxyRenderer>> proxy =
+          flat ? ProxyRenderer::create(ctx, model, scene.field, tableFor(model, 5, 10),
+                                       DepthPeelingOptions{})
+               : ProxyRenderer::create(ctx, model, scene.field, tableFor(model, 5, 10));
+      if (!proxy) FAIL(proxy.error());
+      ProxyStatistics stats;
+      Result<Image> image =
+          (*proxy)->render(camera, c.size, c.size, scene.tf, ProxyOptions{}, &stats);
+      if (!image) FAIL(image.error());
+      const ImageDifference diff = compareImages(*image, *expected, 0.1);
+      above[flat] = std::lround(diff.fractionAboveThreshold * c.size * c.size);
+      std::printf("proxy (%s peeling) vs reference, %s %s / %s, %dx%d, orbit 30,20: RMSE %.2g, "
+                  "max %.3f, %ld pixels > 0.1; %lld segments, %.2f %% fallback\n",
+                  flat ? "flat" : "inflated", model.name.c_str(), c.spec, c.preset, c.size,
+                  c.size, diff.rmse, diff.maxAbsError, above[flat], (long long)stats.segments,
+                  100.0 * stats.fallbackFraction());
+      if (flat) continue;
+      CAPTURE(diff.rmse, diff.maxAbsError, stats.fallbackSegments, stats.segments);
+      CHECK(above[0] == 0);
+      CHECK(diff.maxAbsError <= 0.1);
+      CHECK(diff.rmse <= 5e-4);
+      CHECK(stats.fallbackFraction() < 0.03);
+    }
+    // The view has silhouette rays that the flat peeling loses.
+    CHECK(above[1] > 0);
+  }
+  test::requireNoValidationErrors(ctx);
+}
+
 TEST_CASE("Proxy mode: 64² tongue:2 matches the CPU reference; blend beats nearest", "[gpu]") {
   VulkanContext& ctx = test::gpuTestContext();
   const ModeErrors e = renderAndCompare(tongueModel("tongue:2"), "fibre_grid", "cool-warm", 64);
@@ -492,12 +552,14 @@ TEST_CASE("Proxy mode: 64² tongue:2 matches the CPU reference; blend beats near
           e.direct.rmse, e.blendStats.segments, e.blendStats.fallbackSegments,
           e.blendStats.samples);
   REQUIRE(e.blendStats.samples > 10000);
-  // Stated thresholds (k = 5, C = 8, K = 4096, float; measured RMSE 0.00015, no fallback):
-  // RMSE <= 0.0004, no pixel off by more than 0.05, fallbacks below 0.5 % (the tongue has no
-  // collapsed faces).
+  // Stated thresholds (k = 5, C = 8, K = 4096, float; measured RMSE 0.00016, 0.7 % fallback):
+  // RMSE <= 0.0004, no pixel off by more than 0.05, fallbacks below 1 % (the tongue has no
+  // collapsed faces: they are the segments with an unconfirmed end next to the exterior
+  // surface, runtime/gpu_proxy.h "Silhouettes"; one such end, on an interior face's extension,
+  // taken at face value put a pixel 0.17 off, RMSE 0.0021).
   REQUIRE(e.blend.rmse <= 0.0004);
   REQUIRE(e.blend.fractionAboveThreshold == 0.0);
-  REQUIRE(e.blendStats.fallbackFraction() < 0.005);
+  REQUIRE(e.blendStats.fallbackFraction() < 0.01);
   REQUIRE(e.blend.rmse < e.nearest.rmse);
   test::requireNoValidationErrors(ctx);
 }
