@@ -12,7 +12,7 @@
 /// on the exact face (shaders/face_hit.glsl). Flat triangles lie inside a convex face by up to
 /// their sagitta, and a ray that grazes the surface between the two crosses the element over
 /// millimetres (chord 2√(2Rh)) without any fragment. With DepthPeelingOptions::inflateBoundary
-/// (the direct mode) the faces on the model's exterior surface are inflated (core/faces.h
+/// (the direct and proxy modes) the faces on the model's exterior surface are inflated (core/faces.h
 /// inflateBoundaryFaces) so that their triangles enclose the curved surface: every ray that
 /// crosses an element through a boundary face gets its entry and exit fragments. Those
 /// fragments carry kPeelBoundaryBit and their s is conservative (at or before the true entry,
@@ -20,11 +20,14 @@
 /// gets an entry/exit pair of it. Their consumer refines them with refineBoundaryHit, which
 /// keeps the conservative s unless it finds the true crossing, and decides per sample by point
 /// location (shaders/direct.comp: samples outside the element are skipped).
-/// Limitations: without inflation (the proxy mode, whose lookup takes the refined ends at face
-/// value) silhouette pixels may gain or lose a layer against the exact curved surface; ties
-/// (within ε) between an element's entry and its own exit are peeled exit first, which a
-/// consumer must tolerate (a sliver of the inflated hull beside a ray that enters the model at
-/// the rim of an interior face); a ray inside an element at the eye gets no entry.
+/// Limitations: without inflation silhouette pixels may gain or lose a layer against the exact
+/// curved surface; ties (within ε) between an element's entry and its own exit are peeled exit
+/// first, which a consumer must tolerate (a sliver of the inflated hull beside a ray that enters
+/// the model at the rim of an interior face: an unconfirmed entry must not replace a confirmed
+/// pending one, shaders/direct.comp, shaders/shared/segment_list.h kSegmentConflict); a ray that
+/// dips out of an element through a concave part of the surface by less than the inflation gets
+/// no fragments there (the consumer must locate the samples between confirmed ends too); a ray
+/// inside an element at the eye gets no entry.
 
 #include <cstdint>
 #include <memory>
