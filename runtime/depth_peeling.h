@@ -25,7 +25,7 @@
 /// crosses an element through a boundary face gets its entry and exit fragments. Those
 /// fragments carry kPeelBoundaryBit and their s is conservative (at or before the true entry,
 /// at or after the true exit); a ray that grazes the inflated hull but misses the element still
-/// gets an entry/exit pair of it. Their consumer refines them with refineBoundaryHit, which
+/// gets an entry/exit pair of it. Their consumer refines them with refinePeeledHit, which
 /// keeps the conservative s unless it finds the true crossing, and decides per sample by point
 /// location (shaders/direct.comp: samples outside the element are skipped).
 /// Limitations: without inflation silhouette pixels may gain or lose a layer against the exact

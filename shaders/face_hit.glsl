@@ -69,15 +69,31 @@ void faceWorldAndTangents(FacePatch el, uint face, VEC3 xi, out VEC3 x, out VEC3
   tv = dxdq * dq[va];
 }
 
-// Refines (ξ, s) of a hit of face `face` of element e by the ray o + s·d; ξ stays on the face.
-// False (ξ, s unchanged) where the iteration is singular or leaves the face (by more than 1e-3
-// in u or v; within that it is clamped onto the face). `exact`: the refined hit is a crossing
-// of the face itself: the last step below 1e-5 × the element's diameter and (u, v) within 1e-5
-// of [0, 1]², not a crossing of the face's extension beyond its rim (a ray through the inflated
-// hull next to the model's surface, runtime/depth_peeling.h).
-bool refineFaceHitExact(uint e, uint face, VEC3 o, VEC3 d, inout VEC3 xi, inout REAL s,
-                        int iterations, out bool exact) {
-  exact = false;
+// Refines a peeled fragment's hit (ξ, s) of face `face` of element e by the ray o + s·d, an
+// entry or an exit, on the exact face: Newton on the face (the twin of RaySegmenter::newtonHit,
+// core/segments.cpp) from the rasterised hit, at most 4 iterations on an interior face and 8 on
+// the inflated exterior surface (`boundary`, kPeelBoundaryBit), ending once a step is below
+// 1e-5 (Newton converges quadratically from the raster hit: the next step would be below
+// float precision). One loop for both kinds: on lavapipe a branch costs a row of lanes both
+// sides when its lanes differ, and the first and last layers mix the kinds in most rows.
+// True when the hit is confirmed: the exact crossing of the face itself was found.
+// - Interior face: ξ and s move to the refined hit unless the iteration is singular or leaves
+//   the face (by more than 1e-3 in u or v; within that ξ is clamped onto the face); confirmed
+//   when the last step is below 1e-5 × the element's diameter and (u, v) within 1e-5 of
+//   [0, 1]², not a crossing of the face's extension beyond its rim (next to the surface a ray
+//   through the inflated hull may cross it, and ξ is then clamped onto the rim, off the ray).
+// - Exterior face: the raster s is conservative (at or before the element's true entry for an
+//   entry, at or after its true exit for an exit) and stays so unless the iteration (kept
+//   within half a face, as RaySegmenter::newtonHit) converges (residual and last step <= 1e-5
+//   × the element's diameter; a grazing ray converges slowly, and a loose residual there
+//   leaves s far off) on the face where the ray crosses it in the fragment's sense (into the
+//   element for an entry: ξ_axis leaves the face's side, from J⁻¹·d); confirmed when it moved.
+//   Otherwise the ray grazes the inflated hull but misses the face, or its iteration was drawn
+//   to the other of two nearby roots.
+// An unconfirmed end is not the element's true entry or exit; its consumer must locate the
+// samples near it (runtime/depth_peeling.h; shaders/newton_segment.glsl skips the others).
+bool refinePeeledHit(uint e, uint face, bool boundary, bool entry, VEC3 o, VEC3 d,
+                     inout VEC3 xi, inout REAL s) {
   int ua, va;
   faceParameterAxes(face, ua, va);
   int axis = int(face) / 2;
@@ -86,75 +102,38 @@ bool refineFaceHitExact(uint e, uint face, VEC3 o, VEC3 d, inout VEC3 xi, inout 
   REAL t = s;
   VEC3 delta = VEC3(0.0);
   FacePatch facePatch = facePatchOf(e);
-  const REAL converged = REAL(1e-5) * elementScalars[e].y;
+  const REAL tolerance = REAL(1e-5) * elementScalars[e].y;
+  // Exterior faces keep the iterates within half a face; interior ones are not clamped.
+  const REAL window = boundary ? REAL(0.5) : REAL(1e30);
+  int iterations = boundary ? 8 : 4;
   for (int it = 0; it < iterations; ++it) {
     VEC3 p, tu, tv;
     faceWorldAndTangents(facePatch, face, x, p, tu, tv);
     VEC3 f = p - (o + t * d);
     if (!solveJacobian(MAT3(tu, tv, -d), -f, delta)) return false;
-    x[ua] += delta.x;
-    x[va] += delta.y;
+    x[ua] = clamp(x[ua] + delta.x, -window, REAL(1) + window);
+    x[va] = clamp(x[va] + delta.y, -window, REAL(1) + window);
     t += delta.z;
-    // Newton converges quadratically: after a step this small the next one would be below
-    // the precision (the raster start is typically 1e-3 off, then 1e-6). On lavapipe the loop
-    // ends when every lane of a row is done.
-    if (max(abs(delta.x), abs(delta.y)) <= REAL(1e-5) && abs(delta.z) <= converged) break;
+    if (max(abs(delta.x), abs(delta.y)) <= REAL(1e-5) && abs(delta.z) <= tolerance) break;
   }
-  const REAL lo = REAL(-1e-3), hi = REAL(1.0 + 1e-3);
-  // (Written so that a NaN fails too.)
-  if (!(x[ua] >= lo && x[va] >= lo && x[ua] <= hi && x[va] <= hi) || isnan(t) || isinf(t))
-    return false;
-  const REAL loExact = REAL(-1e-5), hiExact = REAL(1.0 + 1e-5);
-  exact = abs(delta.z) <= REAL(1e-5) * elementScalars[e].y && x[ua] >= loExact &&
-          x[va] >= loExact && x[ua] <= hiExact && x[va] <= hiExact;
-  xi = clamp(x, VEC3(0.0), VEC3(1.0));
-  s = t;
-  return true;
-}
-
-bool refineFaceHit(uint e, uint face, VEC3 o, VEC3 d, inout VEC3 xi, inout REAL s,
-                   int iterations) {
-  bool exact;
-  return refineFaceHitExact(e, face, o, d, xi, s, iterations, exact);
-}
-
-// Refines a hit of a face on the inflated exterior surface (kPeelBoundaryBit,
-// runtime/depth_peeling.h), whose raster s is conservative: at or before the element's true
-// entry for an entry (`entry`), at or after its true exit for an exit. Newton as refineFaceHit
-// (the iterates kept within half a face of it, as RaySegmenter::newtonHit); the hit moves only
-// to a converged root (residual and last step <= 1e-5 × the element's diameter; a grazing ray
-// converges slowly, and a loose residual there leaves s far off) on the face where the ray
-// crosses it in the fragment's sense (into the element for an entry: ξ_axis leaves the face's
-// side, from J⁻¹·d). Otherwise ξ and s stay conservative: a ray that grazes the inflated hull
-// but misses the face, or a grazing ray whose iteration was drawn to the other of its two
-// nearby roots. The consumer then decides per sample by point location which samples lie in
-// the element (shaders/newton_segment.glsl skips the others). True when the hit moved.
-bool refineBoundaryHit(uint e, uint face, VEC3 o, VEC3 d, bool entry, inout VEC3 xi,
-                       inout REAL s, int iterations) {
-  int ua, va;
-  faceParameterAxes(face, ua, va);
-  int axis = int(face) / 2;
-  VEC3 x = xi;
-  x[axis] = REAL(face % 2u);
-  REAL t = s;
+  // (The range tests are written so that a NaN fails too.)
+  if (!boundary) {
+    const REAL lo = REAL(-1e-3), hi = REAL(1.0 + 1e-3);
+    if (!(x[ua] >= lo && x[va] >= lo && x[ua] <= hi && x[va] <= hi) || isnan(t) || isinf(t))
+      return false;
+    const REAL loExact = REAL(-1e-5), hiExact = REAL(1.0 + 1e-5);
+    bool exact = abs(delta.z) <= tolerance && x[ua] >= loExact && x[va] >= loExact &&
+                 x[ua] <= hiExact && x[va] <= hiExact;
+    xi = clamp(x, VEC3(0.0), VEC3(1.0));
+    s = t;
+    return exact;
+  }
   VEC3 p;
   MAT3 j;
-  VEC3 delta = VEC3(0.0);
-  FacePatch facePatch = facePatchOf(e);
-  for (int it = 0; it < iterations; ++it) {
-    VEC3 tu, tv;
-    faceWorldAndTangents(facePatch, face, x, p, tu, tv);
-    VEC3 f = p - (o + t * d);
-    if (!solveJacobian(MAT3(tu, tv, -d), -f, delta)) return false;
-    x[ua] = clamp(x[ua] + delta.x, REAL(-0.5), REAL(1.5));
-    x[va] = clamp(x[va] + delta.y, REAL(-0.5), REAL(1.5));
-    t += delta.z;
-  }
   worldAndJacobian(e, x, p, j);
-  const REAL tolerance = REAL(1e-5) * elementScalars[e].y;
-  if (length(p - (o + t * d)) > tolerance || abs(delta.z) > tolerance) return false;
+  if (!(length(p - (o + t * d)) <= tolerance && abs(delta.z) <= tolerance)) return false;
   const REAL lo = REAL(-1e-4), hi = REAL(1.0 + 1e-4);
-  if (x[ua] < lo || x[va] < lo || x[ua] > hi || x[va] > hi) return false;
+  if (!(x[ua] >= lo && x[va] >= lo && x[ua] <= hi && x[va] <= hi)) return false;
   VEC3 w;  // dξ/ds along the ray
   if (!solveJacobian(j, d, w)) return false;
   bool into = face % 2u == 0u ? w[axis] > REAL(0.0) : w[axis] < REAL(0.0);
@@ -162,21 +141,6 @@ bool refineBoundaryHit(uint e, uint face, VEC3 o, VEC3 d, bool entry, inout VEC3
   xi = clamp(x, VEC3(0.0), VEC3(1.0));
   s = t;
   return true;
-}
-
-// Refines a peeled fragment's hit (ξ, s) of face `face` of element e, an entry or an exit, on
-// the exact face: refineBoundaryHit for a fragment of the inflated exterior surface
-// (`boundary`, kPeelBoundaryBit), else refineFaceHitExact. True when the hit is confirmed: the
-// exact crossing of the face itself was found (an interior face's too: next to the surface a
-// ray through the inflated hull may cross an interior face's extension beyond its rim, and the
-// refinement then clamps ξ onto the rim, off the ray). An unconfirmed end is not the element's
-// true entry or exit; its consumer must locate the samples near it (runtime/depth_peeling.h).
-bool refinePeeledHit(uint e, uint face, bool boundary, bool entry, VEC3 o, VEC3 d,
-                     inout VEC3 xi, inout REAL s) {
-  if (boundary) return refineBoundaryHit(e, face, o, d, entry, xi, s, 8);
-  bool exact;
-  refineFaceHitExact(e, face, o, d, xi, s, 4, exact);
-  return exact;
 }
 
 #endif

@@ -39,11 +39,7 @@ void main() {
   float s = xiS.w;
   bool entry = (ids.y & kPeelEntryBit) != 0u;
   // As the direct mode refines (shaders/direct.comp).
-  bool refined;
-  if ((ids.y & kPeelBoundaryBit) != 0u)
-    refined = refineBoundaryHit(e, face, o, d, entry, xi, s, 8);
-  else
-    refineFaceHitExact(e, face, o, d, xi, s, 4, refined);
+  bool refined = refinePeeledHit(e, face, (ids.y & kPeelBoundaryBit) != 0u, entry, o, d, xi, s);
   records[p * push.maxLayers + n].xiS = vec4(xi, s);
   records[p * push.maxLayers + n].ids = uvec4(e, face, entry ? 1u : 0u, refined ? 1u : 0u);
   counts[p] = n + 1u;
