@@ -28,6 +28,11 @@ uint rankOf(uint packed) {
   return ((packed & kPeelEntryBit) != 0u ? push.elementCount : 0u) + ((packed >> kPeelIdsShift) - 1u);
 }
 
+// Whether key (s, rank) comes after the previous layer's (any key does before the first layer).
+bool afterPrevious(bool first, float s, uint rank, float prevS, uint prevRank) {
+  return first || s > prevS + push.epsilon || (abs(s - prevS) <= push.epsilon && rank > prevRank);
+}
+
 void main() {
   uvec2 pixel = gl_GlobalInvocationID.xy;
   if (pixel.x >= push.width || pixel.y >= push.height) return;
@@ -42,10 +47,7 @@ void main() {
     float sMin = 3.0e38;
     for (uint i = head; i != kPeelEnd; i = links[i].y) {
       float s = fragmentXiS[i].w;
-      uint rank = rankOf(links[i].x);
-      bool after = layer == 0u || s > prevS + push.epsilon ||
-                   (abs(s - prevS) <= push.epsilon && rank > prevRank);
-      if (after) sMin = min(sMin, s);
+      if (afterPrevious(layer == 0u, s, rankOf(links[i].x), prevS, prevRank)) sMin = min(sMin, s);
     }
     // Equal ranks (two fragments of one element and facing within ε, beside an edge of the
     // inflated surface) go by s, then ξ: the gather appends in no fixed order, the choice
@@ -56,8 +58,7 @@ void main() {
       vec4 xiS = fragmentXiS[i];
       float s = xiS.w;
       uint rank = rankOf(links[i].x);
-      bool after = layer == 0u || s > prevS + push.epsilon ||
-                   (abs(s - prevS) <= push.epsilon && rank > prevRank);
+      bool after = afterPrevious(layer == 0u, s, rank, prevS, prevRank);
       bool before = rank < bestRank ||
                     (rank == bestRank &&
                      (s < bestXiS.w ||
