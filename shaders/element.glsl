@@ -41,26 +41,34 @@ VEC3 elementComponents(uint e, VEC3 xi) {
   return q;
 }
 
+// q(ξ) and dq[a] = ∂q/∂ξ_a of the element of degrees p whose control points start at `first`,
+// summed over the control points (i, j, k) in [lo, hi] (all of them, 0..p: the element's; one
+// layer of an axis: a face's, shaders/face_hit.glsl) in the order of the full sum, so the
+// terms left out of a face's are the exact zeros of the basis on it.
+void componentsWithGradientOver(ivec3 p, uint first, VEC3 xi, ivec3 lo, ivec3 hi, out VEC3 q,
+                                out MAT3 dq) {
+  REAL b0[4], b1[4], b2[4], d0[4], d1[4], d2[4];
+  bernsteinWithDerivative(p.x, xi.x, b0, d0);
+  bernsteinWithDerivative(p.y, xi.y, b1, d1);
+  bernsteinWithDerivative(p.z, xi.z, b2, d2);
+  q = VEC3(0);
+  dq = MAT3(0);
+  for (int k = lo.z; k <= hi.z; ++k)
+    for (int j = lo.y; j <= hi.y; ++j)
+      for (int i = lo.x; i <= hi.x; ++i) {
+        VEC3 c = controlPointAt(first + uint(i + (p.x + 1) * (j + (p.y + 1) * k)));
+        q += (b0[i] * b1[j] * b2[k]) * c;
+        dq[0] += (d0[i] * b1[j] * b2[k]) * c;
+        dq[1] += (b0[i] * d1[j] * b2[k]) * c;
+        dq[2] += (b0[i] * b1[j] * d2[k]) * c;
+      }
+}
+
 // q(ξ) and dq[a] = ∂q/∂ξ_a.
 void elementComponentsWithGradient(uint e, VEC3 xi, out VEC3 q, out MAT3 dq) {
   GpuElement el = elements[e];
-  int p0 = int(el.degrees.x), p1 = int(el.degrees.y), p2 = int(el.degrees.z);
-  REAL b0[4], b1[4], b2[4], d0[4], d1[4], d2[4];
-  bernsteinWithDerivative(p0, xi.x, b0, d0);
-  bernsteinWithDerivative(p1, xi.y, b1, d1);
-  bernsteinWithDerivative(p2, xi.z, b2, d2);
-  q = VEC3(0);
-  dq = MAT3(0);
-  uint n = el.offsets.x;
-  for (int k = 0; k <= p2; ++k)
-    for (int j = 0; j <= p1; ++j)
-      for (int i = 0; i <= p0; ++i, ++n) {
-        VEC3 p = controlPointAt(n);
-        q += (b0[i] * b1[j] * b2[k]) * p;
-        dq[0] += (d0[i] * b1[j] * b2[k]) * p;
-        dq[1] += (b0[i] * d1[j] * b2[k]) * p;
-        dq[2] += (b0[i] * b1[j] * d2[k]) * p;
-      }
+  ivec3 p = ivec3(el.degrees.xyz);
+  componentsWithGradientOver(p, el.offsets.x, xi, ivec3(0), p, q, dq);
 }
 
 VEC3 toCartesian(uint system, REAL focus, VEC3 q) {

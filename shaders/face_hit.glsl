@@ -12,11 +12,6 @@ void faceParameterAxes(uint face, out int uAxis, out int vAxis) {
   vAxis = a == 2 ? 1 : 2;
 }
 
-// X at ξ on face `face` of element e (ξ_axis = 0 or 1 there) and its tangents ∂X/∂ξ_ua,
-// ∂X/∂ξ_va (faceParameterAxes): worldAndJacobian (element.glsl) restricted to the control points
-// whose basis function does not vanish on the face, (p+1)² of (p+1)³, summed in the same order
-// (the terms left out are exact zeros), and without the derivative across the face. The face
-// refinements below need no more.
 // What faceWorldAndTangents reads of element e, loaded once per refinement.
 struct FacePatch {
   ivec3 degrees;
@@ -34,29 +29,22 @@ FacePatch facePatchOf(uint e) {
   return f;
 }
 
+// X at ξ on face `face` of element e (ξ_axis = 0 or 1 there) and its tangents ∂X/∂ξ_ua,
+// ∂X/∂ξ_va (faceParameterAxes): worldAndJacobian (element.glsl) restricted to the control points
+// whose basis function does not vanish on the face, (p+1)² of (p+1)³ (componentsWithGradientOver,
+// the same sum without its exact zeros); the derivative across the face is not needed. The
+// face refinements below need no more.
 void faceWorldAndTangents(FacePatch el, uint face, VEC3 xi, out VEC3 x, out VEC3 tu,
                           out VEC3 tv) {
   ivec3 p = el.degrees;
   int ua, va;
   faceParameterAxes(face, ua, va);
   int axis = int(face) / 2;
-  REAL b0[4], b1[4], b2[4], d0[4], d1[4], d2[4];
-  bernsteinWithDerivative(p.x, xi.x, b0, d0);
-  bernsteinWithDerivative(p.y, xi.y, b1, d1);
-  bernsteinWithDerivative(p.z, xi.z, b2, d2);
   ivec3 lo = ivec3(0), hi = p;
   lo[axis] = hi[axis] = face % 2u == 1u ? p[axis] : 0;
-  VEC3 q = VEC3(0);
-  MAT3 dq = MAT3(0);
-  for (int k = lo.z; k <= hi.z; ++k)
-    for (int j = lo.y; j <= hi.y; ++j)
-      for (int i = lo.x; i <= hi.x; ++i) {
-        VEC3 c = controlPointAt(el.first + uint(i + (p.x + 1) * (j + (p.y + 1) * k)));
-        q += (b0[i] * b1[j] * b2[k]) * c;
-        dq[0] += (d0[i] * b1[j] * b2[k]) * c;
-        dq[1] += (b0[i] * d1[j] * b2[k]) * c;
-        dq[2] += (b0[i] * b1[j] * d2[k]) * c;
-      }
+  VEC3 q;
+  MAT3 dq;
+  componentsWithGradientOver(p, el.first, xi, lo, hi, q, dq);
   if (el.system == kCoordinateRectangular) {
     x = q;
     tu = dq[ua];
