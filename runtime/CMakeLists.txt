@@ -33,6 +33,8 @@ xiray_embed_spirv(TARGET xiray_runtime
     direct.comp|direct_d|XIRAY_DOUBLE
     direct.comp|direct_list|XIRAY_SEGMENT_LIST
     direct.comp|direct_list_d|XIRAY_DOUBLE|XIRAY_SEGMENT_LIST
+    direct.comp|direct_retry|XIRAY_SEGMENT_LIST|XIRAY_DIRECT_RETRY
+    direct.comp|direct_retry_d|XIRAY_DOUBLE|XIRAY_SEGMENT_LIST|XIRAY_DIRECT_RETRY
     segment_collect.comp|segment_collect
     resample.comp|resample
     proxy.comp|proxy

@@ -36,11 +36,14 @@ Result<std::unique_ptr<DirectRenderer>> DirectRenderer::create(const VulkanConte
   if (!k) return Error{"direct mode: " + k.error()};
   r->kernel_ = std::move(*k);
   r->peeler_->modelBuffers().bindTo(r->kernel_.resources());
-  Result<ComputeKernel> kl = ComputeKernel::create(ctx, "direct_list", modeBindings(false, true),
-                                                   sizeof(gpu::DirectPush), specialisations);
-  if (!kl) return Error{"direct mode: " + kl.error()};
-  r->listKernel_ = std::move(*kl);
-  r->peeler_->modelBuffers().bindTo(r->listKernel_.resources());
+  for (auto [name, kernel] : {std::pair{"direct_list", &r->listKernel_},
+                              std::pair{"direct_retry", &r->retryKernel_}}) {
+    Result<ComputeKernel> kl = ComputeKernel::create(ctx, name, modeBindings(false, true),
+                                                     sizeof(gpu::DirectPush), specialisations);
+    if (!kl) return Error{"direct mode: " + kl.error()};
+    *kernel = std::move(*kl);
+    r->peeler_->modelBuffers().bindTo(kernel->resources());
+  }
   Result<SegmentWorkList> list = SegmentWorkList::create(ctx);
   if (!list) return Error{"direct mode: " + list.error()};
   r->workList_ = std::move(*list);
@@ -54,14 +57,17 @@ Result<std::unique_ptr<DirectRenderer>> DirectRenderer::create(const VulkanConte
         ComputeKernel::create(ctx, "direct_d", modeBindings(true, false), sizeof(gpu::DirectPush),
                               specialisations);
     if (!kd) return Error{"direct mode (double): " + kd.error()};
-    Result<ComputeKernel> kld = ComputeKernel::create(ctx, "direct_list_d", modeBindings(true, true),
-                                                      sizeof(gpu::DirectPush), specialisations);
-    if (!kld) return Error{"direct mode (double): " + kld.error()};
     r->doubleBuffers_ = std::move(*buffers);
     r->kernelDouble_ = std::move(*kd);
-    r->listKernelDouble_ = std::move(*kld);
     r->doubleBuffers_.bindTo(r->kernelDouble_.resources());
-    r->doubleBuffers_.bindTo(r->listKernelDouble_.resources());
+    for (auto [name, kernel] : {std::pair{"direct_list_d", &r->listKernelDouble_},
+                                std::pair{"direct_retry_d", &r->retryKernelDouble_}}) {
+      Result<ComputeKernel> kld = ComputeKernel::create(ctx, name, modeBindings(true, true),
+                                                        sizeof(gpu::DirectPush), specialisations);
+      if (!kld) return Error{"direct mode (double): " + kld.error()};
+      *kernel = std::move(*kld);
+      r->doubleBuffers_.bindTo(kernel->resources());
+    }
     r->hasDouble_ = true;
   }
   return r;
@@ -93,7 +99,10 @@ Result<Image> DirectRenderer::render(const Camera& camera, int width, int height
   push.xiSlack = float(options.xiSlack);
   std::unique_ptr<PeeledLayerConsumer> consumer;
   if (options.workList) {
-    const std::vector<SegmentListPass> passes = {{&kernel, &push, SegmentListKind::Segments}};
+    ComputeKernel& retry = options.doublePrecision ? retryKernelDouble_ : retryKernel_;
+    frame->bindTo(retry);
+    const std::vector<SegmentListPass> passes = {{&kernel, &push, SegmentListKind::Segments},
+                                                 {&retry, &push, SegmentListKind::Fallbacks}};
     if (Status s = workList_.prepare(ctx_, width, height, *frame, passes); !s)
       return Error{"direct mode: " + s.error()};
     consumer = std::make_unique<SegmentListConsumer>(workList_, passes, push.camera,
@@ -112,6 +121,7 @@ Result<Image> DirectRenderer::render(const Camera& camera, int width, int height
     statistics->newtonFailures = consumer->total(gpu::kCounterFailures);
     statistics->newtonIterations = consumer->total(gpu::kCounterNewtonIterations);
     statistics->samplesOutside = consumer->total(gpu::kDirectCounterOutside);
+    statistics->retrySegments = consumer->total(gpu::kDirectCounterRetrySegments);
   }
   return image;
 }

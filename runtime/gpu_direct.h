@@ -6,7 +6,10 @@
 /// graze it still get their segments (runtime/depth_peeling.h), and samples that the segment's
 /// conservative ends include outside the element are skipped by point location
 /// (DirectStatistics::samplesOutside). Segments are integrated over the segment work list
-/// (runtime/segment_list.h), one dispatch per layer over its completed segments.
+/// (runtime/segment_list.h), one dispatch per layer over its completed segments, and a second
+/// over the segments where a sample's Newton from the predicted guess failed: the retry from
+/// the best of the seed grid, and the rest of the segment, run in their own kernel
+/// (shaders/direct.comp XIRAY_DIRECT_RETRY), so the list kernel's lanes do not carry it.
 ///
 /// Fields: a component or the magnitude of a grid or Bernstein field, ξ1..3 or det J
 /// (packModel, shaders/grid_field.glsl fieldValue).
@@ -59,6 +62,9 @@ struct DirectStatistics {
   /// Samples skipped because Newton placed them outside the element (Outside after the retry):
   /// mostly between the inflated exterior surface and the element (runtime/depth_peeling.h).
   int64_t samplesOutside = 0;
+  /// Segments the work list sent to the retry pass (DirectOptions::workList; the per-pixel
+  /// consumer retries inline).
+  int64_t retrySegments = 0;
 };
 
 class DirectRenderer {
@@ -88,8 +94,9 @@ class DirectRenderer {
   ComputeKernel kernel_;
   GpuModelBuffers doubleBuffers_;  ///< the element buffers in double (hasDouble_)
   ComputeKernel kernelDouble_;
-  /// The list kernels (shaders/direct.comp with XIRAY_SEGMENT_LIST), float and double.
-  ComputeKernel listKernel_, listKernelDouble_;
+  /// The list kernels (shaders/direct.comp with XIRAY_SEGMENT_LIST) and their retry passes
+  /// (XIRAY_DIRECT_RETRY), float and double.
+  ComputeKernel listKernel_, listKernelDouble_, retryKernel_, retryKernelDouble_;
   SegmentWorkList workList_;
   bool hasDouble_ = false;
 };

@@ -264,7 +264,8 @@ Result<FrameOutcome> RenderSession::renderDirect(const FrameSettings& s) {
                   {"newtonIterationsPerSample",
                    st.samples > 0 ? double(st.newtonIterations) / double(st.samples) : 0.0},
                   {"newtonFailures", st.newtonFailures},
-                  {"samplesOutside", st.samplesOutside}};
+                  {"samplesOutside", st.samplesOutside},
+                  {"retrySegments", st.retrySegments}};
   return frame;
 }
 

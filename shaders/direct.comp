@@ -6,7 +6,10 @@
 // in the pixel state in float and only seeds Newton).
 // With XIRAY_SEGMENT_LIST this compiles instead the list kernel of the segment work list
 // (shaders/shared/segment_list.h): one lane per segment of the layer's list, the same
-// refinement and integration.
+// refinement; the walk stops at a sample whose first Newton fails and the segment goes to the
+// retry list, which the same file compiled with XIRAY_SEGMENT_LIST and XIRAY_DIRECT_RETRY walks
+// on with the retry from the best of the seed grid in a second dispatch, so the retry code is
+// not carried by every lane.
 #extension GL_GOOGLE_include_directive : require
 #include "element_buffers.glsl"
 #include "shared/direct.h"
@@ -17,7 +20,7 @@
 #include "integral.glsl"
 
 #ifdef XIRAY_SEGMENT_LIST
-#include "segment_list.glsl"
+#include "shared/segment_list.h"
 layout(local_size_x = kSegmentWorkgroupSize) in;
 #else
 layout(local_size_x = kPeelWorkgroupSize, local_size_y = kPeelWorkgroupSize) in;
@@ -36,33 +39,68 @@ layout(push_constant) uniform Push {
   DirectPush push;
 };
 
+#ifdef XIRAY_SEGMENT_LIST
+#include "segment_list.glsl"
+#endif
+
 #include "transfer_function.glsl"
 #include "newton_segment.glsl"
 
-// Integrates the samples of element e's segment [sIn, sOut) of the ray o + s·d
-// (shaders/newton_segment.glsl, shared with the proxy mode's fallback).
-// Samples that Newton places outside the element count as kDirectCounterOutside, not as
-// failures: with the inflated exterior surface (runtime/depth_peeling.h) a segment may begin
-// before the element, end after it or run through a gap outside it.
-void integrateSegment(uint e, VEC3 o, VEC3 d, VEC3 xiIn, REAL sIn, REAL sOut,
-                      inout vec4 accumulated) {
+// The direct mode's Newton options (options `given`, shaders/newton_segment.glsl).
+GpuNewtonOptions directNewtonOptions() {
   GpuNewtonOptions given;
   given.initialGuess = kGuessGiven;
   given.maxIterations = push.maxIterations;
   given.polishIterations = 0u;
   given.residualTolerance = push.residualTolerance;
   given.xiSlack = push.xiSlack;
+  return given;
+}
+
+// Walks element e's segment of the ray o + s·d from `walk` to sOut
+// (shaders/newton_segment.glsl, shared with the proxy mode's fallback), with or without
+// `retry`; returns whether it is done (walkSegmentNewton).
+// Samples that Newton places outside the element count as kDirectCounterOutside, not as
+// failures: with the inflated exterior surface (runtime/depth_peeling.h) a segment may begin
+// before the element, end after it or run through a gap outside it.
+bool walkSegment(uint e, VEC3 o, VEC3 d, inout NewtonWalk walk, REAL sOut, bool retry,
+                 inout vec4 accumulated) {
   uint samples = 0u, failures = 0u, outside = 0u, iterations = 0u;
-  integrateSegmentNewtonSplit(e, o, d, xiIn, sIn, sOut, REAL(push.step), push.stepRatio,
-                              push.transferPointCount, given, accumulated, samples, failures,
-                              outside, iterations);
+  bool done = walkSegmentNewton(e, o, d, walk, sOut, REAL(push.step), push.stepRatio,
+                                push.transferPointCount, directNewtonOptions(), retry,
+                                accumulated, samples, failures, outside, iterations);
   atomicAdd(counters[kCounterSamples], samples);
   atomicAdd(counters[kCounterFailures], failures);
   atomicAdd(counters[kDirectCounterOutside], outside);
   atomicAdd(counters[kCounterNewtonIterations], iterations);
+  return done;
 }
 
 #ifdef XIRAY_SEGMENT_LIST
+
+
+#ifdef XIRAY_DIRECT_RETRY
+
+// The retry pass: one lane per item of the retry list (the list kernel's fallback list),
+// walking on with the retry from where the list kernel stopped.
+void main() {
+  uint n = gl_GlobalInvocationID.x;
+  if (n >= lists.fallbackCount) return;
+  SegmentItem item = items[fallbacks[n]];
+  uint p = item.ids.x, e = item.ids.y;
+  uvec2 pixel = segmentPixel(p, push.camera.size.x);
+  vec3 of, df;
+  cameraRayAt(push.camera, float(pixel.x) + 0.5, float(pixel.y) + 0.5, of, df);
+  NewtonWalk walk;
+  walk.k = floatBitsToInt(item.xiSOut.x);
+  walk.xi = VEC3(item.xiSIn.xyz);
+  walk.sPrev = REAL(item.xiSIn.w);
+  vec4 accumulated = states[p].accumulated;
+  walkSegment(e, VEC3(of), VEC3(df), walk, REAL(item.xiSOut.w), true, accumulated);
+  finishSegment(p, pixel, accumulated);
+}
+
+#else
 
 void main() {
   uint n = gl_GlobalInvocationID.x;
@@ -94,15 +132,25 @@ void main() {
     }
     return;
   }
-  // The per-pixel consumer keeps the refined entry in float (DirectPixelState).
+  // The per-pixel consumer keeps the refined entry in float (DirectPixelState). Without the
+  // retry: at a sample whose Newton from the predicted guess fails, the item takes the walk
+  // (ξ, s of the last point placed; the sample's index; s_out) to the retry list, whose pass
+  // (XIRAY_DIRECT_RETRY) goes on from there.
   vec4 accumulated = states[p].accumulated;
-  integrateSegment(e, o, d, VEC3(vec3(xiIn)), REAL(float(sIn)), sOut, accumulated);
-  states[p].accumulated = accumulated;
-  if (rayTerminated(accumulated)) {
-    states[p].entry.y = 1u;
-    imageStore(layerIds, ivec2(pixel), uvec4(0u));  // opaque: end the peeling here
+  NewtonWalk walk = startNewtonWalk(VEC3(vec3(xiIn)), REAL(float(sIn)), REAL(push.step));
+  bool done = walkSegment(e, o, d, walk, sOut, false, accumulated);
+  if (!done) {
+    items[n].xiSIn = vec4(vec3(walk.xi), float(walk.sPrev));
+    items[n].xiSOut = vec4(intBitsToFloat(walk.k), 0.0, 0.0, float(sOut));
+    uint f = atomicAdd(lists.fallbackCount, 1u);
+    atomicMax(lists.fallbackDispatch.x, f / kSegmentWorkgroupSize + 1u);
+    fallbacks[f] = n;
+    atomicAdd(counters[kDirectCounterRetrySegments], 1u);
   }
+  finishSegment(p, pixel, accumulated);
 }
+
+#endif
 
 #else
 
@@ -139,8 +187,9 @@ void main() {
       state.entryXiS = vec4(vec3(xi), float(s));
     }
   } else if (state.entry.x == e + 1u) {
-    integrateSegment(e, o, d, VEC3(state.entryXiS.xyz), REAL(state.entryXiS.w), s,
-                     state.accumulated);
+    NewtonWalk walk = startNewtonWalk(VEC3(state.entryXiS.xyz), REAL(state.entryXiS.w),
+                                      REAL(push.step));
+    walkSegment(e, o, d, walk, s, true, state.accumulated);
     state.entry.x = 0u;
     if (rayTerminated(state.accumulated)) {
       state.entry.y = 1u;

@@ -7,31 +7,50 @@
 #ifndef XIRAY_NEWTON_SEGMENT_GLSL
 #define XIRAY_NEWTON_SEGMENT_GLSL
 
-// Integrates the samples s_k = k·Δ in [sIn, sOut) of element e's segment of the ray o + s·d
+// Where a segment's walk stands: the next sample s_k = k·Δ, and ξ at the last point placed,
+// at s = sPrev (the entry, then the last sample Newton placed inside the element). Newton at
+// the next sample starts from ξ plus the predictor for the step from o + sPrev·d.
+struct NewtonWalk {
+  int k;
+  VEC3 xi;
+  REAL sPrev;
+};
+
+// The walk of a segment entered at (ξ_in, s_in).
+NewtonWalk startNewtonWalk(VEC3 xiIn, REAL sIn, REAL step) {
+  NewtonWalk walk;
+  walk.k = firstSampleIndex(sIn, step);
+  walk.xi = xiIn;
+  walk.sPrev = sIn;
+  return walk;
+}
+
+// Integrates the samples s_k = k·Δ in [s_walk, sOut) of element e's segment of the ray o + s·d
 // into `accumulated`: Newton from the previous ξ plus the predictor (options `given`,
-// kGuessGiven), retried from the best of the seed grid; a sample that still fails is skipped
-// and counted in `outside` when the retry ended outside the element (kStatusOutside: the
-// sample lies beyond the element's faces, as between an inflated raster hull and the element,
-// runtime/depth_peeling.h), else in `failures`; composited ones in `samples`, Newton iterations
-// in `iterations`.
-void integrateSegmentNewtonSplit(uint e, VEC3 o, VEC3 d, VEC3 xiIn, REAL sIn, REAL sOut,
-                                 REAL step, float stepRatio, uint transferPointCount,
-                                 GpuNewtonOptions given, inout vec4 accumulated,
-                                 inout uint samples, inout uint failures, inout uint outside,
-                                 inout uint iterations) {
+// kGuessGiven). With `retry` a sample where that fails is retried from the best of the seed
+// grid; a sample that still fails is skipped and counted in `outside` when the retry ended
+// outside the element (kStatusOutside: the sample lies beyond the element's faces, as between
+// an inflated raster hull and the element, runtime/depth_peeling.h), else in `failures`.
+// Without `retry` (a literal: the retry code is not compiled into such a caller) the walk stops
+// at that sample and returns false, `walk` standing at it, for a second pass to go on with
+// `retry` (shaders/direct.comp XIRAY_DIRECT_RETRY); true once sOut or opacity is reached.
+// Composited samples count in `samples`, Newton iterations in `iterations`.
+bool walkSegmentNewton(uint e, VEC3 o, VEC3 d, inout NewtonWalk walk, REAL sOut, REAL step,
+                       float stepRatio, uint transferPointCount, GpuNewtonOptions given,
+                       bool retry, inout vec4 accumulated, inout uint samples,
+                       inout uint failures, inout uint outside, inout uint iterations) {
   GpuNewtonOptions seeded = given;
   seeded.initialGuess = kGuessBestOfGrid;
-  VEC3 xi = xiIn;
-  VEC3 xPrev = o + sIn * d;
   GpuElement el = elements[e];
-  for (int k = firstSampleIndex(sIn, step);; ++k) {
-    REAL s = REAL(k) * step;
+  for (;; ++walk.k) {
+    REAL s = REAL(walk.k) * step;
     if (s >= sOut) break;
     VEC3 x = o + s * d;
-    InverseResult r = inverseMap(e, x, given, predictXi(e, xi, x - xPrev));
+    InverseResult r = inverseMap(e, x, given, predictXi(e, walk.xi, x - (o + walk.sPrev * d)));
     iterations += uint(r.iterations);
     if (r.status != kStatusInside) {
-      r = inverseMap(e, x, seeded, xi);
+      if (!retry) return false;
+      r = inverseMap(e, x, seeded, walk.xi);
       iterations += uint(r.iterations);
     }
     if (r.status != kStatusInside) {
@@ -41,24 +60,27 @@ void integrateSegmentNewtonSplit(uint e, VEC3 o, VEC3 d, VEC3 xiIn, REAL sIn, RE
         ++failures;
       continue;
     }
-    xi = r.xi;
-    xPrev = x;
+    walk.xi = r.xi;
+    walk.sPrev = s;
     REAL value;
-    if (!fieldValueOf(e, el, xi, value)) continue;
+    if (!fieldValueOf(e, el, walk.xi, value)) continue;
     compositeSample(accumulated, transferLookup(float(value), transferPointCount), stepRatio);
     ++samples;
     if (rayTerminated(accumulated)) break;
   }
+  return true;
 }
 
-// integrateSegmentNewtonSplit counting every skipped sample in `failures`.
+// The whole segment [sIn, sOut) entered at ξ_in, with retries (walkSegmentNewton), counting
+// every skipped sample in `failures`.
 void integrateSegmentNewton(uint e, VEC3 o, VEC3 d, VEC3 xiIn, REAL sIn, REAL sOut,
                             REAL step, float stepRatio, uint transferPointCount,
                             GpuNewtonOptions given, inout vec4 accumulated,
                             inout uint samples, inout uint failures, inout uint iterations) {
   uint outside = 0u;
-  integrateSegmentNewtonSplit(e, o, d, xiIn, sIn, sOut, step, stepRatio, transferPointCount,
-                              given, accumulated, samples, failures, outside, iterations);
+  NewtonWalk walk = startNewtonWalk(xiIn, sIn, step);
+  walkSegmentNewton(e, o, d, walk, sOut, step, stepRatio, transferPointCount, given, true,
+                    accumulated, samples, failures, outside, iterations);
   failures += outside;
 }
 

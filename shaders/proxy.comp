@@ -67,7 +67,7 @@ void main() {
 #include "proxy.glsl"
 
 #ifdef XIRAY_SEGMENT_LIST
-#include "segment_list.glsl"
+#include "shared/segment_list.h"
 layout(local_size_x = kSegmentWorkgroupSize) in;
 #else
 layout(local_size_x = kPeelWorkgroupSize, local_size_y = kPeelWorkgroupSize) in;
@@ -85,6 +85,10 @@ layout(std430, set = 0, binding = kBindingDirectCounters) buffer Counters {
 layout(push_constant) uniform Push {
   ProxyPush push;
 };
+
+#ifdef XIRAY_SEGMENT_LIST
+#include "segment_list.glsl"
+#endif
 
 #include "transfer_function.glsl"
 
@@ -171,14 +175,6 @@ ProxyCurve segmentCurve(uint e, uint faceIn, vec3 xiIn, uint faceOut, vec3 xiOut
 
 #ifdef XIRAY_SEGMENT_LIST
 
-// Whether the pixel of item p is now opaque; then it ends the peeling there.
-void finishSegment(uint p, uvec2 pixel, vec4 accumulated) {
-  states[p].accumulated = accumulated;
-  if (rayTerminated(accumulated)) {
-    states[p].entry.y = 1u;
-    imageStore(layerIds, ivec2(pixel), uvec4(0u));  // opaque: end the peeling here
-  }
-}
 
 #ifdef XIRAY_PROXY_FALLBACK
 

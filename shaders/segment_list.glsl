@@ -1,6 +1,7 @@
 // The buffers of the segment work list (shaders/shared/segment_list.h) for the list kernels
 // of shaders/direct.comp and shaders/proxy.comp (compiled with XIRAY_SEGMENT_LIST), and the
-// pixel of an item.
+// pixel of an item. Needs integral.glsl and the including shader's pixel states (`states`,
+// shaders/shared/direct.h DirectPixelState) and layer ids (`layerIds`).
 #ifndef XIRAY_SEGMENT_LIST_GLSL
 #define XIRAY_SEGMENT_LIST_GLSL
 
@@ -30,6 +31,16 @@ uvec4 conflictEntry(SegmentItem item) {
 // shaders/direct.comp): unless it is unconfirmed and the pending one confirmed.
 bool conflictReplaces(bool pendingConfirmed, bool newConfirmed) {
   return newConfirmed || !pendingConfirmed;
+}
+
+// Stores the accumulated colour of item p's pixel; once opaque, the pixel ends the peeling
+// there.
+void finishSegment(uint p, uvec2 pixel, vec4 accumulated) {
+  states[p].accumulated = accumulated;
+  if (rayTerminated(accumulated)) {
+    states[p].entry.y = 1u;
+    imageStore(layerIds, ivec2(pixel), uvec4(0u));  // opaque: end the peeling here
+  }
 }
 
 #endif

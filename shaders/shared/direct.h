@@ -28,7 +28,10 @@ XIRAY_CONST(uint, kCounterCount, 4u);
 /// inflated exterior surface (runtime/depth_peeling.h) and the element; kCounterFailures then
 /// counts the others (Newton did not converge, or J singular).
 XIRAY_CONST(uint, kDirectCounterOutside, 4u);
-XIRAY_CONST(uint, kDirectCounterCount, 5u);
+/// The sixth: segments the work list's kernel sent to the retry pass (shaders/direct.comp
+/// XIRAY_DIRECT_RETRY) at a sample whose Newton from the predicted guess failed.
+XIRAY_CONST(uint, kDirectCounterRetrySegments, 5u);
+XIRAY_CONST(uint, kDirectCounterCount, 6u);
 
 /// One pixel's ray state.
 struct DirectPixelState {

@@ -570,8 +570,9 @@ namespace {
 // (runtime/segment_list.h), proxy (with the table's stations and with stations forced on
 // every other element, so both sampling paths run) and direct, and requires the same images
 // and sample counts.
-void requireWorkListEqualsPerLayer(const Model& model, const char* fieldSpec, const char* preset,
-                                   int size) {
+// Returns the direct mode's segments that took the retry pass (DirectStatistics::retrySegments).
+int64_t requireWorkListEqualsPerLayer(const Model& model, const char* fieldSpec,
+                                      const char* preset, int size) {
   VulkanContext& ctx = test::gpuTestContext();
   const TestScene scene = sceneFor(model, fieldSpec, preset);
   const Camera& camera = scene.camera;
@@ -615,18 +616,28 @@ void requireWorkListEqualsPerLayer(const Model& model, const char* fieldSpec, co
   if (!list) FAIL(list.error());
   if (!layers) FAIL(layers.error());
   const ImageDifference d = compareImages(*list, *layers, 1e-5, true);
-  CAPTURE(d.maxAbsError, listStats.samples, layerStats.samples);
+  std::printf("direct work list vs per layer, %s %dx%d: max %.2e, %lld retry segments, %lld "
+              "samples\n",
+              model.name.c_str(), size, size, d.maxAbsError, (long long)listStats.retrySegments,
+              (long long)listStats.samples);
+  CAPTURE(d.maxAbsError, listStats.samples, layerStats.samples, listStats.retrySegments);
   REQUIRE(listStats.samples > 1000);
   REQUIRE(d.maxAbsError <= 1e-5);
   REQUIRE(listStats.samples == layerStats.samples);
+  // The retry pass places the samples the inline retry places.
+  REQUIRE(listStats.samplesOutside == layerStats.samplesOutside);
+  REQUIRE(listStats.newtonFailures == layerStats.newtonFailures);
+  REQUIRE(layerStats.retrySegments == 0);
   test::requireNoValidationErrors(ctx);
+  return listStats.retrySegments;
 }
 
 }  // namespace
 
 TEST_CASE("Segment work list: the same images as per-layer integration, heart and tongue",
           "[gpu]") {
-  requireWorkListEqualsPerLayer(heartModel(), "radial_strain", "three-band", 96);
+  // The heart's direct mode takes the retry pass (shaders/direct.comp XIRAY_DIRECT_RETRY).
+  REQUIRE(requireWorkListEqualsPerLayer(heartModel(), "radial_strain", "three-band", 96) > 0);
   requireWorkListEqualsPerLayer(tongueModel("tongue:2"), "fibre_grid", "cool-warm", 64);
 }
 
