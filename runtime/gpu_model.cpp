@@ -116,12 +116,17 @@ Result<GpuModelData> packModel(const Model& model, const ScalarFieldRef* field) 
 
 std::vector<Specialisation> modelSpecialisations(std::span<const gpu::GpuElement> elements) {
   gpu::uint coordinates = gpu::kSpecGeneric, fieldKind = gpu::kSpecGeneric,
-            components = gpu::kSpecGeneric;
-  bool mixedCoordinates = false, mixedFields = false, mixedComponents = false;
+            components = gpu::kSpecGeneric, degrees = gpu::kSpecGeneric;
+  bool mixedCoordinates = false, mixedFields = false, mixedComponents = false,
+       mixedDegrees = false;
   for (size_t e = 0; e < elements.size(); ++e) {
     const gpu::GpuElement& g = elements[e];
+    const gpu::uint packed = g.degrees.x | g.degrees.y << gpu::kSpecDegreeBits |
+                             g.degrees.z << (2 * gpu::kSpecDegreeBits);
     if (e == 0) coordinates = g.degrees.w;
+    if (e == 0) degrees = packed;
     mixedCoordinates = mixedCoordinates || g.degrees.w != coordinates;
+    mixedDegrees = mixedDegrees || packed != degrees;
     if (g.offsets.y == gpu::kNoField) continue;
     if (fieldKind == gpu::kSpecGeneric) fieldKind = g.offsets.z;
     mixedFields = mixedFields || g.offsets.z != fieldKind;
@@ -131,7 +136,8 @@ std::vector<Specialisation> modelSpecialisations(std::span<const gpu::GpuElement
   }
   return {{gpu::kSpecCoordinates, mixedCoordinates ? gpu::kSpecGeneric : coordinates},
           {gpu::kSpecFieldKind, mixedFields ? gpu::kSpecGeneric : fieldKind},
-          {gpu::kSpecFieldComponents, mixedComponents ? gpu::kSpecGeneric : components}};
+          {gpu::kSpecFieldComponents, mixedComponents ? gpu::kSpecGeneric : components},
+          {gpu::kSpecDegrees, mixedDegrees ? gpu::kSpecGeneric : degrees}};
 }
 
 std::vector<ResourceBinding> elementBindings(bool doublePrecision) {

@@ -23,40 +23,63 @@ uint elementFieldKind(GpuElement el) {
   return el.offsets.z;
 }
 
+// The degrees (p1, p2, p3) of element `el`: the model's when specialised (kSpecDegrees; the
+// loops below then have constant bounds and index their basis arrays by constants only), else
+// the element's.
+ivec3 elementDegrees(GpuElement el) {
+  if (kModelDegrees != kSpecGeneric)
+    return ivec3(int(kModelDegrees & 15u), int((kModelDegrees >> kSpecDegreeBits) & 15u),
+                 int((kModelDegrees >> (2u * kSpecDegreeBits)) & 15u));
+  return ivec3(el.degrees.xyz);
+}
+
+// The largest degree of any element along any axis: the model's when specialised, else 3
+// (core/bernstein.h kMaxDegree, the bound of the basis arrays): the constant bound of the face
+// sums.
+const int kModelDegreeBound =
+    kModelDegrees == kSpecGeneric ? 3
+    : int(kModelDegrees & 15u) >= int((kModelDegrees >> kSpecDegreeBits) & 15u)
+        ? (int(kModelDegrees & 15u) >= int((kModelDegrees >> (2u * kSpecDegreeBits)) & 15u)
+               ? int(kModelDegrees & 15u)
+               : int((kModelDegrees >> (2u * kSpecDegreeBits)) & 15u))
+        : (int((kModelDegrees >> kSpecDegreeBits) & 15u) >=
+                   int((kModelDegrees >> (2u * kSpecDegreeBits)) & 15u)
+               ? int((kModelDegrees >> kSpecDegreeBits) & 15u)
+               : int((kModelDegrees >> (2u * kSpecDegreeBits)) & 15u));
+
 // q(ξ): the coordinate-system components.
 VEC3 elementComponents(uint e, VEC3 xi) {
   GpuElement el = elements[e];
-  int p0 = int(el.degrees.x), p1 = int(el.degrees.y), p2 = int(el.degrees.z);
+  ivec3 p = elementDegrees(el);
   REAL b0[4], b1[4], b2[4];
-  bernstein(p0, xi.x, b0);
-  bernstein(p1, xi.y, b1);
-  bernstein(p2, xi.z, b2);
+  bernstein(p.x, xi.x, b0);
+  bernstein(p.y, xi.y, b1);
+  bernstein(p.z, xi.z, b2);
   VEC3 q = VEC3(0);
   uint n = el.offsets.x;
-  for (int k = 0; k <= p2; ++k)
-    for (int j = 0; j <= p1; ++j) {
+  for (int k = 0; k <= p.z; ++k)
+    for (int j = 0; j <= p.y; ++j) {
       REAL wjk = b1[j] * b2[k];
-      for (int i = 0; i <= p0; ++i, ++n) q += (b0[i] * wjk) * controlPointAt(n);
+      for (int i = 0; i <= p.x; ++i, ++n) q += (b0[i] * wjk) * controlPointAt(n);
     }
   return q;
 }
 
-// q(ξ) and dq[a] = ∂q/∂ξ_a of the element of degrees p whose control points start at `first`,
-// summed over the control points (i, j, k) in [lo, hi] (all of them, 0..p: the element's; one
-// layer of an axis: a face's, shaders/face_hit.glsl) in the order of the full sum, so the
-// terms left out of a face's are the exact zeros of the basis on it.
-void componentsWithGradientOver(ivec3 p, uint first, VEC3 xi, ivec3 lo, ivec3 hi, out VEC3 q,
-                                out MAT3 dq) {
+// q(ξ) and dq[a] = ∂q/∂ξ_a.
+void elementComponentsWithGradient(uint e, VEC3 xi, out VEC3 q, out MAT3 dq) {
+  GpuElement el = elements[e];
+  ivec3 p = elementDegrees(el);
   REAL b0[4], b1[4], b2[4], d0[4], d1[4], d2[4];
   bernsteinWithDerivative(p.x, xi.x, b0, d0);
   bernsteinWithDerivative(p.y, xi.y, b1, d1);
   bernsteinWithDerivative(p.z, xi.z, b2, d2);
   q = VEC3(0);
   dq = MAT3(0);
-  for (int k = lo.z; k <= hi.z; ++k)
-    for (int j = lo.y; j <= hi.y; ++j)
-      for (int i = lo.x; i <= hi.x; ++i) {
-        VEC3 c = controlPointAt(first + uint(i + (p.x + 1) * (j + (p.y + 1) * k)));
+  uint n = el.offsets.x;
+  for (int k = 0; k <= p.z; ++k)
+    for (int j = 0; j <= p.y; ++j)
+      for (int i = 0; i <= p.x; ++i, ++n) {
+        VEC3 c = controlPointAt(n);
         q += (b0[i] * b1[j] * b2[k]) * c;
         dq[0] += (d0[i] * b1[j] * b2[k]) * c;
         dq[1] += (b0[i] * d1[j] * b2[k]) * c;
@@ -64,11 +87,42 @@ void componentsWithGradientOver(ivec3 p, uint first, VEC3 xi, ivec3 lo, ivec3 hi
       }
 }
 
-// q(ξ) and dq[a] = ∂q/∂ξ_a.
-void elementComponentsWithGradient(uint e, VEC3 xi, out VEC3 q, out MAT3 dq) {
-  GpuElement el = elements[e];
-  ivec3 p = ivec3(el.degrees.xyz);
-  componentsWithGradientOver(p, el.offsets.x, xi, ivec3(0), p, q, dq);
+// q and the tangents ∂q/∂ξ_ua, ∂q/∂ξ_va at ξ on face `face` (ξ_axis = 0 or 1 there; ua, va
+// its parameter axes, shaders/face_hit.glsl faceParameterAxes) of the element of degrees p
+// whose control points start at `first`: elementComponentsWithGradient's sum over the
+// (p_ua + 1)(p_va + 1) control points whose basis does not vanish on the face, in the order of
+// the full sum, without the derivative across the face. The loops run to a constant bound
+// (kModelDegreeBound) and the terms beyond the face's degrees have zero weight (the basis is
+// zero above the degree; their index is clamped into the element), so that the basis arrays
+// are indexed by constants only, whichever axis the face's lane has.
+void faceComponentsWithTangents(ivec3 p, uint first, int axis, int side, int ua, int va,
+                                VEC3 xi, out VEC3 q, out VEC3 dqu, out VEC3 dqv) {
+  REAL b0[4], b1[4], b2[4], d0[4], d1[4], d2[4];
+  bernsteinWithDerivative(p.x, xi.x, b0, d0);
+  bernsteinWithDerivative(p.y, xi.y, b1, d1);
+  bernsteinWithDerivative(p.z, xi.z, b2, d2);
+  // The parameter axes' bases (ua is 0 or 1, va 1 or 2); on the face the third axis's basis
+  // is exactly 1 at index side·p_axis and 0 elsewhere.
+  REAL bu[4], du[4], bv[4], dv[4];
+  for (int i = 0; i < 4; ++i) {
+    bu[i] = ua == 0 ? b0[i] : b1[i];
+    du[i] = ua == 0 ? d0[i] : d1[i];
+    bv[i] = va == 1 ? b1[i] : b2[i];
+    dv[i] = va == 1 ? d1[i] : d2[i];
+  }
+  ivec3 stride = ivec3(1, p.x + 1, (p.x + 1) * (p.y + 1));
+  uint base = first + uint(side * p[axis] * stride[axis]);
+  int pu = p[ua], pv = p[va], su = stride[ua], sv = stride[va];
+  q = VEC3(0);
+  dqu = VEC3(0);
+  dqv = VEC3(0);
+  for (int n = 0; n <= kModelDegreeBound; ++n)
+    for (int m = 0; m <= kModelDegreeBound; ++m) {
+      VEC3 c = controlPointAt(base + uint(min(m, pu) * su + min(n, pv) * sv));
+      q += (bu[m] * bv[n]) * c;
+      dqu += (du[m] * bv[n]) * c;
+      dqv += (bu[m] * dv[n]) * c;
+    }
 }
 
 VEC3 toCartesian(uint system, REAL focus, VEC3 q) {

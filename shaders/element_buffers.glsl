@@ -16,6 +16,9 @@ layout(constant_id = kSpecFieldKind) const uint kModelFieldKind = kSpecGeneric;
 // The values per field point (GpuElement::offsets.w) of every element with a stored field, or
 // kSpecGeneric.
 layout(constant_id = kSpecFieldComponents) const uint kModelFieldComponents = kSpecGeneric;
+// The degrees of every element (kSpecDegrees, packed), or kSpecGeneric: read per element
+// (elementDegrees in element.glsl).
+layout(constant_id = kSpecDegrees) const uint kModelDegrees = kSpecGeneric;
 
 layout(std430, set = 0, binding = kBindingElements) readonly buffer Elements {
   GpuElement elements[];

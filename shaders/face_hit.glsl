@@ -22,7 +22,7 @@ struct FacePatch {
 
 FacePatch facePatchOf(uint e) {
   FacePatch f;
-  f.degrees = ivec3(elements[e].degrees.xyz);
+  f.degrees = elementDegrees(elements[e]);
   f.first = elements[e].offsets.x;
   f.system = elementCoordinateSystem(e);
   f.focus = elementScalars[e].x;
@@ -31,30 +31,26 @@ FacePatch facePatchOf(uint e) {
 
 // X at ξ on face `face` of element e (ξ_axis = 0 or 1 there) and its tangents ∂X/∂ξ_ua,
 // ∂X/∂ξ_va (faceParameterAxes): worldAndJacobian (element.glsl) restricted to the control points
-// whose basis function does not vanish on the face, (p+1)² of (p+1)³ (componentsWithGradientOver,
-// the same sum without its exact zeros); the derivative across the face is not needed. The
-// face refinements below need no more.
+// whose basis function does not vanish on the face, (p+1)² of (p+1)³
+// (element.glsl faceComponentsWithTangents); the derivative across the face is not needed.
+// The face refinements below need no more.
 void faceWorldAndTangents(FacePatch el, uint face, VEC3 xi, out VEC3 x, out VEC3 tu,
                           out VEC3 tv) {
-  ivec3 p = el.degrees;
   int ua, va;
   faceParameterAxes(face, ua, va);
-  int axis = int(face) / 2;
-  ivec3 lo = ivec3(0), hi = p;
-  lo[axis] = hi[axis] = face % 2u == 1u ? p[axis] : 0;
-  VEC3 q;
-  MAT3 dq;
-  componentsWithGradientOver(p, el.first, xi, lo, hi, q, dq);
+  VEC3 q, dqu, dqv;
+  faceComponentsWithTangents(el.degrees, el.first, int(face) / 2, int(face % 2u), ua, va, xi, q,
+                             dqu, dqv);
   if (el.system == kCoordinateRectangular) {
     x = q;
-    tu = dq[ua];
-    tv = dq[va];
+    tu = dqu;
+    tv = dqv;
     return;
   }
   MAT3 dxdq;
   toCartesianWithJacobian(el.system, el.focus, q, x, dxdq);
-  tu = dxdq * dq[ua];
-  tv = dxdq * dq[va];
+  tu = dxdq * dqu;
+  tv = dxdq * dqv;
 }
 
 // Refines a peeled fragment's hit (ξ, s) of face `face` of element e by the ray o + s·d, an

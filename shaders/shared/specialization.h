@@ -8,7 +8,7 @@
 /// masked one, at the full cost). Every constant has a generic value, kSpecGeneric, under
 /// which the shader reads the property at run time (per element from the buffers, or from the
 /// push constants); kernels that are created without specialisations get it.
-/// Chosen by runtime/gpu_model.cpp modelSpecialisations (coordinates, field kind) and
+/// Chosen by runtime/gpu_model.cpp modelSpecialisations (coordinates, field kind, degrees) and
 /// runtime/gpu_proxy.cpp (lookup mode, baseline forms, station forms, ξ slack).
 
 #include "common.h"
@@ -27,6 +27,13 @@ XIRAY_CONST(uint, kSpecFieldKind, 1u);
 /// constant_id of the values per field point (GpuElement::offsets.w) that every element with a
 /// grid or Bernstein field has: 1 keeps a scalar accumulator instead of a per-component array.
 XIRAY_CONST(uint, kSpecFieldComponents, 4u);
+/// constant_id of the degrees (p1, p2, p3) every element has, packed p1 | p2 << 4 | p3 << 8
+/// (kSpecDegreeBits), read from GpuElement::degrees.xyz when generic. Specialised, the element
+/// sums of shaders/element.glsl run constant loops over constant indices; with degrees read
+/// per element lavapipe lowers their local basis arrays, indexed by the loop counters, to
+/// scratch memory (the direct mode's heart frame took 2.5× as long).
+XIRAY_CONST(uint, kSpecDegrees, 7u);
+XIRAY_CONST(uint, kSpecDegreeBits, 4u);
 /// constant_id of the proxy lookup mode (kProxyLookup*, shaders/shared/proxy.h), the
 /// caller's argument (ProxyPush::lookupMode, ProxyLookupItem) when generic.
 XIRAY_CONST(uint, kSpecProxyLookup, 2u);

@@ -95,24 +95,27 @@ Model mixedCoordinateModel() {
 
 // modelSpecialisations of `model` with the field `spec` as (coordinates, field kind).
 std::pair<uint32_t, uint32_t> specialisationsOf(const Model& model, const char* spec,
-                                                uint32_t* components = nullptr) {
+                                                uint32_t* components = nullptr,
+                                                uint32_t* degrees = nullptr) {
   Result<ScalarFieldRef> field = resolveScalarField(model, spec);
   REQUIRE(field.ok());
   Result<GpuModelData> data = packModel(model, &*field);
   REQUIRE(data.ok());
   const std::vector<Specialisation> s = modelSpecialisations(data->elements);
-  REQUIRE(s.size() == 3);
+  REQUIRE(s.size() == 4);
   REQUIRE(s[0].id == gpu::kSpecCoordinates);
   REQUIRE(s[1].id == gpu::kSpecFieldKind);
   REQUIRE(s[2].id == gpu::kSpecFieldComponents);
+  REQUIRE(s[3].id == gpu::kSpecDegrees);
   if (components) *components = s[2].value;
+  if (degrees) *degrees = s[3].value;
   return {s[0].value, s[1].value};
 }
 
 }  // namespace
 
-TEST_CASE("Kernel specialisations: the model's coordinate system and field kind, generic when "
-          "elements differ", "[gpu]") {
+TEST_CASE("Kernel specialisations: the model's coordinate system, field kind and degrees, "
+          "generic when elements differ", "[gpu]") {
   Result<Model> heart = makeBuiltinModel("heart");
   Result<Model> tongue = makeBuiltinModel("tongue:2");
   REQUIRE(heart.ok());
@@ -136,6 +139,16 @@ TEST_CASE("Kernel specialisations: the model's coordinate system and field kind,
   CHECK(components == 3u);
   specialisationsOf(*heart, "xi3", &components);
   CHECK(components == gpu::kSpecGeneric);
+  // Degrees p1 | p2 << 4 | p3 << 8: the heart's bicubic-linear elements, the tongue's tricubic
+  // ones; the mixed model's differ (its kernels read them per element: the generic loops of
+  // shaders/element.glsl, which the mixed-model render below checks against the reference).
+  uint32_t degrees = 0;
+  specialisationsOf(*heart, "radial_strain", &components, &degrees);
+  CHECK(degrees == (3u | 3u << 4 | 1u << 8));
+  specialisationsOf(*tongue, "fibre_longitudinal[2]", &components, &degrees);
+  CHECK(degrees == (3u | 3u << 4 | 3u << 8));
+  specialisationsOf(mixedCoordinateModel(), "xi3", &components, &degrees);
+  CHECK(degrees == gpu::kSpecGeneric);
   // No element with a field: nothing to specialise the field kind to.
   Result<GpuModelData> bare = packModel(*tongue);
   REQUIRE(bare.ok());
