@@ -205,12 +205,17 @@ struct DepthPeeler::Targets {
 
 DepthPeeler::DepthPeeler(const VulkanContext& ctx) : ctx_(ctx) {}
 
+int automaticTessellation(int faces) {
+  const double perFace = double(kTessellationTriangleBudget) / (2.0 * std::max(faces, 1));
+  return std::clamp(1 + int(std::floor(std::sqrt(perFace))), 17, 33);
+}
+
 Result<std::unique_ptr<DepthPeeler>> DepthPeeler::create(const VulkanContext& ctx,
                                                          const Model& model,
                                                          const DepthPeelingOptions& options,
                                                          const ScalarFieldRef* field) {
-  if (options.tessellation < 2)
-    return Error{"depth peeling: expected tessellation >= 2, found " +
+  if (options.tessellation < 2 && options.tessellation != 0)
+    return Error{"depth peeling: expected tessellation >= 2 (or 0: automatic), found " +
                  std::to_string(options.tessellation)};
   if (model.elements.empty())
     return Error{"depth peeling, model '" + model.name + "': expected elements, found none"};
@@ -229,9 +234,11 @@ Result<std::unique_ptr<DepthPeeler>> DepthPeeler::create(const VulkanContext& ct
   if (!buffers) return Error{buffers.error()};
   p->model_ = std::move(*buffers);
 
-  FaceMesh mesh = tessellateFaces(model, options.tessellation);
-  if (options.inflateBoundary)
-    p->inflation_ = inflateBoundaryFaces(model, options.tessellation, mesh);
+  if (p->options_.tessellation == 0)
+    p->options_.tessellation = automaticTessellation(6 * p->elementCount_);
+  const int n = p->options_.tessellation;
+  FaceMesh mesh = tessellateFaces(model, n);
+  if (options.inflateBoundary) p->inflation_ = inflateBoundaryFaces(model, n, mesh);
   std::vector<gpu::PeelVertex> vertices;
   vertices.reserve(mesh.vertices.size());
   for (const FaceVertex& v : mesh.vertices)

@@ -57,8 +57,13 @@
 namespace xiray {
 
 struct DepthPeelingOptions {
-  /// Vertices per face direction of the tessellation (core/faces.h tessellateFaces), >= 2.
-  int tessellation = 17;
+  /// Vertices per face direction of the tessellation (core/faces.h tessellateFaces), >= 2, or
+  /// 0: automaticTessellation. Finer triangles seed the consumers' refinement of each hit
+  /// closer to the exact face (shaders/face_hit.glsl), so fewer rows of lanes need a further
+  /// Newton iteration and fewer hits on the inflated surface stay unconfirmed: on the 512²
+  /// heart 33 instead of 17 took 25 % off the proxy mode's integration (fallback segments
+  /// 1,985 → 507) at the same peeling time, and matched the reference as well or better.
+  int tessellation = 0;
   /// Most layers peeled (safety bound; a heart seen from outside needs at most ~8).
   int maxLayers = 64;
   /// Tie tolerance ε on the ray distance s, relative to the model's bounding-box diagonal.
@@ -115,6 +120,12 @@ inline constexpr ResourceBinding kPeelSelectBindings[] = {
     {gpu::kBindingPeelCounters, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER},
     {gpu::kBindingPeelOrder, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER}};
 
+/// The tessellation DepthPeelingOptions::tessellation = 0 takes for a model of `faces`
+/// faces: 33 vertices per direction, fewer where that would pass kTessellationTriangleBudget
+/// triangles in all, but never fewer than 17.
+inline constexpr int kTessellationTriangleBudget = 1'000'000;
+int automaticTessellation(int faces);
+
 /// The camera of core/camera.h for shaders (shaders/shared/peel.h GpuCamera).
 gpu::GpuCamera toGpuCamera(const Camera& camera, int width, int height);
 
@@ -137,6 +148,8 @@ class DepthPeeler {
   const GpuModelBuffers& modelBuffers() const { return model_; }
   int vertexCount() const { return vertexCount_; }
   int triangleCount() const { return indexCount_ / 3; }
+  /// Vertices per face direction (DepthPeelingOptions::tessellation, or the automatic one).
+  int tessellation() const { return options_.tessellation; }
   /// The largest outward offset of the inflated exterior surface (world units; 0 when not
   /// inflated).
   double inflation() const { return inflation_; }

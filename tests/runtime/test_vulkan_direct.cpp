@@ -218,26 +218,35 @@ TEST_CASE("Direct mode: rays that graze the exterior surface match the reference
     ReferenceRenderer reference(*model);
     Result<Image> expected = reference.render(camera, size, size, *field, *tf, ReferenceOptions{});
     REQUIRE(expected.ok());
-    Result<std::unique_ptr<DirectRenderer>> direct = DirectRenderer::create(ctx, *model, *field);
-    if (!direct) FAIL(direct.error());
-    DirectStatistics stats;
-    Result<Image> image = (*direct)->render(camera, size, size, *tf, DirectOptions{}, &stats);
-    if (!image) FAIL(image.error());
-    const ImageDifference diff = compareImages(*image, *expected, 0.1);
-    const long above = std::lround(diff.fractionAboveThreshold * size * size);
-    CAPTURE(diff.rmse, diff.maxAbsError, above, stats.samples, stats.newtonFailures,
-            stats.samplesOutside);
-    std::printf("direct vs reference, %s %s / %s, %dx%d, orbit 30,20: RMSE %.2g, max %.3f, "
-                "%ld pixels > 0.1; %lld samples, %lld failures, %lld outside the elements\n",
-                c.model, c.spec, c.preset, size, size, diff.rmse, diff.maxAbsError, above,
-                (long long)stats.samples, (long long)stats.newtonFailures,
-                (long long)stats.samplesOutside);
-    CHECK(above == 0);
-    CHECK(diff.maxAbsError <= 0.1);
-    CHECK(diff.rmse <= 2e-4);
-    // The inflated hull is in use: some samples lie between it and the elements, a small part.
-    CHECK(stats.samplesOutside > 0);
-    CHECK(stats.samplesOutside <= stats.samples / 200);
+    // The default (automatic) tessellation, and the coarser 17 of before, whose triangles
+    // lie farther inside the curved faces.
+    for (int tessellation : {0, 17}) {
+      CAPTURE(tessellation);
+      Result<std::unique_ptr<DirectRenderer>> direct = DirectRenderer::create(
+          ctx, *model, *field,
+          DepthPeelingOptions{.tessellation = tessellation, .inflateBoundary = true});
+      if (!direct) FAIL(direct.error());
+      DirectStatistics stats;
+      Result<Image> image = (*direct)->render(camera, size, size, *tf, DirectOptions{}, &stats);
+      if (!image) FAIL(image.error());
+      const ImageDifference diff = compareImages(*image, *expected, 0.1);
+      const long above = std::lround(diff.fractionAboveThreshold * size * size);
+      CAPTURE(diff.rmse, diff.maxAbsError, above, stats.samples, stats.newtonFailures,
+              stats.samplesOutside);
+      std::printf("direct vs reference, %s %s / %s, %dx%d, orbit 30,20, tessellation %d: RMSE "
+                  "%.2g, max %.3f, %ld pixels > 0.1; %lld samples, %lld failures, %lld outside "
+                  "the elements\n",
+                  c.model, c.spec, c.preset, size, size, tessellation, diff.rmse,
+                  diff.maxAbsError, above, (long long)stats.samples,
+                  (long long)stats.newtonFailures, (long long)stats.samplesOutside);
+      CHECK(above == 0);
+      CHECK(diff.maxAbsError <= 0.1);
+      CHECK(diff.rmse <= 2e-4);
+      // Some samples lie between the inflated hull and the elements, a small part (at the
+      // coarse tessellation, whose inflation is larger, on both models).
+      if (tessellation == 17) CHECK(stats.samplesOutside > 0);
+      CHECK(stats.samplesOutside <= stats.samples / 200);
+    }
   }
   test::requireNoValidationErrors(ctx);
 }

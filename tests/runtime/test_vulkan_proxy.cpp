@@ -516,9 +516,11 @@ TEST_CASE("Proxy mode: rays that graze the exterior surface match the reference"
     REQUIRE(expected.ok());
     long above[2] = {0, 0};  // the default (inflated) peeling, the flat one
     for (int flat = 0; flat < 2; ++flat) {
+      // The flat peeling at the coarser tessellation of before (17; the automatic one's
+      // finer triangles lie closer to the faces and lose fewer rays).
       Result<std::unique_ptr<ProxyRenderer>> proxy =
           flat ? ProxyRenderer::create(ctx, model, scene.field, tableFor(model, 5, 10),
-                                       DepthPeelingOptions{})
+                                       DepthPeelingOptions{.tessellation = 17})
                : ProxyRenderer::create(ctx, model, scene.field, tableFor(model, 5, 10));
       if (!proxy) FAIL(proxy.error());
       ProxyStatistics stats;
