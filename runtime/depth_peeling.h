@@ -61,8 +61,9 @@ struct DepthPeelingOptions {
   /// 0: automaticTessellation. Finer triangles seed the consumers' refinement of each hit
   /// closer to the exact face (shaders/face_hit.glsl), so fewer rows of lanes need a further
   /// Newton iteration and fewer hits on the inflated surface stay unconfirmed: on the 512²
-  /// heart 33 instead of 17 took 25 % off the proxy mode's integration (fallback segments
-  /// 1,985 → 507) at the same peeling time, and matched the reference as well or better.
+  /// heart 33 instead of 17 took 12 % off the proxy mode's integration (0.47 → 0.41 s;
+  /// fallback segments 1,985 → 507) at the same peeling time, and matched the reference as
+  /// well or better (RMSE 0.00023 → 0.00015).
   int tessellation = 0;
   /// Most layers peeled (safety bound; a heart seen from outside needs at most ~8).
   int maxLayers = 64;

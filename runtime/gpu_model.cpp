@@ -116,9 +116,10 @@ Result<GpuModelData> packModel(const Model& model, const ScalarFieldRef* field) 
 
 std::vector<Specialisation> modelSpecialisations(std::span<const gpu::GpuElement> elements) {
   gpu::uint coordinates = gpu::kSpecGeneric, fieldKind = gpu::kSpecGeneric,
-            components = gpu::kSpecGeneric, degrees = gpu::kSpecGeneric;
+            components = gpu::kSpecGeneric, degrees = gpu::kSpecGeneric,
+            fieldSize = gpu::kSpecGeneric;
   bool mixedCoordinates = false, mixedFields = false, mixedComponents = false,
-       mixedDegrees = false;
+       mixedDegrees = false, mixedFieldSizes = false;
   for (size_t e = 0; e < elements.size(); ++e) {
     const gpu::GpuElement& g = elements[e];
     const gpu::uint packed = g.degrees.x | g.degrees.y << gpu::kSpecDegreeBits |
@@ -133,11 +134,17 @@ std::vector<Specialisation> modelSpecialisations(std::span<const gpu::GpuElement
     if (g.offsets.z != gpu::kFieldGrid && g.offsets.z != gpu::kFieldBernstein) continue;
     if (components == gpu::kSpecGeneric) components = g.offsets.w;
     mixedComponents = mixedComponents || g.offsets.w != components;
+    const bool packable = g.fieldSize.x < 256 && g.fieldSize.y < 256 && g.fieldSize.z < 256;
+    const gpu::uint size = g.fieldSize.x | g.fieldSize.y << gpu::kSpecFieldSizeBits |
+                           g.fieldSize.z << (2 * gpu::kSpecFieldSizeBits);
+    if (fieldSize == gpu::kSpecGeneric) fieldSize = size;
+    mixedFieldSizes = mixedFieldSizes || !packable || size != fieldSize;
   }
   return {{gpu::kSpecCoordinates, mixedCoordinates ? gpu::kSpecGeneric : coordinates},
           {gpu::kSpecFieldKind, mixedFields ? gpu::kSpecGeneric : fieldKind},
           {gpu::kSpecFieldComponents, mixedComponents ? gpu::kSpecGeneric : components},
-          {gpu::kSpecDegrees, mixedDegrees ? gpu::kSpecGeneric : degrees}};
+          {gpu::kSpecDegrees, mixedDegrees ? gpu::kSpecGeneric : degrees},
+          {gpu::kSpecFieldSize, mixedFieldSizes ? gpu::kSpecGeneric : fieldSize}};
 }
 
 std::vector<ResourceBinding> elementBindings(bool doublePrecision) {

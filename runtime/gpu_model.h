@@ -37,7 +37,8 @@ Result<GpuModelData> packModel(const Model& model, const ScalarFieldRef* field =
 /// element has the same, kSpecFieldKind = the field kind when every element with a field has
 /// the same (generic when none has one), kSpecFieldComponents = the values per point when every
 /// element with a grid or Bernstein field has the same, kSpecDegrees = the degrees (packed)
-/// when every element has the same; kSpecGeneric (read per element) otherwise.
+/// when every element has the same, kSpecFieldSize = the field size (packed) when every element
+/// with a grid or Bernstein field has the same; kSpecGeneric (read per element) otherwise.
 std::vector<Specialisation> modelSpecialisations(std::span<const gpu::GpuElement> elements);
 
 /// The packed arrays on a device, in float or double (as the shader variant reads them).

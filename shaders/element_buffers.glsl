@@ -19,6 +19,9 @@ layout(constant_id = kSpecFieldComponents) const uint kModelFieldComponents = kS
 // The degrees of every element (kSpecDegrees, packed), or kSpecGeneric: read per element
 // (elementDegrees in element.glsl).
 layout(constant_id = kSpecDegrees) const uint kModelDegrees = kSpecGeneric;
+// The field size of every element with a grid or Bernstein field (kSpecFieldSize, packed), or
+// kSpecGeneric: read per element (fieldSizeOf in grid_field.glsl).
+layout(constant_id = kSpecFieldSize) const uint kModelFieldSize = kSpecGeneric;
 
 layout(std430, set = 0, binding = kBindingElements) readonly buffer Elements {
   GpuElement elements[];

@@ -21,13 +21,21 @@ void gridCell(ivec3 n, VEC3 xi, out ivec3 i0, out VEC3 f) {
   }
 }
 
+// The field size of element `el` (GpuElement::fieldSize.xyz): the model's when specialised.
+ivec3 fieldSizeOf(GpuElement el) {
+  if (kModelFieldSize != kSpecGeneric)
+    return ivec3(int(kModelFieldSize & 255u), int((kModelFieldSize >> kSpecFieldSizeBits) & 255u),
+                 int((kModelFieldSize >> (2u * kSpecFieldSizeBits)) & 255u));
+  return ivec3(el.fieldSize.xyz);
+}
+
 // Value at ξ, ∂v/∂ξ into gradient; false where the element has no field.
 bool gridFieldWithGradient(uint e, VEC3 xi, out REAL value, out VEC3 gradient) {
   value = REAL(0);
   gradient = VEC3(0);
   GpuElement el = elements[e];
   if (el.offsets.y == kNoField || elementFieldKind(el) != kFieldGrid) return false;
-  ivec3 n = ivec3(el.fieldSize.xyz);
+  ivec3 n = fieldSizeOf(el);
   ivec3 i0;
   VEC3 f;
   gridCell(n, xi, i0, f);
@@ -49,7 +57,7 @@ bool gridFieldWithGradient(uint e, VEC3 xi, out REAL value, out VEC3 gradient) {
 
 // A one-component grid field at ξ (fieldValueOf's path for kModelFieldComponents == 1).
 REAL gridScalarValue(GpuElement el, VEC3 xi) {
-  ivec3 n = ivec3(el.fieldSize.xyz);
+  ivec3 n = fieldSizeOf(el);
   ivec3 i0;
   VEC3 f;
   gridCell(n, xi, i0, f);
@@ -88,8 +96,9 @@ bool fieldValueOf(uint e, GpuElement el, VEC3 xi, out REAL value) {
     value = gridScalarValue(el, xi);
     return true;
   }
-  uint w = el.offsets.w;
-  ivec3 n = ivec3(el.fieldSize.xyz);
+  // Specialised, the loops below run to constants (kSpecFieldComponents, kSpecFieldSize).
+  uint w = kModelFieldComponents != kSpecGeneric ? kModelFieldComponents : el.offsets.w;
+  ivec3 n = fieldSizeOf(el);
   REAL acc[9];
   for (uint c = 0u; c < w; ++c) acc[c] = REAL(0);
   if (kind == kFieldGrid) {

@@ -8,7 +8,8 @@
 /// masked one, at the full cost). Every constant has a generic value, kSpecGeneric, under
 /// which the shader reads the property at run time (per element from the buffers, or from the
 /// push constants); kernels that are created without specialisations get it.
-/// Chosen by runtime/gpu_model.cpp modelSpecialisations (coordinates, field kind, degrees) and
+/// Chosen by runtime/gpu_model.cpp modelSpecialisations (coordinates, field kind and size,
+/// degrees) and
 /// runtime/gpu_proxy.cpp (lookup mode, baseline forms, station forms, ξ slack).
 
 #include "common.h"
@@ -34,6 +35,12 @@ XIRAY_CONST(uint, kSpecFieldComponents, 4u);
 /// scratch memory (the direct mode's heart frame took 2.5× as long).
 XIRAY_CONST(uint, kSpecDegrees, 7u);
 XIRAY_CONST(uint, kSpecDegreeBits, 4u);
+/// constant_id of the field size (GpuElement::fieldSize.xyz: grid samples, or Bernstein degree
+/// + 1, per axis) that every element with a grid or Bernstein field has, packed n1 | n2 << 8 |
+/// n3 << 16 (kSpecFieldSizeBits; sizes above 255 stay generic), read per element when generic:
+/// the Bernstein field's sums then run constant loops, as the geometry's do with kSpecDegrees.
+XIRAY_CONST(uint, kSpecFieldSize, 8u);
+XIRAY_CONST(uint, kSpecFieldSizeBits, 8u);
 /// constant_id of the proxy lookup mode (kProxyLookup*, shaders/shared/proxy.h), the
 /// caller's argument (ProxyPush::lookupMode, ProxyLookupItem) when generic.
 XIRAY_CONST(uint, kSpecProxyLookup, 2u);

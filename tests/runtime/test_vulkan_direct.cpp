@@ -96,19 +96,22 @@ Model mixedCoordinateModel() {
 // modelSpecialisations of `model` with the field `spec` as (coordinates, field kind).
 std::pair<uint32_t, uint32_t> specialisationsOf(const Model& model, const char* spec,
                                                 uint32_t* components = nullptr,
-                                                uint32_t* degrees = nullptr) {
+                                                uint32_t* degrees = nullptr,
+                                                uint32_t* fieldSize = nullptr) {
   Result<ScalarFieldRef> field = resolveScalarField(model, spec);
   REQUIRE(field.ok());
   Result<GpuModelData> data = packModel(model, &*field);
   REQUIRE(data.ok());
   const std::vector<Specialisation> s = modelSpecialisations(data->elements);
-  REQUIRE(s.size() == 4);
+  REQUIRE(s.size() == 5);
   REQUIRE(s[0].id == gpu::kSpecCoordinates);
   REQUIRE(s[1].id == gpu::kSpecFieldKind);
   REQUIRE(s[2].id == gpu::kSpecFieldComponents);
   REQUIRE(s[3].id == gpu::kSpecDegrees);
+  REQUIRE(s[4].id == gpu::kSpecFieldSize);
   if (components) *components = s[2].value;
   if (degrees) *degrees = s[3].value;
+  if (fieldSize) *fieldSize = s[4].value;
   return {s[0].value, s[1].value};
 }
 
@@ -149,6 +152,13 @@ TEST_CASE("Kernel specialisations: the model's coordinate system, field kind and
   CHECK(degrees == (3u | 3u << 4 | 3u << 8));
   specialisationsOf(mixedCoordinateModel(), "xi3", &components, &degrees);
   CHECK(degrees == gpu::kSpecGeneric);
+  // Field sizes n1 | n2 << 8 | n3 << 16: the tongue's tricubic Bernstein fibre field (degree + 1
+  // per axis); none for ξ.
+  uint32_t fieldSize = 0;
+  specialisationsOf(*tongue, "fibre_longitudinal[2]", &components, &degrees, &fieldSize);
+  CHECK(fieldSize == (4u | 4u << 8 | 4u << 16));
+  specialisationsOf(*heart, "xi3", &components, &degrees, &fieldSize);
+  CHECK(fieldSize == gpu::kSpecGeneric);
   // No element with a field: nothing to specialise the field kind to.
   Result<GpuModelData> bare = packModel(*tongue);
   REQUIRE(bare.ok());
