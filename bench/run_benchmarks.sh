@@ -81,7 +81,7 @@ the run: $load; above $(nproc), other work competed for the cores and the times 
 frame (see each report's settings line); one timed frame per cell keeps the run short, so
 expect a few per cent of noise, more when the load average above says the machine was busy.
 
-Modes (DESIGN.md §9): *reference* is the CPU double-precision renderer (the seed's "CPU
+Modes (docs/design.md §9): *reference* is the CPU double-precision renderer (the seed's "CPU
 direct", our gold standard); *direct* is the GPU Newton-per-sample renderer (the seed's "GPU
 direct"); *proxy-ray* interpolates precomputed proxy rays (the seed's middle row of Figure 8);
 *resampling N³* samples the field onto a world grid of N samples on the longest axis (the

@@ -61,7 +61,7 @@ Eigen::MatrixXd bernsteinFromBasis(Basis1D basis) {
     case Basis1D::CubicLagrange:
       return bernsteinFromEquispacedLagrange(3);
     case Basis1D::CubicHermite: {
-      // b0 = p0, b1 = p0 + d0/3, b2 = p1 − d1/3, b3 = p1 (DESIGN.md §3).
+      // b0 = p0, b1 = p0 + d0/3, b2 = p1 − d1/3, b3 = p1 (docs/design.md §3).
       Eigen::MatrixXd m = Eigen::MatrixXd::Zero(4, 4);
       m(0, 0) = 1;
       m(1, 0) = 1;

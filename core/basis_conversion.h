@@ -1,6 +1,6 @@
 #pragma once
 /// Exact conversions from the bases users' files use to the canonical Bernstein form
-/// (DESIGN.md §3). Each 1-D basis has a (p+1)×(dofs) matrix M with b = M·dofs; tensor
+/// (docs/design.md §3). Each 1-D basis has a (p+1)×(dofs) matrix M with b = M·dofs; tensor
 /// products apply the per-direction matrices, which is how cross derivatives of a tricubic
 /// Hermite element are consumed.
 

@@ -1,5 +1,5 @@
 #pragma once
-/// 1-D Bernstein polynomials and tensor-product Bernstein volumes (DESIGN.md §3).
+/// 1-D Bernstein polynomials and tensor-product Bernstein volumes (docs/design.md §3).
 ///
 /// B_i^p(t) = C(p,i) t^i (1-t)^(p-i), i = 0..p, t ∈ [0,1]. A tensor-product Bernstein
 /// volume holds control values P[i][j][k] (each with `components` entries) and evaluates

@@ -1,5 +1,5 @@
 #pragma once
-/// Built-in models (DESIGN.md §11), generated from analytic shapes.
+/// Built-in models (docs/design.md §11), generated from analytic shapes.
 ///
 /// - "heart": a left ventricle as CMISS builds one: prolate spheroidal (focus 42 mm),
 ///   4 (θ, ξ1) × 4 (μ apex→base, ξ2) × 1 (λ through the wall, ξ3) elements; λ bicubic-linear

@@ -1,5 +1,5 @@
 #pragma once
-/// Bounding volume hierarchy over axis-aligned world boxes (DESIGN.md §5 "BVH of element
+/// Bounding volume hierarchy over axis-aligned world boxes (docs/design.md §5 "BVH of element
 /// hulls"). Items are the indices of the boxes passed to the constructor (for a Model: element
 /// indices, boxes from Element::bounds()). Queries run on a fixed-size stack and call a visitor,
 /// so they never allocate.

@@ -1,5 +1,5 @@
 #pragma once
-/// Cameras and primary rays (DESIGN.md §5, §6). World units throughout; rays have |d| = 1.
+/// Cameras and primary rays (docs/design.md §5, §6). World units throughout; rays have |d| = 1.
 ///
 /// Pixel (0, 0) is the top-left pixel; pixel centres sit at (px + ½, py + ½). A perspective
 /// camera's rays start at the eye; an orthographic camera's rays start on the plane through

@@ -1,6 +1,6 @@
 #pragma once
 /// Coordinate systems in which an element's geometry components are interpolated
-/// (DESIGN.md §3 "Curvilinear coordinate systems"; zinc src/general/geometry.cpp).
+/// (docs/design.md §3 "Curvilinear coordinate systems"; zinc src/general/geometry.cpp).
 ///
 /// - RectangularCartesian: components (x, y, z).
 /// - CylindricalPolar (r, θ, z): x = r cos θ, y = r sin θ, z = z.

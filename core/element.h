@@ -1,5 +1,5 @@
 #pragma once
-/// The canonical element (DESIGN.md §2, §3): a tensor-product Bernstein volume holding the
+/// The canonical element (docs/design.md §2, §3): a tensor-product Bernstein volume holding the
 /// geometry components of its coordinate system, X(ξ) = toCartesian(Σ B P).
 /// GLSL twin of worldFromXi and worldAndJacobian: shaders/element.glsl.
 
@@ -33,7 +33,7 @@ struct Box3 {
   double diagonal() const { return empty() ? 0.0 : (hi - lo).norm(); }
 };
 
-/// Face numbering (DESIGN.md §2): f = 2·axis + side; side 0 ⇒ ξ_axis = 0, side 1 ⇒ ξ_axis = 1.
+/// Face numbering (docs/design.md §2): f = 2·axis + side; side 0 ⇒ ξ_axis = 0, side 1 ⇒ ξ_axis = 1.
 /// (u, v) are the two other ξ components in increasing axis order.
 inline constexpr int kFaceCount = 6;
 inline int faceAxis(int face) { return face / 2; }

@@ -1,5 +1,5 @@
 #pragma once
-/// Element faces (DESIGN.md §2): numbering f = 2·axis + side with parameters (u, v) the two
+/// Element faces (docs/design.md §2): numbering f = 2·axis + side with parameters (u, v) the two
 /// other ξ components in increasing axis order (faceXi / faceUv in core/element.h), face areas
 /// and degenerate-face detection, outward normals, tessellation for rasterisation, and
 /// face adjacency between elements.
@@ -32,7 +32,7 @@ int elementOrientation(const Element& element);
 /// |∂X/∂u × ∂X/∂v| over [0, 1]².
 double faceArea(const Element& element, int face, int pointsPerDirection = 8);
 
-/// Whether a face is degenerate (DESIGN.md §2): area below `relativeTolerance` × diameter².
+/// Whether a face is degenerate (docs/design.md §2): area below `relativeTolerance` × diameter².
 bool isDegenerateFace(const Element& element, int face, double relativeTolerance = 1e-9);
 
 /// Bit f set ⇔ face f of the element is degenerate.
@@ -68,7 +68,7 @@ struct FaceMesh {
 };
 
 /// Tessellates every face of every element with an n×n vertex grid (n >= 2). Degenerate faces
-/// (DESIGN.md §2) are left out unless `includeDegenerate`.
+/// (docs/design.md §2) are left out unless `includeDegenerate`.
 FaceMesh tessellateFaces(const Model& model, int n, bool includeDegenerate = false);
 
 /// Makes the flat triangles of `mesh` = tessellateFaces(model, n) enclose the curved exterior

@@ -1,5 +1,5 @@
 #pragma once
-/// Fields over a model's elements (DESIGN.md §3 "Fields"): per element either a Bernstein
+/// Fields over a model's elements (docs/design.md §3 "Fields"): per element either a Bernstein
 /// volume (own degrees, scalar or vector) or a grid field (an n1×n2×n3 lattice of samples over
 /// the element's ξ-cube, interpolated trilinearly). Derived fields (ξ1, ξ2, ξ3, det J, vector
 /// magnitude and components) need no data and are reached through ScalarFieldRef.

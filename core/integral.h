@@ -1,5 +1,5 @@
 #pragma once
-/// The rendering integral (DESIGN.md §6), the same in every mode.
+/// The rendering integral (docs/design.md §6), the same in every mode.
 ///
 /// Emission–absorption, front to back, along a ray r(s) = o + s·d (core/camera.h). Sample
 /// positions are s_k = k·Δ, k = 0, 1, 2, …, measured from the ray origin o (the eye for a
@@ -29,7 +29,7 @@
 
 namespace xiray {
 
-/// Opacity at which a ray stops (DESIGN.md §6), 0.995.
+/// Opacity at which a ray stops (docs/design.md §6), 0.995.
 using gpu::kTerminationOpacity;
 /// Default step and reference step: bounding-box diagonal / kDefaultStepDivisor.
 inline constexpr double kDefaultStepDivisor = 512.0;

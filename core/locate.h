@@ -1,5 +1,5 @@
 #pragma once
-/// Point location x → (element, ξ) (DESIGN.md §4, §5): BVH candidates whose box contains the
+/// Point location x → (element, ξ) (docs/design.md §4, §5): BVH candidates whose box contains the
 /// point, then the Newton inverse map of core/newton.h in each.
 
 #include <optional>

@@ -1,5 +1,5 @@
 #pragma once
-/// Content hash of a model's canonical geometry (DESIGN.md §8 `model_hash`): a proxy cache is
+/// Content hash of a model's canonical geometry (docs/design.md §8 `model_hash`): a proxy cache is
 /// valid for exactly the geometry it was computed from, so the runtime recomputes this hash and
 /// compares it with the cache's.
 ///

@@ -1,5 +1,5 @@
 #pragma once
-/// Inverse mapping ξ(x) by projected, damped Newton (DESIGN.md §4), modelled on MFEM's
+/// Inverse mapping ξ(x) by projected, damped Newton (docs/design.md §4), modelled on MFEM's
 /// InverseElementTransformation (fem/eltrans.hpp).
 ///
 /// Solves F(ξ) = X(ξ) − x = 0 with J = ∂X/∂ξ. Each step is clamped to the slackened box
@@ -34,7 +34,7 @@ const char* toString(InverseStatus status);
 
 struct NewtonOptions {
   InitialGuess initialGuess = InitialGuess::BestOfGrid;
-  /// 16 for double precision (DESIGN.md §4); 8 for float on the GPU.
+  /// 16 for double precision (docs/design.md §4); 8 for float on the GPU.
   int maxIterations = 16;
   /// Convergence when |X(ξ) − x| ≤ residualTolerance · element diameter. 1e-10 for double,
   /// 1e-5 for float.

@@ -1,5 +1,5 @@
 #pragma once
-/// The proxy-ray table in memory and its CPU lookup (DESIGN.md §7; Bock et al., TVCG 2012;
+/// The proxy-ray table in memory and its CPU lookup (docs/design.md §7; Bock et al., TVCG 2012;
 /// seed paper §3.4). Plain data, mirrored by the GPU buffers; the lookup arithmetic is single
 /// source with the shaders in shaders/shared/proxy_math.h, and shaders/proxy.glsl is the GLSL
 /// twin of the lookup (lookupProxyCurve, catmullRom, proxyDeviation, proxyXi).
@@ -9,7 +9,7 @@
 /// pair (p_in, p_out); its chord, straight in world space, is a curve in ξ whose deviation from
 /// the ξ-chord, δ(t) = ξ(t) − [ξ_in + t(ξ_out − ξ_in)], is a uniform Catmull-Rom spline through
 /// C control points at t_i = i/(C−1) with δ_0 = δ_{C−1} = 0 (not stored). The deviation is
-/// taken from a per-element baseline (ProxyBaseline): the ξ-chord of DESIGN.md §7, or, for
+/// taken from a per-element baseline (ProxyBaseline): the ξ-chord of docs/design.md §7, or, for
 /// elements in curvilinear coordinates, the chord's exact image in the coordinates mapped to ξ
 /// by an affine fit, which takes most of the curvature out of δ. The C−2 interior
 /// control points of each valid proxy are one of K shared centroids (clustering); invalid
@@ -31,7 +31,7 @@ class Element;
 /// What a segment's deviation δ(t) is measured from, per element. With x(t) = x_in +
 /// t(x_out − x_in) and q(x) the coordinates of x in the element's coordinate system
 /// (shaders/shared/proxy_math.h coordinatesFromWorld):
-/// - XiChord: b(t) = ξ_in + t(ξ_out − ξ_in) (DESIGN.md §7);
+/// - XiChord: b(t) = ξ_in + t(ξ_out − ξ_in) (docs/design.md §7);
 /// - Coordinates: b(t) = ξ_in + M(q(x(t)) − q_in) + t[(ξ_out − ξ_in) − M(q_out − q_in)], with M
 ///   the least-squares affine fit of ξ as a function of q over the element
 ///   (proxyBaselineMatrix). Exact at both ends like the ξ-chord, and exact everywhere when the
@@ -94,12 +94,12 @@ ProxyBaselinePolynomial fitProxyBaselineSpline(const Element& element, int n);
 double proxyBaselinePolynomialResidual(const Element& element,
                                        const ProxyBaselinePolynomial& polynomial);
 
-/// Cluster index of an invalid proxy (all ones, DESIGN.md §8).
+/// Cluster index of an invalid proxy (all ones, docs/design.md §8).
 inline constexpr uint32_t kInvalidProxy = 0xffffffffu;
 /// Largest control-point count C the lookup supports (the hot path uses fixed arrays).
 inline constexpr int kMaxControlPoints = 32;
 
-/// Per-element precompute statistics (DESIGN.md §8 /stats).
+/// Per-element precompute statistics (docs/design.md §8 /stats).
 struct ProxyElementStats {
   /// Max over valid proxies and trace stations of |spline(t) − traced δ(t)| (ξ units, double).
   double fitError = 0.0;
@@ -119,7 +119,7 @@ inline constexpr int kProxyMaxStations = 8;
 inline constexpr int kProxyDefaultStations = 0;
 
 struct ProxyTable {
-  // Header (DESIGN.md §8 root attributes).
+  // Header (docs/design.md §8 root attributes).
   std::string modelHash;  ///< core/model_hash.h text form
   std::string generator;  ///< e.g. "xiray-precompute 0.1.0"
   std::string created;    ///< ISO 8601 UTC
@@ -198,7 +198,7 @@ void proxyPointFaceUv(int point, int facePoints, int& face, double& u, double& v
 Eigen::Vector3d proxyPointXi(int point, int facePoints);
 
 enum class ProxyLookupMode {
-  Blend,    ///< 16-proxy 4-D multilinear blend (DESIGN.md §7)
+  Blend,    ///< 16-proxy 4-D multilinear blend (docs/design.md §7)
   Nearest,  ///< the seed's nearest proxy (shows seams; for comparison)
 };
 const char* toString(ProxyLookupMode mode);

@@ -1,5 +1,5 @@
 #pragma once
-/// Exact ray → ordered element segments (DESIGN.md §5, the CPU reference path).
+/// Exact ray → ordered element segments (docs/design.md §5, the CPU reference path).
 ///
 /// A ray r(s) = o + s·d (|d| = 1, s in world units) crosses the mesh as segments
 /// {element, sIn, sOut, ξIn, ξOut, faceIn, faceOut, (u,v)In, (u,v)Out}. Method: a BVH of the
@@ -49,7 +49,7 @@ struct RaySegment {
   int element = -1;
   double sIn = 0.0, sOut = 0.0;     ///< ray parameter, world units (|d| = 1)
   Eigen::Vector3d xiIn, xiOut;      ///< element ξ at the ends
-  int faceIn = -1, faceOut = -1;    ///< DESIGN.md §2 numbering
+  int faceIn = -1, faceOut = -1;    ///< docs/design.md §2 numbering
   Eigen::Vector2d uvIn, uvOut;      ///< face parameters at the ends
 };
 
@@ -67,7 +67,7 @@ struct SegmentOptions {
   double uvSlack = 1e-9;
   /// Hits of one element closer than this × element diameter along the ray are one event.
   double clusterTolerance = 1e-9;
-  /// Relative area below which a face is degenerate and skipped (DESIGN.md §2).
+  /// Relative area below which a face is degenerate and skipped (docs/design.md §2).
   double degenerateTolerance = 1e-9;
   /// Relative tolerance of the face adjacency match (computeFaceAdjacency).
   double adjacencyTolerance = 1e-6;

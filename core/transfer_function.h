@@ -1,5 +1,5 @@
 #pragma once
-/// Transfer functions (DESIGN.md §6): piecewise-linear RGBA over field values.
+/// Transfer functions (docs/design.md §6): piecewise-linear RGBA over field values.
 ///
 /// Control points (x, r, g, b, a) are sorted by x (non-decreasing; two points with the same x
 /// make a step). Below the first point and above the last the end values hold (as in

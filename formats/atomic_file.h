@@ -1,5 +1,5 @@
 #pragma once
-/// Writing files so that nothing is lost (DESIGN.md §8): write to a temporary file in the same
+/// Writing files so that nothing is lost (docs/design.md §8): write to a temporary file in the same
 /// folder, then rename it over the final name. An interrupted or failed write never leaves a
 /// half file under the final name.
 ///

@@ -1,5 +1,5 @@
 #pragma once
-/// Image files (DESIGN.md §6 "Output").
+/// Image files (docs/design.md §6 "Output").
 ///
 /// - PNG: 8-bit RGBA via libpng. Channels are clamped to [0, 1] and quantised as
 ///   round(255·v); no gamma curve is applied (values are written as rendered). Reading accepts

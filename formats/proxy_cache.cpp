@@ -139,7 +139,7 @@ bool writeRows(const Handle& set, hid_t memType, const std::vector<hsize_t>& dim
          writeDatasetChecksum(set.get(), crc);
 }
 
-/// Writes the attributes, groups and datasets of DESIGN.md §8 into an open file; returns the
+/// Writes the attributes, groups and datasets of docs/design.md §8 into an open file; returns the
 /// name of what could not be written, or an empty string. Every rank of a parallel write calls
 /// it with the same header and totals.
 std::string writeCacheContents(hid_t f, const ProxyTable& table, const CachePart& part) {

@@ -1,5 +1,5 @@
 #pragma once
-/// The proxy cache file (DESIGN.md §8; version 4, docs/formats.md), HDF5:
+/// The proxy cache file (docs/design.md §8; version 4, docs/formats.md), HDF5:
 ///
 ///   /                     attrs format="xiray.proxycache", version=4, model_hash, generator,
 ///                         created (ISO 8601)

@@ -1,8 +1,8 @@
 #pragma once
-/// Parallel writing of one proxy cache (DESIGN.md §8, §12) by the ranks of an MPI communicator,
-/// through parallel HDF5 (MPI-IO): every rank writes its contiguous rows of the element
-/// datasets and its contiguous part of /proxies/centroids in collective writes. Only in the
-/// -DXIRAY_MPI=ON build (docs/distributed.md); the file is the one writeProxyCache writes.
+/// Parallel writing of one proxy cache (docs/design.md §8, §12) by the ranks of an MPI
+/// communicator, through parallel HDF5 (MPI-IO): every rank writes its contiguous rows of the
+/// element datasets and its contiguous part of /proxies/centroids in collective writes. Only in
+/// the -DXIRAY_MPI=ON build (docs/distributed.md); the file is the one writeProxyCache writes.
 
 #include <cstdint>
 #include <filesystem>

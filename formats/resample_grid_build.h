@@ -1,5 +1,5 @@
 #pragma once
-/// Builds the world grid of the `resample` mode (DESIGN.md §9): N samples on the longest axis
+/// Builds the world grid of the `resample` mode (docs/design.md §9): N samples on the longest axis
 /// of the model's bounding box with cubic voxels (the other axes get as many samples as their
 /// extent needs, at least 2, so the grid covers the whole box), and at every sample a point
 /// location (core/locate.h: BVH + Newton in double) giving the scalar field value and the

@@ -1,6 +1,6 @@
 #pragma once
-/// The resampling grid of the `resample` mode (DESIGN.md §9) and its HDF5 file (version 1, the
-/// conventions of the proxy cache, DESIGN.md §8):
+/// The resampling grid of the `resample` mode (docs/design.md §9) and its HDF5 file (version 1, the
+/// conventions of the proxy cache, docs/design.md §8):
 ///
 ///   /              attrs format="xiray.resamplegrid", version=1, model_hash (core/model_hash.h),
 ///                  field (the field specification sampled), generator, created (ISO 8601)

@@ -1,6 +1,6 @@
 #pragma once
-/// VTK XML unstructured grids (.vtu) with Lagrange hexahedra (DESIGN.md §3: "VTK Lagrange
-/// order n": solve the Bernstein collocation system at the equispaced nodes).
+/// VTK XML unstructured grids (.vtu) with Lagrange hexahedra (docs/design.md §3: order n goes
+/// to Bernstein form through the inverse of the collocation matrix at the equispaced nodes).
 ///
 /// Reading accepts VTK_HEXAHEDRON (12) and VTK_LAGRANGE_HEXAHEDRON (72) cells of order 1..3 per
 /// direction (from the cell's point count, or from the HigherOrderDegrees cell array when

@@ -1,5 +1,5 @@
 #pragma once
-/// The distributed proxy-ray precompute (DESIGN.md §12, docs/distributed.md), in the
+/// The distributed proxy-ray precompute (docs/design.md §12, docs/distributed.md), in the
 /// -DXIRAY_MPI=ON build only: the ranks of an MPI communicator each trace a contiguous,
 /// cost-balanced range of elements on their threads (precompute/proxy_precompute.h steps),
 /// cluster consistently (one K and one set of centroids for the whole model) and write one

@@ -177,7 +177,7 @@ ClusterOutcome clusterDeviations(const std::vector<float>& data, int dim,
   bool have = false;
   size_t previous = 0;
   for (size_t request = 16;; request *= 2) {
-    // 65,535 rather than 65,536 keeps uint16 indices in the cache (DESIGN.md §12).
+    // 65,535 rather than 65,536 keeps uint16 indices in the cache (docs/design.md §12).
     const size_t asked = std::min(request == 65536 ? size_t{65535} : request, n);
     ClusterOutcome candidate =
         cut(tree, data, dim, asked, true, options.criterion, options.tolerance, options.threads,

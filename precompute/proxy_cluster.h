@@ -1,5 +1,5 @@
 #pragma once
-/// Clustering of proxy deviation vectors (DESIGN.md §7): FLANN hierarchical k-means
+/// Clustering of proxy deviation vectors (docs/design.md §7): FLANN hierarchical k-means
 /// (flann::KMeansIndex, a cut of its tree at K clusters), nearest-centroid assignment and one
 /// centroid update (mean of the members).
 ///

@@ -1,5 +1,5 @@
 #pragma once
-/// The proxy-ray precompute of a whole model (DESIGN.md §7): tracing of every element (in
+/// The proxy-ray precompute of a whole model (docs/design.md §7): tracing of every element (in
 /// parallel, core/parallel.h), clustering of all valid deviation vectors of non-affine
 /// elements, and assembly of the ProxyTable that formats/proxy_cache.h writes.
 

@@ -1,5 +1,5 @@
 #pragma once
-/// Proxy-ray shooting and fitting for one element (DESIGN.md §7): every ordered pair of face
+/// Proxy-ray shooting and fitting for one element (docs/design.md §7): every ordered pair of face
 /// grid points is a chord, straight in world space, traced in ξ by Newton continuation in
 /// double; its deviation from the element's baseline (core/proxy.h ProxyBaseline) is fitted
 /// by least squares with C uniform Catmull-Rom control points. Every element tries the
@@ -100,7 +100,7 @@ struct ElementProxies {
 int chooseStationCount(const Element& element, const ElementProxies& proxies, int facePoints,
                        int controlPoints, double tolerance);
 
-/// Whether face `face` of `element` is degenerate (DESIGN.md §2); one call, so the rule lives
+/// Whether face `face` of `element` is degenerate (docs/design.md §2); one call, so the rule lives
 /// in one place (core/faces.h).
 bool proxyFaceDegenerate(const Element& element, int face);
 

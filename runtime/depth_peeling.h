@@ -1,5 +1,5 @@
 #pragma once
-/// Depth peeling of the tessellated element faces (DESIGN.md §5 GPU path; the seed's method,
+/// Depth peeling of the tessellated element faces (docs/design.md §5 GPU path; the seed's method,
 /// with the layers taken from per-pixel fragment lists): one raster pass per frame gathers
 /// every fragment into its pixel's list, then one layer per step is selected from the lists
 /// and handed to a LayerConsumer (a rendering mode) before the next, so a consumer holds a few

@@ -1,5 +1,5 @@
 #pragma once
-/// GPU buffers and images (DESIGN.md §9). Move-only owners of a Vulkan object and its memory.
+/// GPU buffers and images (docs/design.md §9). Move-only owners of a Vulkan object and its memory.
 ///
 /// Buffers are host-visible and coherent, mapped for their whole life: uploads and read-backs
 /// are memcpy. That is the natural choice on lavapipe and integrated GPUs; on a discrete GPU it

@@ -1,5 +1,5 @@
 #pragma once
-/// The `direct` mode (DESIGN.md §9): depth peeling (runtime/depth_peeling.h) + Newton per
+/// The `direct` mode (docs/design.md §9): depth peeling (runtime/depth_peeling.h) + Newton per
 /// sample in a shader, float. Samples are the world points s_k = k·Δ of core/integral.h, the
 /// same as the CPU reference's (runtime/reference_renderer.h), so difference images measure
 /// the float mapping error only: the peeling's exterior surface is inflated so that rays that
@@ -37,7 +37,7 @@ struct DirectOptions {
   IntegralOptions integral;
   /// Composited behind the volume (linear RGB in [0, 1]).
   Eigen::Vector3d background{0.0, 0.0, 0.0};
-  /// Newton per sample in float (DESIGN.md §4 float defaults).
+  /// Newton per sample in float (docs/design.md §4 float defaults).
   int maxIterations = 8;
   double residualTolerance = 1e-5;
   double xiSlack = 1e-6;
@@ -45,7 +45,7 @@ struct DirectOptions {
   /// in every layer (the same image; kept for comparison).
   bool workList = true;
   /// Double-precision shaders (element buffers, face refinement, sample positions, Newton and
-  /// the field in double); needs shaderFloat64. Newton then runs to DESIGN.md §4's double
+  /// the field in double); needs shaderFloat64. Newton then runs to docs/design.md §4's double
   /// defaults below instead of the float ones above.
   bool doublePrecision = false;
   int doubleMaxIterations = 16;

@@ -1,5 +1,5 @@
 #pragma once
-/// The `proxy` mode (DESIGN.md §7 "Runtime lookup", §9): depth peeling
+/// The `proxy` mode (docs/design.md §7 "Runtime lookup", §9): depth peeling
 /// (runtime/depth_peeling.h) + proxy-ray interpolation per segment, float. Each segment
 /// (face_in, (u,v)_in) → (face_out, (u,v)_out) of a peeled entry/exit pair looks up its
 /// deviation curve once (the 16-proxy 4-D multilinear blend, or the seed's nearest proxy;
@@ -91,13 +91,13 @@ struct ProxyOptions {
   IntegralOptions integral;
   /// Composited behind the volume (linear RGB in [0, 1]).
   Eigen::Vector3d background{0.0, 0.0, 0.0};
-  /// Blend (DESIGN.md §7) or the seed's nearest proxy (for comparison; shows seams).
+  /// Blend (docs/design.md §7) or the seed's nearest proxy (for comparison; shows seams).
   ProxyLookupMode lookup = ProxyLookupMode::Blend;
   /// Integrate over the segment work list (runtime/segment_list.h; fallback segments in a
   /// second Newton pass), the default, or per pixel in every layer (the same image; kept for
   /// comparison).
   bool workList = true;
-  /// Newton per sample of fallback segments, float (DESIGN.md §4 float defaults).
+  /// Newton per sample of fallback segments, float (docs/design.md §4 float defaults).
   int maxIterations = 8;
   double residualTolerance = 1e-5;
   double xiSlack = 1e-6;

@@ -1,8 +1,8 @@
 #pragma once
-/// The `resample` mode (DESIGN.md §9): the world grid of formats/resample_grid_io.h (built once
-/// by formats/resample_grid_build.h, Newton per voxel) ray cast as a 3-D texture with hardware
-/// trilinear filtering. No peeling and no Newton at render time. Samples are the world points
-/// s_k = k·Δ of core/integral.h inside the grid's box, composited with the same twins
+/// The `resample` mode (docs/design.md §9): the world grid of formats/resample_grid_io.h (built
+/// once by formats/resample_grid_build.h, Newton per voxel) ray cast as a 3-D texture with
+/// hardware trilinear filtering. No peeling and no Newton at render time. Samples are the world
+/// points s_k = k·Δ of core/integral.h inside the grid's box, composited with the same twins
 /// (shaders/integral.glsl, transfer_function.glsl) as every mode; a sample counts as inside
 /// where the filtered mask is >= 0.5 (shaders/shared/resample.h).
 ///

@@ -1,5 +1,5 @@
 #pragma once
-/// Per-pass GPU timings from Vulkan timestamp queries (DESIGN.md §9). A pool of 2·maxPasses
+/// Per-pass GPU timings from Vulkan timestamp queries (docs/design.md §9). A pool of 2·maxPasses
 /// queries; each pass writes a timestamp at its start and end, and read() converts the ticks
 /// with timestampPeriod into milliseconds.
 

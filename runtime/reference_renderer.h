@@ -1,5 +1,5 @@
 #pragma once
-/// The reference renderer (DESIGN.md §9 `reference`): the gold standard every other mode is
+/// The reference renderer (docs/design.md §9 `reference`): the gold standard every other mode is
 /// measured against. CPU, double precision, multi-threaded over image tiles.
 ///
 /// Per pixel: the camera ray (core/camera.h), its exact element segments (core/segments.h),

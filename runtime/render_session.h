@@ -1,5 +1,5 @@
 #pragma once
-/// One model, one field, every rendering mode (DESIGN.md §9): what xiray-render, xiray-bench
+/// One model, one field, every rendering mode (docs/design.md §9): what xiray-render, xiray-bench
 /// and xiray-view share. A session creates the Vulkan context (or uses the caller's), each
 /// mode's renderer, the proxy table and the resample grid once, on first use, and then renders
 /// frames with any camera, size and transfer function. The one-off costs (context, upload,
@@ -37,7 +37,7 @@ enum class RenderMode { Reference, Direct, Proxy, Resample };
 const char* toString(RenderMode mode);
 /// The mode named `name`, or an error that lists the four names.
 Result<RenderMode> parseRenderMode(const std::string& name);
-/// The four modes, in the order of DESIGN.md §9.
+/// The four modes, in the order of docs/design.md §9.
 const std::vector<RenderMode>& allRenderModes();
 
 struct RenderSessionOptions {

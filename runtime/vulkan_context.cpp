@@ -25,7 +25,7 @@ std::string versionString(uint32_t v) {
   return s.str();
 }
 
-// Preference of the automatic choice (DESIGN.md §9): higher is better.
+// Preference of the automatic choice (docs/design.md §9): higher is better.
 int typeRank(VkPhysicalDeviceType type) {
   switch (type) {
     case VK_PHYSICAL_DEVICE_TYPE_DISCRETE_GPU: return 4;

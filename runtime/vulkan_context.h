@@ -1,5 +1,5 @@
 #pragma once
-/// The Vulkan context (DESIGN.md §9), modelled on vk-bootstrap: a builder with set_/request_/
+/// The Vulkan context (docs/design.md §9), modelled on vk-bootstrap: a builder with set_/request_/
 /// require_ verbs, then one object that owns the instance, the chosen physical device, a logical
 /// device with one queue that does graphics and compute, and a command pool. Headless: nothing
 /// here needs a window; rendering goes to offscreen images that are read back

@@ -1,4 +1,4 @@
-// The rendering integral (DESIGN.md §6): line-parallel twins of correctedOpacity,
+// The rendering integral (docs/design.md §6): line-parallel twins of correctedOpacity,
 // compositeSample, rayTerminated and firstSampleIndex in core/integral.h (colours in float;
 // sample positions in REAL: float, or double with XIRAY_DOUBLE). kTerminationOpacity is
 // shaders/shared/integral.h's, shared with the C++.

@@ -1,5 +1,5 @@
 // Newton inverse map ξ(x): line-parallel twin of xiray::solveJacobian, xiray::predictXi and
-// xiray::inverseMap (core/newton.cpp; DESIGN.md §4). Where J is near singular (the collapsed
+// xiray::inverseMap (core/newton.cpp; docs/design.md §4). Where J is near singular (the collapsed
 // apex) both use the truncated pseudo-inverse; here it comes from a Jacobi eigen-decomposition
 // of JᵀJ instead of Eigen's SVD, with a precision-dependent cut (shaders/shared/newton_options.h).
 #ifndef XIRAY_NEWTON_GLSL

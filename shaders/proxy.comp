@@ -1,5 +1,5 @@
 #version 450
-// The `proxy` mode's layer consumer (shaders/shared/proxy.h; DESIGN.md §7 "Runtime lookup"):
+// The `proxy` mode's layer consumer (shaders/shared/proxy.h; docs/design.md §7 "Runtime lookup"):
 // entries wait in the pixel state; at the matching exit the segment (face_in, (u,v)_in) →
 // (face_out, (u,v)_out) looks up its deviation curve once (shaders/proxy.glsl) and every
 // sample takes ξ(t) = b(t) + δ(t) with the element's baseline b, t = (s − s_in)/(s_out − s_in); no Newton
@@ -116,7 +116,7 @@ void integrateFallback(uint e, vec3 o, vec3 d, vec3 xiIn, float sIn, float sOut,
 #endif
 
 #ifndef XIRAY_PROXY_FALLBACK
-// The face parameters (u, v) of a point ξ on face `face` (DESIGN.md §2).
+// The face parameters (u, v) of a point ξ on face `face` (docs/design.md §2).
 vec2 faceUv(uint face, vec3 xi) {
   int ua, va;
   faceParameterAxes(face, ua, va);

@@ -1,7 +1,8 @@
-// Proxy-ray lookup (DESIGN.md §7 "Runtime lookup"): line-parallel twin of xiray::lookupProxyCurve,
-// xiray::catmullRom, xiray::proxyDeviation and xiray::proxyXi (core/proxy.cpp), float. The
-// arithmetic (grid cells, bilinear and Catmull-Rom weights, term counts) is single source in
-// shaders/shared/proxy_math.h. Declares the proxy-table buffers of shaders/shared/proxy.h.
+// Proxy-ray lookup (docs/design.md §7 "Runtime lookup"): line-parallel twin of
+// xiray::lookupProxyCurve, xiray::catmullRom, xiray::proxyDeviation and xiray::proxyXi
+// (core/proxy.cpp), float. The arithmetic (grid cells, bilinear and Catmull-Rom weights, term
+// counts) is single source in shaders/shared/proxy_math.h. Declares the proxy-table buffers of
+// shaders/shared/proxy.h.
 // One deliberate difference: loops over the control polygon run over the constant
 // kProxyMaxControlPoints and test the actual count, so that the local array is only ever
 // indexed by constants after unrolling (a variable index into a local array is lowered to

@@ -1,4 +1,4 @@
-// Precision selection for the shaders that exist in float and double variants (DESIGN.md §2):
+// Precision selection for the shaders that exist in float and double variants (docs/design.md §2):
 // compiled once plain (float) and once with -DXIRAY_DOUBLE (needs shaderFloat64).
 // GLSL has no double sin/cos/exp, so the double variant brings its own (below).
 #ifndef XIRAY_REAL_GLSL

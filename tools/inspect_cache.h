@@ -1,5 +1,5 @@
 #pragma once
-/// xiray-inspect on a proxy cache (DESIGN.md §8, §10):
+/// xiray-inspect on a proxy cache (docs/design.md §8, §10):
 ///   xiray-inspect CACHE                       header, parameters, storage, per-element table
 ///   --model MODEL --validate N                N random entry/exit pairs per element traced by
 ///                                             Newton and compared with the blend and nearest

@@ -1,4 +1,5 @@
-// xiray-precompute: proxy-ray precompute of a model (DESIGN.md §7, §8, §10) into an HDF5 cache.
+// xiray-precompute: proxy-ray precompute of a model (docs/design.md §7, §8, §10) into an HDF5
+// cache.
 // Exit codes: 0 success, 1 failure (model, options out of range, an output that cannot be
 // written), 2 usage error.
 #include <algorithm>
@@ -104,7 +105,7 @@ int main(int argc, char** argv) {
   CLI::App app{
       "xiray-precompute: traces proxy rays between face grid points of every element, fits "
       "their ξ-deviation with Catmull-Rom splines, clusters them (FLANN hierarchical k-means) "
-      "and writes an HDF5 proxy cache (DESIGN.md §7, §8)."};
+      "and writes an HDF5 proxy cache (docs/design.md §7, §8)."};
   std::string modelSpec, out, clusters = "auto", criterion = "rms";
   ProxyPrecomputeOptions options;
   unsigned seed = 1;

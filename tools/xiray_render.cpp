@@ -1,5 +1,5 @@
 // xiray-render: renders a model to a PNG (and a float image) in one of the rendering modes
-// (DESIGN.md §9, §10), or compares two images (--compare A B).
+// (docs/design.md §9, §10), or compares two images (--compare A B).
 //
 // Exit codes: 0 success, 1 runtime failure (a file that cannot be read, an output that cannot
 // be written, a frame larger than the memory, a render that fails), 2 usage error (bad or

@@ -1,6 +1,6 @@
 #ifndef XIRAY_SHADERS_SHARED_DIRECT_H
 #define XIRAY_SHADERS_SHARED_DIRECT_H
-/// The `direct` mode (DESIGN.md §9): depth peeling + Newton per sample in a shader (float).
+/// The `direct` mode (docs/design.md §9): depth peeling + Newton per sample in a shader (float).
 /// Shared by runtime/gpu_direct.cpp and shaders/direct.comp. Each layer is consumed as it is
 /// peeled: an entry stores (element, ξ, s) in the pixel's state; the matching exit integrates
 /// the segment's samples s_k = k·Δ in [s_in, s_out) (core/integral.h) into the accumulated

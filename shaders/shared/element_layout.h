@@ -1,7 +1,7 @@
 #ifndef XIRAY_SHADERS_SHARED_ELEMENT_LAYOUT_H
 #define XIRAY_SHADERS_SHARED_ELEMENT_LAYOUT_H
-/// GPU layout of the canonical elements (DESIGN.md §3) and of a grid field over them, shared by
-/// runtime/gpu_model.cpp (the packer from xiray::Model) and shaders/element.glsl.
+/// GPU layout of the canonical elements (docs/design.md §3) and of a grid field over them,
+/// shared by runtime/gpu_model.cpp (the packer from xiray::Model) and shaders/element.glsl.
 ///
 /// Buffers (std430, set 0):
 /// - kBindingElements:       GpuElement elements[E]

@@ -1,6 +1,6 @@
 #ifndef XIRAY_SHADERS_SHARED_INTEGRAL_H
 #define XIRAY_SHADERS_SHARED_INTEGRAL_H
-/// Constants of the rendering integral (DESIGN.md §6), shared by core/integral.h and
+/// Constants of the rendering integral (docs/design.md §6), shared by core/integral.h and
 /// shaders/integral.glsl.
 
 #include "common.h"

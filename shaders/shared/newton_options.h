@@ -19,7 +19,7 @@ XIRAY_CONST(uint, kStatusOutside, 1u);
 XIRAY_CONST(uint, kStatusNotConverged, 2u);
 XIRAY_CONST(uint, kStatusSingular, 3u);
 
-/// DESIGN.md §4 float defaults: 8 iterations, |F| <= 1e-5·diameter.
+/// docs/design.md §4 float defaults: 8 iterations, |F| <= 1e-5·diameter.
 XIRAY_CONST(uint, kFloatMaxIterations, 8u);
 XIRAY_CONST(float, kFloatResidualTolerance, 1e-5f);
 

@@ -1,6 +1,6 @@
 #ifndef XIRAY_SHADERS_SHARED_PEEL_H
 #define XIRAY_SHADERS_SHARED_PEEL_H
-/// Depth peeling (DESIGN.md §5 GPU path), shared by runtime/depth_peeling.cpp and
+/// Depth peeling (docs/design.md §5 GPU path), shared by runtime/depth_peeling.cpp and
 /// shaders/peel.vert, peel.frag, peel_select.comp, peel_record.comp.
 ///
 /// One raster pass per frame ("gather", peel.frag) appends every fragment of the tessellated

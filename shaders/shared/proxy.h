@@ -1,6 +1,6 @@
 #ifndef XIRAY_SHADERS_SHARED_PROXY_H
 #define XIRAY_SHADERS_SHARED_PROXY_H
-/// The `proxy` mode (DESIGN.md §7 "Runtime lookup", §9): depth peeling + proxy-ray
+/// The `proxy` mode (docs/design.md §7 "Runtime lookup", §9): depth peeling + proxy-ray
 /// interpolation per segment, Newton only for fallback segments. Shared by
 /// runtime/gpu_proxy.cpp and shaders/proxy.comp (+ shaders/proxy.glsl).
 ///

@@ -1,6 +1,6 @@
 #ifndef XIRAY_SHADERS_SHARED_PROXY_MATH_H
 #define XIRAY_SHADERS_SHARED_PROXY_MATH_H
-// Proxy-ray lookup arithmetic (DESIGN.md §7), single source for C++ (core/proxy.cpp,
+// Proxy-ray lookup arithmetic (docs/design.md §7), single source for C++ (core/proxy.cpp,
 // precompute/proxy_trace.cpp) and GLSL (shaders/proxy.glsl). Written in the GLSL ∩ C++ subset:
 // scalar int / XR_REAL arithmetic, floor and clamp, output parameters through XR_OUT(T);
 // XR_FN marks functions (inline in C++), XR_CONSTEXPR_FN those C++ also needs at compile time

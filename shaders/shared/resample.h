@@ -1,8 +1,9 @@
 #ifndef XIRAY_SHADERS_SHARED_RESAMPLE_H
 #define XIRAY_SHADERS_SHARED_RESAMPLE_H
-/// The `resample` mode (DESIGN.md §9): ray casting of the world grid (formats/resample_grid_io.h)
-/// stored as a 3-D texture, RG channels = (field value, inside mask), with hardware trilinear
-/// filtering. Shared by runtime/gpu_resample.cpp and shaders/resample.comp.
+/// The `resample` mode (docs/design.md §9): ray casting of the world grid
+/// (formats/resample_grid_io.h) stored as a 3-D texture, RG channels = (field value, inside
+/// mask), with hardware trilinear filtering. Shared by runtime/gpu_resample.cpp and
+/// shaders/resample.comp.
 ///
 /// A sample s_k = k·Δ (core/integral.h) inside the grid's box is composited when the filtered
 /// mask is >= kResampleMaskThreshold (0.5): the inside region is the mask's trilinear

@@ -1,4 +1,4 @@
-// Bernstein volumes and the exact conversions from Hermite and Lagrange bases (DESIGN.md §3).
+// Bernstein volumes and the exact conversions from Hermite and Lagrange bases (docs/design.md §3).
 // Each conversion is checked against the source interpolant computed independently from its own
 // basis functions, at random ξ.
 #include <catch2/catch.hpp>

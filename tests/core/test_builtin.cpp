@@ -1,4 +1,4 @@
-// Built-in models (DESIGN.md §11): layout, orientation, the collapsed heart apex, continuity
+// Built-in models (docs/design.md §11): layout, orientation, the collapsed heart apex, continuity
 // across shared faces, field ranges and name parsing.
 #include <catch2/catch.hpp>
 

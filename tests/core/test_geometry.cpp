@@ -1,4 +1,4 @@
-// Geometry queries (DESIGN.md §2, §5): BVH, point location, faces, tessellation, adjacency.
+// Geometry queries (docs/design.md §2, §5): BVH, point location, faces, tessellation, adjacency.
 #include <catch2/catch.hpp>
 
 #include <algorithm>

@@ -1,4 +1,4 @@
-// Inverse mapping ξ(x) (DESIGN.md §4): round trips ξ → x → ξ and outside classification.
+// Inverse mapping ξ(x) (docs/design.md §4): round trips ξ → x → ξ and outside classification.
 #include <catch2/catch.hpp>
 
 #include <random>

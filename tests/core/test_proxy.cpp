@@ -1,4 +1,4 @@
-// Proxy table lookup (DESIGN.md §7): Catmull-Rom spline, blend weights, fallback, nearest.
+// Proxy table lookup (docs/design.md §7): Catmull-Rom spline, blend weights, fallback, nearest.
 #include <catch2/catch.hpp>
 
 #include <random>

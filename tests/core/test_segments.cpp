@@ -1,4 +1,4 @@
-// Exact ray → ordered element segments (DESIGN.md §5) against brute-force marching.
+// Exact ray → ordered element segments (docs/design.md §5) against brute-force marching.
 #include <catch2/catch.hpp>
 
 #include <atomic>

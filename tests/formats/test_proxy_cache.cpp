@@ -1,4 +1,4 @@
-// Proxy cache file (DESIGN.md §8): bit-exact round trips and refusals that name the problem.
+// Proxy cache file (docs/design.md §8): bit-exact round trips and refusals that name the problem.
 #include <catch2/catch.hpp>
 
 #include <hdf5.h>

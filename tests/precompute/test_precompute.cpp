@@ -1,4 +1,4 @@
-// Proxy-ray precompute (DESIGN.md §7): tracing, fitting, reversal, affine detection,
+// Proxy-ray precompute (docs/design.md §7): tracing, fitting, reversal, affine detection,
 // degenerate faces and clustering.
 #include <catch2/catch.hpp>
 

@@ -172,7 +172,7 @@ TEST_CASE("Direct mode: 128² heart matches the CPU reference", "[gpu]") {
   Result<Model> heart = makeBuiltinModel("heart");
   REQUIRE(heart.ok());
   const Camera camera = testCamera(*heart);
-  // A smooth rescaled map and the seed's narrow three-band preset on grid fields (DESIGN.md
+  // A smooth rescaled map and the seed's narrow three-band preset on grid fields (docs/design.md
   // §11), a nodal Bernstein field, and a derived field (ξ3, transmural depth).
   checkDirectAgainstReference(ctx, *heart, camera, "circumferential_strain", "cool-warm", 128);
   checkDirectAgainstReference(ctx, *heart, camera, "radial_strain", "three-band", 128);

@@ -447,8 +447,8 @@ TEST_CASE("Proxy mode: with the fitted baselines the 128² heart is as close as 
 }
 
 TEST_CASE("Proxy mode: the blend beats resample at 256³ on the 128² heart", "[gpu][slow]") {
-  // DESIGN.md §9 / issue 6: at the same camera, field and size, proxy (blend) must be closer to
-  // the reference than resample at 256³ (and than nearest).
+  // docs/design.md §9 / issue 6: at the same camera, field and size, proxy (blend) must be
+  // closer to the reference than resample at 256³ (and than nearest).
   VulkanContext& ctx = test::gpuTestContext();
   const Model& heart = heartModel();
   const int size = 128;

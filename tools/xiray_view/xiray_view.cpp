@@ -1,4 +1,4 @@
-// xiray-view: the interactive viewer (DESIGN.md §9). A GLFW window with a Vulkan swapchain
+// xiray-view: the interactive viewer (docs/design.md §9). A GLFW window with a Vulkan swapchain
 // on the context the renderers share; the model rendered by a RenderSession in the chosen
 // mode, shown under a Dear ImGui panel (mode, field, transfer-function editor, step, proxy
 // lookup, precision, camera, screenshots, frame and GPU pass times).
