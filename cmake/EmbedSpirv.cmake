@@ -1,4 +1,4 @@
-# Compiles GLSL shaders to SPIR-V at build time and embeds them in a target (STYLE.md "Layout").
+# Compiles GLSL shaders to SPIR-V at build time and embeds them in a target (docs/design.md §1).
 #
 #   xiray_embed_spirv(TARGET xiray_runtime
 #     SHADERS <file relative to shaders/>|<embedded name>[|<DEFINE>[=value]]... ...)

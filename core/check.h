@@ -1,5 +1,5 @@
 #pragma once
-/// Always-on invariant checks (STYLE.md): a failed check is a bug, so it prints the file,
+/// Always-on invariant checks (docs/design.md §1): a failed check is a bug, so it prints the file,
 /// line and condition and aborts. Expected failures (I/O, parse errors) use Result<T>.
 
 #include <cstdio>

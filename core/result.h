@@ -1,6 +1,6 @@
 #pragma once
-/// Result<T>: a value or a human-readable error (STYLE.md "APIs and errors"). The message
-/// names the file, the line or dataset, what was expected and what was found.
+/// Result<T>: a value or a human-readable error (docs/design.md §1 "Errors and checks"). The
+/// message names the file, the line or dataset, what was expected and what was found.
 
 #include <string>
 #include <utility>

@@ -1,6 +1,6 @@
 #pragma once
 // The Vulkan context shared by the [gpu] tests of one executable. Without a Vulkan device the
-// test FAILS with the builder's reason (STYLE.md: GPU tests never skip). Validation is
+// test FAILS with the builder's reason (docs/design.md §1: GPU tests never skip). Validation is
 // requested (used when VK_LAYER_KHRONOS_validation is installed); tests check that it
 // reported no error.
 #include <memory>
