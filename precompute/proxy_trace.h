@@ -3,9 +3,9 @@
 /// grid points is a chord, straight in world space, traced in ξ by Newton continuation in
 /// double; its deviation from the element's baseline (core/proxy.h ProxyBaseline) is fitted
 /// by least squares with C uniform Catmull-Rom control points. Every element tries the
-/// ξ-chord and the polynomial baseline, curvilinear elements without a collapsed face also
-/// the affine coordinate baseline, and each keeps the one with the smallest root-mean-square
-/// deviation.
+/// ξ-chord, the polynomial and (by default, ProxyTraceOptions) the spline baseline,
+/// curvilinear elements without a collapsed face also the affine coordinate baseline, and
+/// each keeps the one with the smallest root-mean-square deviation.
 
 #include <cstdint>
 #include <span>

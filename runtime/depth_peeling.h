@@ -71,7 +71,7 @@ struct DepthPeelingOptions {
   double relativeEpsilon = 1e-5;
   /// Inflate the exterior surface so that its flat triangles enclose the curved faces
   /// (core/faces.h inflateBoundaryFaces); its fragments carry kPeelBoundaryBit. For consumers
-  /// that handle conservative hits (the direct mode turns it on).
+  /// that handle conservative hits (the direct and proxy modes turn it on).
   bool inflateBoundary = false;
 };
 

@@ -5,8 +5,10 @@
 /// deviation curve once (the 16-proxy 4-D multilinear blend, or the seed's nearest proxy;
 /// shaders/proxy.glsl, the twin of core/proxy.cpp lookupProxyCurve), and every sample
 /// s_k = k·Δ (core/integral.h, the same world points as every mode) takes
-/// ξ(t) = ξ_in + t(ξ_out − ξ_in) + δ(t), t = (s − s_in)/(s_out − s_in). Affine elements use the
-/// ξ-chord alone. A segment whose valid weight is below ½ (or whose nearest proxy is invalid)
+/// ξ(t) = b(t) + δ(t), t = (s − s_in)/(s_out − s_in), with the element's baseline b (the
+/// ξ-chord, the coordinates' linear map, or the fitted polynomial or spline G(q(x)), each exact
+/// at both ends; core/proxy.h ProxySegmentBaseline). Affine elements use the baseline alone
+/// (δ = 0). A segment whose valid weight is below ½ (or whose nearest proxy is invalid)
 /// falls back to the direct mode's float Newton per sample and is counted. Segments are
 /// integrated over the segment work list (runtime/segment_list.h): per layer one dispatch over
 /// the completed segments, then one over the fallbacks. Each sample takes ξ(t) from b + δ
@@ -110,7 +112,7 @@ struct ProxyStatistics {
   int64_t fallbackSegments = 0;  ///< segments integrated by Newton (valid weight < ½)
   int64_t newtonFailures = 0;    ///< fallback samples skipped: Newton not Inside after retry
   int64_t newtonIterations = 0;  ///< Newton iterations of the fallback samples
-  /// GPU time of the peeling passes (nearest + select) and of the integration (the consumer),
+  /// GPU time of the peeling passes (gather, sort, select) and of the integration (the consumer),
   /// summed over the layers, milliseconds (timestamp queries).
   double peelMs = 0.0, integrateMs = 0.0;
   double fallbackFraction() const {

@@ -6,7 +6,7 @@
 ///
 /// GPU layout of a ProxyTable (core/proxy.h), five uniform texel buffers (uint or float
 /// texels, RGBA for the vec4 ones; shaders/proxy.glsl):
-/// - kBindingProxyAffine:    uint[E], 1 = affine element (the ξ-chord alone);
+/// - kBindingProxyAffine:    uint[E], 1 = affine element (the baseline alone, δ = 0);
 /// - kBindingProxyClusters:  uint[E·P·P], centroid index of proxy (e, p_in, p_out) at
 ///                           (e·P + p_in)·P + p_out, or kProxyInvalid (P = 6k²);
 /// - kBindingProxyCentroids: float[K·(C−2)·3], the interior control points of the centroids;
@@ -36,7 +36,7 @@ XIRAY_CONST(uint, kBindingProxyLookupResults, 18u);
 XIRAY_CONST(uint, kBindingProxyBaseline, 19u);
 XIRAY_CONST(uint, kBindingProxyPolynomial, 20u);
 
-/// ProxyBaseline::XiChord / Coordinates / Polynomial.
+/// ProxyBaseline::XiChord / Coordinates / Polynomial / Spline.
 XIRAY_CONST(uint, kProxyBaselineXiChord, 0u);
 XIRAY_CONST(uint, kProxyBaselineCoordinates, 1u);
 XIRAY_CONST(uint, kProxyBaselinePolynomial, 2u);

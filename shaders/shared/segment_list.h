@@ -15,9 +15,11 @@
 ///    pixel opaque as before. A pixel has at most one segment per layer, so the lanes never
 ///    share a pixel and the order of the samples along every ray is the per-pixel consumers';
 ///    the images are the same;
-/// 3. proxy only: segments whose curve lookup falls back go to a second list (indices into the
-///    first, ends refined) that a Newton kernel integrates in its own indirect dispatch, so the
-///    Newton code is not carried by every proxy lane.
+/// 3. a second list (indices into the first) that another kernel integrates in its own
+///    indirect dispatch, so its code is not carried by every lane of the list kernel: in the
+///    proxy mode the segments whose curve lookup falls back (ends refined), for Newton per
+///    sample; in the direct mode the segments where a sample's Newton from the predicted guess
+///    failed (the walk so far in the item), for the retry from the seed grid.
 /// The lists restart per layer (vkCmdUpdateBuffer of SegmentLists), so their capacity is one
 /// item per pixel.
 
