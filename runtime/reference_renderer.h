@@ -110,7 +110,9 @@ class ReferenceRenderer {
 
   /// One ray through the volume (the per-pixel work of render()): the final RGBA (colour over
   /// the background, alpha A). `tf` must be ready to use (rescale = false, validated) and
-  /// `steps` resolved; `segments` and `workspace` are caller scratch.
+  /// `steps` resolved; `segments` and `workspace` are caller scratch. Its per-segment loop
+  /// (Newton per sample from the predictor, retried from the seed grid) has a float twin in
+  /// shaders/newton_segment.glsl (walkSegmentNewton), which the direct mode runs.
   Eigen::Vector4d renderRay(const Ray& ray, const ScalarFieldRef& field,
                             const TransferFunction& tf, const ResolvedSteps& steps,
                             const ReferenceOptions& options, SegmentWorkspace& workspace,
