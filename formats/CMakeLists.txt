@@ -6,6 +6,11 @@ add_library(xiray_formats STATIC
   json_io.cpp
   ex_basis.cpp
   ex_reader.cpp
+  ex_tokenizer.cpp
+  ex_headers.cpp
+  ex_parser.cpp
+  ex_theta.cpp
+  ex_assembler.cpp
   ex_writer.cpp
   hdf5_integrity.cpp
   hdf5_probe.cpp

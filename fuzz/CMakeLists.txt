@@ -20,6 +20,11 @@ add_library(xiray_fuzz_parsers STATIC
   ${CMAKE_SOURCE_DIR}/formats/vtu.cpp
   ${CMAKE_SOURCE_DIR}/formats/ex_basis.cpp
   ${CMAKE_SOURCE_DIR}/formats/ex_reader.cpp
+  ${CMAKE_SOURCE_DIR}/formats/ex_tokenizer.cpp
+  ${CMAKE_SOURCE_DIR}/formats/ex_headers.cpp
+  ${CMAKE_SOURCE_DIR}/formats/ex_parser.cpp
+  ${CMAKE_SOURCE_DIR}/formats/ex_theta.cpp
+  ${CMAKE_SOURCE_DIR}/formats/ex_assembler.cpp
 )
 target_compile_options(xiray_fuzz_parsers PRIVATE ${XIRAY_FUZZ_FLAGS} -fsanitize=fuzzer-no-link)
 target_link_libraries(xiray_fuzz_parsers PUBLIC Eigen3::Eigen Threads::Threads
