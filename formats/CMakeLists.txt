@@ -1,7 +1,10 @@
 add_library(xiray_formats STATIC
   atomic_file.cpp
   base64.cpp
-  vtu.cpp
+  vtu_lagrange.cpp
+  vtu_data_array.cpp
+  vtu_reader.cpp
+  vtu_writer.cpp
   image_io.cpp
   json_io.cpp
   ex_basis.cpp

@@ -17,27 +17,21 @@
 /// nodes of the ξ3-edges at the corners (1,1) and (0,1) are stored in the opposite order to VTK 9
 /// (vtkHigherOrderHexahedron::NodeNumberingMappingFromVTK8To9). Version 2.2 and later use the
 /// VTK 9 numbering.
+///
+/// The code, a file pair per concept: formats/vtu_reader.cpp (the file and its pieces),
+/// formats/vtu_data_array.{h,cpp} (decoding one <DataArray>, with formats/base64.h),
+/// formats/vtu_writer.cpp (the writer), formats/vtu_lagrange.{h,cpp} (cell types and the node
+/// numbering both use).
 
-#include <array>
 #include <filesystem>
 #include <string>
 #include <string_view>
 
 #include "core/model.h"
 #include "core/result.h"
+#include "formats/vtu_lagrange.h"  // VtuNodeOrdering, lagrangeHexPointIndex
 
 namespace xiray {
-
-/// Which VTK numbering of a Lagrange hexahedron's nodes.
-enum class VtuNodeOrdering {
-  Vtk8,  ///< VTU files older than version 2.2
-  Vtk9,  ///< VTU version 2.2 and later
-};
-
-/// Position in the cell's point list of the node (i, j, k), 0 <= i <= order[0] etc., of a Lagrange
-/// hexahedron (vtkHigherOrderHexahedron::PointIndexFromIJK; corners in VTK_HEXAHEDRON order).
-int lagrangeHexPointIndex(int i, int j, int k, const std::array<int, 3>& order,
-                          VtuNodeOrdering ordering);
 
 /// Reads a .vtu file (see the file comment for what is accepted).
 Result<Model> readVtuModel(const std::filesystem::path& path);

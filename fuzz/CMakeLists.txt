@@ -17,7 +17,10 @@ add_library(xiray_fuzz_parsers STATIC
   ${CMAKE_SOURCE_DIR}/core/model.cpp
   ${CMAKE_SOURCE_DIR}/formats/atomic_file.cpp
   ${CMAKE_SOURCE_DIR}/formats/base64.cpp
-  ${CMAKE_SOURCE_DIR}/formats/vtu.cpp
+  ${CMAKE_SOURCE_DIR}/formats/vtu_lagrange.cpp
+  ${CMAKE_SOURCE_DIR}/formats/vtu_data_array.cpp
+  ${CMAKE_SOURCE_DIR}/formats/vtu_reader.cpp
+  ${CMAKE_SOURCE_DIR}/formats/vtu_writer.cpp
   ${CMAKE_SOURCE_DIR}/formats/ex_basis.cpp
   ${CMAKE_SOURCE_DIR}/formats/ex_reader.cpp
   ${CMAKE_SOURCE_DIR}/formats/ex_tokenizer.cpp
