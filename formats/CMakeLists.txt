@@ -1,11 +1,19 @@
 add_library(xiray_formats STATIC
   atomic_file.cpp
   base64.cpp
-  vtu.cpp
+  vtu_lagrange.cpp
+  vtu_data_array.cpp
+  vtu_reader.cpp
+  vtu_writer.cpp
   image_io.cpp
   json_io.cpp
   ex_basis.cpp
   ex_reader.cpp
+  ex_tokenizer.cpp
+  ex_headers.cpp
+  ex_parser.cpp
+  ex_theta.cpp
+  ex_assembler.cpp
   ex_writer.cpp
   hdf5_integrity.cpp
   hdf5_probe.cpp
