@@ -17,7 +17,9 @@ add_library(xiray_formats STATIC
   ex_writer.cpp
   hdf5_integrity.cpp
   hdf5_probe.cpp
-  proxy_cache.cpp
+  hdf5_util.cpp
+  proxy_cache_reader.cpp
+  proxy_cache_writer.cpp
   resample_grid_io.cpp
   resample_grid_build.cpp
   model_io.cpp
@@ -27,6 +29,7 @@ target_link_libraries(xiray_formats PRIVATE PNG::PNG nlohmann_json::nlohmann_jso
 target_link_libraries(xiray_formats PRIVATE tinyxml2::tinyxml2 ZLIB::ZLIB)
 target_link_libraries(xiray_formats PRIVATE hdf5::hdf5)
 if(XIRAY_MPI)
-  # proxy_cache_mpi.h: the parallel cache writer (its code is in proxy_cache.cpp).
+  # proxy_cache_mpi.h: the parallel cache writer.
+  target_sources(xiray_formats PRIVATE proxy_cache_mpi.cpp)
   target_link_libraries(xiray_formats PUBLIC MPI::MPI_C)
 endif()

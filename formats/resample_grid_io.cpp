@@ -1,67 +1,37 @@
+// Reading and writing the resample grid file (formats/resample_grid_io.h, "xiray.resamplegrid"):
+// the volume datasets with their CRC-32s, the checked attribute reads. Neighbours:
+// formats/resample_grid_build.cpp (building a grid from a model), formats/hdf5_util.h (the
+// HDF5 handle and attribute writers shared with the proxy cache).
 #include "formats/resample_grid_io.h"
 
 #include <hdf5.h>
 
 #include <algorithm>
 #include <cmath>
-#include <cstring>
 #include <utility>
 
 #include "formats/atomic_file.h"
 #include "formats/hdf5_integrity.h"
 #include "formats/hdf5_probe.h"
+#include "formats/hdf5_util.h"
 
 namespace xiray {
 
 namespace {
 
-/// Owns an HDF5 identifier and closes it with the matching H5*close.
-class Hid {
- public:
-  using Closer = herr_t (*)(hid_t);
-  Hid(hid_t id, Closer closer) : id_(id), closer_(closer) {}
-  ~Hid() {
-    if (id_ >= 0) closer_(id_);
-  }
-  Hid(const Hid&) = delete;
-  Hid& operator=(const Hid&) = delete;
-  hid_t get() const { return id_; }
-  bool valid() const { return id_ >= 0; }
-
- private:
-  hid_t id_;
-  Closer closer_;
-};
-
-bool writeStringAttr(hid_t loc, const char* name, const std::string& value) {
-  Hid type(H5Tcopy(H5T_C_S1), H5Tclose);
-  H5Tset_size(type.get(), std::max<size_t>(value.size(), 1));
-  H5Tset_strpad(type.get(), H5T_STR_NULLPAD);
-  Hid space(H5Screate(H5S_SCALAR), H5Sclose);
-  Hid attr(H5Acreate2(loc, name, type.get(), space.get(), H5P_DEFAULT, H5P_DEFAULT), H5Aclose);
-  std::string padded = value.empty() ? std::string(1, '\0') : value;
-  return attr.valid() && H5Awrite(attr.get(), type.get(), padded.data()) >= 0;
-}
-
-/// A scalar (count 0) or 1-D (count > 0) numeric attribute.
-bool writeNumberAttr(hid_t loc, const char* name, hid_t fileType, hid_t memType, hsize_t count,
-                     const void* data) {
-  Hid space(count == 0 ? H5Screate(H5S_SCALAR) : H5Screate_simple(1, &count, nullptr), H5Sclose);
-  Hid attr(H5Acreate2(loc, name, fileType, space.get(), H5P_DEFAULT, H5P_DEFAULT), H5Aclose);
-  return attr.valid() && H5Awrite(attr.get(), memType, data) >= 0;
-}
+using hdf5::Handle;
 
 bool writeVolume(hid_t loc, const char* name, hid_t fileType, hid_t memType,
                  const std::array<int, 3>& size, const void* data) {
   const hsize_t dims[3] = {hsize_t(size[2]), hsize_t(size[1]), hsize_t(size[0])};
   const hsize_t chunk[3] = {1, dims[1], dims[2]};
-  Hid space(H5Screate_simple(3, dims, nullptr), H5Sclose);
-  Hid dcpl(H5Pcreate(H5P_DATASET_CREATE), H5Pclose);
+  Handle space(H5Screate_simple(3, dims, nullptr), H5Sclose);
+  Handle dcpl(H5Pcreate(H5P_DATASET_CREATE), H5Pclose);
   H5Pset_chunk(dcpl.get(), 3, chunk);
   H5Pset_shuffle(dcpl.get());
   H5Pset_deflate(dcpl.get(), 4);
-  Hid set(H5Dcreate2(loc, name, fileType, space.get(), H5P_DEFAULT, dcpl.get(), H5P_DEFAULT),
-          H5Dclose);
+  Handle set(H5Dcreate2(loc, name, fileType, space.get(), H5P_DEFAULT, dcpl.get(), H5P_DEFAULT),
+             H5Dclose);
   const size_t bytes = size_t(dims[0]) * dims[1] * dims[2] * H5Tget_size(memType);
   return set.valid() && H5Dwrite(set.get(), memType, H5S_ALL, H5S_ALL, H5P_DEFAULT, data) >= 0 &&
          writeDatasetChecksum(set.get(), checksumBytes(data, bytes));
@@ -78,18 +48,13 @@ struct Reader {
 
   Result<std::string> stringAttr(hid_t loc, const std::string& full, const char* name) const {
     if (H5Aexists(loc, name) <= 0) return fail("attribute " + full + " missing");
-    Hid attr(H5Aopen(loc, name, H5P_DEFAULT), H5Aclose);
-    Hid type(H5Aget_type(attr.get()), H5Tclose);
+    Handle attr(H5Aopen(loc, name, H5P_DEFAULT), H5Aclose);
+    Handle type(H5Aget_type(attr.get()), H5Tclose);
     if (H5Tget_class(type.get()) != H5T_STRING || H5Tis_variable_str(type.get()) > 0)
       return fail("attribute " + full + ": expected a fixed-length string");
-    const size_t size = H5Tget_size(type.get());
-    std::string value(size, '\0');
-    Hid mem(H5Tcopy(H5T_C_S1), H5Tclose);
-    H5Tset_size(mem.get(), size);
-    H5Tset_strpad(mem.get(), H5T_STR_NULLPAD);
-    if (H5Aread(attr.get(), mem.get(), value.data()) < 0)
+    std::string value;
+    if (!hdf5::readFixedStringAttr(attr.get(), type.get(), value))
       return fail("attribute " + full + ": unreadable");
-    value.resize(std::strlen(value.c_str()));
     return value;
   }
 
@@ -98,13 +63,13 @@ struct Reader {
   Status numberAttr(hid_t loc, const std::string& full, const char* name, hid_t memType,
                     size_t count, T* out) const {
     if (H5Aexists(loc, name) <= 0) return fail("attribute " + full + " missing");
-    Hid attr(H5Aopen(loc, name, H5P_DEFAULT), H5Aclose);
-    Hid space(H5Aget_space(attr.get()), H5Sclose);
+    Handle attr(H5Aopen(loc, name, H5P_DEFAULT), H5Aclose);
+    Handle space(H5Aget_space(attr.get()), H5Sclose);
     const hssize_t n = H5Sget_simple_extent_npoints(space.get());
     if (n != hssize_t(count))
       return fail("attribute " + full + ": expected " + std::to_string(count) +
                   " value(s), found " + std::to_string(n));
-    Hid type(H5Aget_type(attr.get()), H5Tclose);
+    Handle type(H5Aget_type(attr.get()), H5Tclose);
     const H5T_class_t cls = H5Tget_class(type.get());
     if (cls != H5T_INTEGER && cls != H5T_FLOAT)
       return fail("attribute " + full + ": expected a number");
@@ -119,9 +84,9 @@ struct Reader {
     if (H5Lexists(file, "grid", H5P_DEFAULT) <= 0 ||
         H5Lexists(file, full.c_str(), H5P_DEFAULT) <= 0)
       return fail("dataset " + full + " missing");
-    Hid set(H5Dopen2(file, full.c_str(), H5P_DEFAULT), H5Dclose);
+    Handle set(H5Dopen2(file, full.c_str(), H5P_DEFAULT), H5Dclose);
     if (!set.valid()) return fail("dataset " + full + " cannot be opened");
-    Hid space(H5Dget_space(set.get()), H5Sclose);
+    Handle space(H5Dget_space(set.get()), H5Sclose);
     hsize_t dims[3] = {0, 0, 0};
     const int rank = H5Sget_simple_extent_ndims(space.get());
     if (rank == 3) H5Sget_simple_extent_dims(space.get(), dims, nullptr);
@@ -134,7 +99,7 @@ struct Reader {
                   " (/params/size), found " +
                   (rank == 3 ? shape(dims[0], dims[1], dims[2])
                              : "rank " + std::to_string(rank)));
-    Hid type(H5Dget_type(set.get()), H5Tclose);
+    Handle type(H5Dget_type(set.get()), H5Tclose);
     if (H5Tget_class(type.get()) != expectedClass)
       return fail("dataset " + full + ": expected " +
                   (expectedClass == H5T_FLOAT ? "floating-point" : "integer") + " values");
@@ -170,7 +135,7 @@ bool ResampleGrid::consistent() const {
 
 Status writeResampleGrid(const std::filesystem::path& path, const ResampleGrid& grid) {
   XIRAY_CHECK(grid.consistent());
-  H5Eset_auto2(H5E_DEFAULT, nullptr, nullptr);
+  hdf5::quiet();
   AtomicFile atomic(path);
   const std::string tmp = atomic.temporaryPath().string();
   auto failed = [&](const std::string& what) {
@@ -178,32 +143,32 @@ Status writeResampleGrid(const std::filesystem::path& path, const ResampleGrid& 
                  " (temporary '" + tmp + "')"};
   };
   {
-    Hid file(H5Fcreate(tmp.c_str(), H5F_ACC_TRUNC, H5P_DEFAULT, H5P_DEFAULT), H5Fclose);
+    Handle file(H5Fcreate(tmp.c_str(), H5F_ACC_TRUNC, H5P_DEFAULT, H5P_DEFAULT), H5Fclose);
     if (!file.valid()) return failed("file");
     const hid_t f = file.get();
     const int32_t version = kResampleGridVersion;
-    if (!writeStringAttr(f, "format", kResampleGridFormat) ||
-        !writeNumberAttr(f, "version", H5T_STD_I32LE, H5T_NATIVE_INT32, 0, &version) ||
-        !writeStringAttr(f, "model_hash", grid.modelHash) ||
-        !writeStringAttr(f, "field", grid.field) ||
-        !writeStringAttr(f, "generator", grid.generator) ||
-        !writeStringAttr(f, "created", grid.created))
+    if (!hdf5::writeStringAttr(f, "format", kResampleGridFormat) ||
+        !hdf5::writeNumberAttr(f, "version", H5T_STD_I32LE, H5T_NATIVE_INT32, 0, &version) ||
+        !hdf5::writeStringAttr(f, "model_hash", grid.modelHash) ||
+        !hdf5::writeStringAttr(f, "field", grid.field) ||
+        !hdf5::writeStringAttr(f, "generator", grid.generator) ||
+        !hdf5::writeStringAttr(f, "created", grid.created))
       return failed("root attributes");
     {
-      Hid params(H5Gcreate2(f, "params", H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT), H5Gclose);
+      Handle params(H5Gcreate2(f, "params", H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT), H5Gclose);
       const int32_t size[3] = {grid.size[0], grid.size[1], grid.size[2]};
       const double origin[3] = {grid.origin[0], grid.origin[1], grid.origin[2]};
       const double range[2] = {grid.valueMin, grid.valueMax};
       const hid_t g = params.get();
       if (!params.valid() ||
-          !writeNumberAttr(g, "size", H5T_STD_I32LE, H5T_NATIVE_INT32, 3, size) ||
-          !writeNumberAttr(g, "origin", H5T_IEEE_F64LE, H5T_NATIVE_DOUBLE, 3, origin) ||
-          !writeNumberAttr(g, "spacing", H5T_IEEE_F64LE, H5T_NATIVE_DOUBLE, 0, &grid.spacing) ||
-          !writeNumberAttr(g, "value_range", H5T_IEEE_F64LE, H5T_NATIVE_DOUBLE, 2, range))
+          !hdf5::writeNumberAttr(g, "size", H5T_STD_I32LE, H5T_NATIVE_INT32, 3, size) ||
+          !hdf5::writeNumberAttr(g, "origin", H5T_IEEE_F64LE, H5T_NATIVE_DOUBLE, 3, origin) ||
+          !hdf5::writeNumberAttr(g, "spacing", H5T_IEEE_F64LE, H5T_NATIVE_DOUBLE, 0, &grid.spacing) ||
+          !hdf5::writeNumberAttr(g, "value_range", H5T_IEEE_F64LE, H5T_NATIVE_DOUBLE, 2, range))
         return failed("/params");
     }
     {
-      Hid g(H5Gcreate2(f, "grid", H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT), H5Gclose);
+      Handle g(H5Gcreate2(f, "grid", H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT), H5Gclose);
       if (!g.valid() ||
           !writeVolume(g.get(), "values", H5T_IEEE_F64LE, H5T_NATIVE_DOUBLE, grid.size,
                        grid.values.data()) ||
@@ -218,11 +183,11 @@ Status writeResampleGrid(const std::filesystem::path& path, const ResampleGrid& 
 
 Result<ResampleGrid> readResampleGrid(const std::filesystem::path& path,
                                       const std::string& expectedModelHash, bool* verified) {
-  H5Eset_auto2(H5E_DEFAULT, nullptr, nullptr);
+  hdf5::quiet();
   Reader rd{path};
   std::error_code ec;
   if (!std::filesystem::is_regular_file(path, ec)) return rd.fail("file not found");
-  Hid file(H5Fopen(path.string().c_str(), H5F_ACC_RDONLY, H5P_DEFAULT), H5Fclose);
+  Handle file(H5Fopen(path.string().c_str(), H5F_ACC_RDONLY, H5P_DEFAULT), H5Fclose);
   if (!file.valid())
     return rd.fail("cannot be opened as HDF5 (not an HDF5 file, or truncated or corrupted)");
   const hid_t f = file.get();
@@ -255,7 +220,7 @@ Result<ResampleGrid> readResampleGrid(const std::filesystem::path& path,
   }
 
   if (H5Lexists(f, "params", H5P_DEFAULT) <= 0) return rd.fail("group /params missing");
-  Hid params(H5Gopen2(f, "params", H5P_DEFAULT), H5Gclose);
+  Handle params(H5Gopen2(f, "params", H5P_DEFAULT), H5Gclose);
   int32_t size[3] = {0, 0, 0};
   double origin[3] = {0, 0, 0}, range[2] = {0, 0};
   for (Status s : {rd.numberAttr(params.get(), "/params/size", "size", H5T_NATIVE_INT32, 3, size),

@@ -11,6 +11,7 @@
 
 #include "core/check.h"
 #include "core/progress.h"
+#include "formats/mpi_broadcast.h"
 #include "formats/proxy_cache_mpi.h"
 #include "precompute/proxy_cluster.h"
 #include "precompute/proxy_trace.h"
@@ -24,13 +25,6 @@ using Wide = unsigned __int128;
 
 double seconds(Clock::time_point a, Clock::time_point b) {
   return std::chrono::duration<double>(b - a).count();
-}
-
-void broadcastString(MPI_Comm comm, std::string& text, int root) {
-  uint64_t size = text.size();
-  MPI_Bcast(&size, 1, MPI_UINT64_T, root, comm);
-  text.resize(size);
-  if (size > 0) MPI_Bcast(text.data(), static_cast<int>(size), MPI_CHAR, root, comm);
 }
 
 /// Every rank learns whether any failed; the first failing rank's message fails all.
