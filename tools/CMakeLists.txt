@@ -8,7 +8,8 @@ add_executable(xiray-render xiray_render.cpp)
 target_link_libraries(xiray-render PRIVATE xiray_runtime xiray_formats CLI11::CLI11 nlohmann_json::nlohmann_json)
 add_executable(xiray-convert xiray_convert.cpp)
 target_link_libraries(xiray-convert PRIVATE xiray_formats CLI11::CLI11)
-add_executable(xiray-bench xiray_bench.cpp bench_plot.cpp)
+add_executable(xiray-bench xiray_bench.cpp bench_plan.cpp bench_run.cpp bench_reports.cpp
+  bench_plot.cpp)
 target_link_libraries(xiray-bench PRIVATE xiray_runtime xiray_precompute xiray_formats CLI11::CLI11 nlohmann_json::nlohmann_json)
 target_compile_definitions(xiray-bench PRIVATE XIRAY_VERSION="${PROJECT_VERSION}")
 # xiray-view (tools/xiray_view/): GLFW + Vulkan + Dear ImGui from Debian's libimgui-dev (core
