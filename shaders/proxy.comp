@@ -44,7 +44,7 @@ void main() {
                            item.xOut.xyz);
   ProxyLookupResult result;
   result.info = vec4(float(curve.kind), curve.validWeight, 0.0, 0.0);
-  ProxyStations stations =
+  ProxyCurve stations =
       proxyStations(curve, baseline, int(item.xiIn.w), item.xIn.xyz, item.xOut.xyz);
   for (int i = 0; i < 4; ++i) {
     vec3 x = item.xIn.xyz + item.t[i] * (item.xOut.xyz - item.xIn.xyz);
@@ -136,12 +136,12 @@ void integrateCurve(ProxyCurve curve, uint e, vec3 o, vec3 d, vec3 xiIn, float s
                            o + sIn * d, o + sOut * d);
   GpuElement el = elements[e];
   // The element's stations (ProxyTable::stations): 0 = ξ(t) = b(t) + δ(t) at every sample, else
-  // once per station and the Hermite interpolant through them per sample (shaders/proxy.glsl
+  // once per station and the spline through them per sample (shaders/proxy.glsl
   // proxyStations). Only the forms the table holds are compiled (kTableStationForms).
   int stationCount = proxyStationCount(e);
   bool useStations = kTableHasStations && (!kTableHasExact || stationCount > 0);
-  ProxyStations stations;
-  if (useStations)  // not for an element of 0 stations (its 2 would cost 2 G jets for nothing)
+  ProxyCurve stations;
+  if (kTableHasStations)
     stations = proxyStations(curve, baseline, stationCount, o + sIn * d, o + sOut * d);
   for (int k = firstSampleIndex(sIn, push.step);; ++k) {
     float s = float(k) * push.step;
