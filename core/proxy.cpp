@@ -147,6 +147,35 @@ Eigen::Vector3d ProxyBaselinePolynomial::evaluate(const Eigen::Vector3d& q) cons
   return xi;
 }
 
+Eigen::Vector3d ProxyBaselinePolynomial::evaluateSpline(const Eigen::Vector3d& q,
+                                                        const Eigen::Vector3d& dq,
+                                                        Eigen::Vector3d& derivative) const {
+  XIRAY_CHECK(splineSize > 0);
+  const Eigen::Vector3d z = (q - centre).cwiseQuotient(halfWidth);
+  const Eigen::Vector3d dz = dq.cwiseQuotient(halfWidth);
+  const int n = splineSize;
+  int start[3];
+  double w[3][4], dw[3][4];
+  for (int d = 0; d < 3; ++d) {
+    start[d] = pm::proxySplineInterval(z[d], n, w[d][0], w[d][1], w[d][2], w[d][3]);
+    pm::proxySplineWeightDerivatives(z[d], n, dw[d][0], dw[d][1], dw[d][2], dw[d][3]);
+    for (double& v : dw[d]) v *= dz[d];
+  }
+  Eigen::Vector3d xi(0, 0, 0);
+  derivative.setZero();
+  for (int a = 0; a < 4; ++a)
+    for (int b = 0; b < 4; ++b)
+      for (int c = 0; c < 4; ++c) {
+        const double* v = &spline[(((start[0] + a) * n + start[1] + b) * n + start[2] + c) * 3];
+        const Eigen::Vector3d p(v[0], v[1], v[2]);
+        xi += w[0][a] * w[1][b] * w[2][c] * p;
+        derivative += (dw[0][a] * w[1][b] * w[2][c] + w[0][a] * dw[1][b] * w[2][c] +
+                       w[0][a] * w[1][b] * dw[2][c]) *
+                      p;
+      }
+  return xi;
+}
+
 ProxyBaselinePolynomial fitProxyBaselinePolynomial(const Element& element, int degree) {
   XIRAY_CHECK(degree >= 1 && degree <= kProxyMaxBaselineDegree);
   const int terms = proxyPolynomialTerms(degree);
@@ -385,6 +414,39 @@ Eigen::Vector3d proxyBaselineXi(const ProxySegmentBaseline& b, double t,
   return b.xiIn + b.matrix * (q - b.qIn) + t * b.rest;
 }
 
+bool proxyBaselineJet(const ProxySegmentBaseline& b, double t, const Eigen::Vector3d& x,
+                      const Eigen::Vector3d& dxdt, Eigen::Vector3d& value,
+                      Eigen::Vector3d& derivative) {
+  if (b.kind == ProxyBaseline::XiChord) {
+    value = b.xiIn + t * b.rest;
+    derivative = b.rest;
+    return true;
+  }
+  if (b.kind == ProxyBaseline::Polynomial) {
+    value = proxyBaselineXi(b, t, x);
+    return false;
+  }
+  const int a = angleComponent(b.coordinates);
+  const double thetaRef =
+      a < 0 ? 0.0 : b.kind == ProxyBaseline::Spline ? b.polynomial.centre[a] : b.qIn[a];
+  const Eigen::Vector3d q = coordinatesOf(b.coordinates, b.focus, x, thetaRef);
+  Eigen::Vector3d dq;
+  pm::coordinatesDerivative(b.coordinates, b.focus, q[0], q[1], q[2], dxdt[0], dxdt[1], dxdt[2],
+                            dq[0], dq[1], dq[2]);
+  if (b.kind == ProxyBaseline::Spline) {
+    value = b.polynomial.evaluateSpline(q, dq, derivative) + (1.0 - t) * b.correctionIn +
+            t * b.correctionOut;
+    derivative += b.correctionOut - b.correctionIn;
+    // The ends exactly, as proxyBaselineXi.
+    if (t <= 0.0) value = b.xiIn;
+    if (t >= 1.0) value = b.xiIn + b.rest;
+    return true;
+  }
+  value = b.xiIn + b.matrix * (q - b.qIn) + t * b.rest;
+  derivative = b.matrix * dq + b.rest;
+  return true;
+}
+
 Eigen::Vector3d proxyXi(const ProxyCurve& curve, const ProxySegmentBaseline& baseline, double t,
                         const Eigen::Vector3d& x) {
   return proxyBaselineXi(baseline, t, x) + proxyDeviation(curve, t);
@@ -491,18 +553,44 @@ Eigen::Vector3d proxyXi(const ProxyCurve& curve, const Eigen::Vector3d& xiIn,
   return (1.0 - t) * xiIn + t * xiOut + proxyDeviation(curve, t);
 }
 
-Eigen::Vector3d ProxyStations::at(double t) const { return catmullRom(xi.data(), count, t); }
+Eigen::Vector3d proxyDeviationDerivative(const ProxyCurve& curve, double t) {
+  XIRAY_CHECK(curve.kind != ProxyCurveKind::Fallback);
+  if (curve.kind == ProxyCurveKind::Affine) return Eigen::Vector3d::Zero();
+  int i0, i1, i2, i3;
+  double w0, w1, w2, w3;
+  pm::catmullRomDerivativeStencil(t, curve.controlPoints, i0, i1, i2, i3, w0, w1, w2, w3);
+  const auto& p = curve.control;
+  return w0 * p[i0] + w1 * p[i1] + w2 * p[i2] + w3 * p[i3];
+}
+
+Eigen::Vector3d ProxyStations::at(double t) const {
+  double w0, w1, w2, w3;
+  const int s = pm::proxyHermiteStencil(t, count, w0, w1, w2, w3);
+  return w0 * xi[s] + w1 * tangent[s] + w2 * xi[s + 1] + w3 * tangent[s + 1];
+}
 
 ProxyStations proxyStations(const ProxyCurve& curve, const ProxySegmentBaseline& baseline,
                             int count, const Eigen::Vector3d& xIn, const Eigen::Vector3d& xOut) {
   ProxyStations st;
   st.count = std::clamp(count, 2, kProxyMaxStations);
   for (Eigen::Vector3d& v : st.xi) v.setZero();
-  const double last = st.count - 1;
+  for (Eigen::Vector3d& v : st.tangent) v.setZero();
+  const int last = st.count - 1;
+  const Eigen::Vector3d dxdt = xOut - xIn;
+  bool exact = true;
   for (int j = 0; j < st.count; ++j) {
-    const double t = j / last;
-    st.xi[j] = proxyXi(curve, baseline, t, xIn + t * (xOut - xIn));
+    const double t = double(j) / last;
+    Eigen::Vector3d b, db;
+    exact = proxyBaselineJet(baseline, t, xIn + t * dxdt, dxdt, b, db);
+    st.xi[j] = b + proxyDeviation(curve, t);
+    st.tangent[j] = db + proxyDeviationDerivative(curve, t);
   }
+  // No derivative of the baseline (Polynomial): Catmull-Rom tangents, one-sided at the ends.
+  if (!exact)
+    for (int j = 0; j < st.count; ++j) {
+      const int lo = std::max(j - 1, 0), hi = std::min(j + 1, last);
+      st.tangent[j] = (st.xi[hi] - st.xi[lo]) * (double(last) / (hi - lo));
+    }
   return st;
 }
 

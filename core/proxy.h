@@ -79,6 +79,11 @@ struct ProxyBaselinePolynomial {
   std::vector<double> spline;
 
   Eigen::Vector3d evaluate(const Eigen::Vector3d& q) const;
+  /// A spline G (splineSize > 0) at q, and in `derivative` its rate of change ∇G · dq along a
+  /// direction dq of q (the gradient from the B-spline weights' derivatives,
+  /// shaders/shared/proxy_math.h proxySplineWeightDerivatives).
+  Eigen::Vector3d evaluateSpline(const Eigen::Vector3d& q, const Eigen::Vector3d& dq,
+                                 Eigen::Vector3d& derivative) const;
 };
 
 /// The least-squares fit of ξ on q = Element::components(ξ) over a (2d + 3)³ grid of the
@@ -273,18 +278,36 @@ ProxySegmentBaseline proxySegmentBaseline(const ProxyTable& table, int element,
 /// b(t) at the world point x = x(t) of the segment.
 Eigen::Vector3d proxyBaselineXi(const ProxySegmentBaseline& baseline, double t,
                                 const Eigen::Vector3d& x);
+/// b(t) at x = x(t) as proxyBaselineXi, and in `derivative` b'(t) for a segment whose world
+/// point moves at dx/dt = xOut − xIn: XiChord: rest; Coordinates: M q'(t) + rest; Spline:
+/// ∇G · q'(t) + (correctionOut − correctionIn), with q'(t) = (∂x/∂q)⁻¹ dx/dt
+/// (shaders/shared/proxy_math.h coordinatesDerivative). Polynomial: returns false and leaves
+/// `derivative` unset (the stations then take Catmull-Rom tangents, ProxyStations).
+bool proxyBaselineJet(const ProxySegmentBaseline& baseline, double t, const Eigen::Vector3d& x,
+                      const Eigen::Vector3d& dxdt, Eigen::Vector3d& value,
+                      Eigen::Vector3d& derivative);
+/// δ'(t) of a curve, the derivative of its Catmull-Rom spline (zero for Affine). Requires kind
+/// != Fallback.
+Eigen::Vector3d proxyDeviationDerivative(const ProxyCurve& curve, double t);
 /// ξ(t) = b(t) + δ(t) at x = x(t). Exact at both ends.
 Eigen::Vector3d proxyXi(const ProxyCurve& curve, const ProxySegmentBaseline& baseline, double t,
                         const Eigen::Vector3d& x);
 
 /// A segment's curve as the runtime samples it (docs/proxy-rays.md "Stations"): ξ(t_j) =
-/// b(t_j) + δ(t_j) (proxyXi) at `count` stations t_j = j/(count − 1), once per segment; every
-/// sample then takes the uniform Catmull-Rom spline through them (catmullRom), no q(x) and no
-/// G. Exact at both ends. The C++ twin of shaders/proxy.glsl proxyStations, proxyStationXi.
+/// b(t_j) + δ(t_j) (proxyXi) and its derivative ξ'(t_j) = b'(t_j) + δ'(t_j) (proxyBaselineJet,
+/// proxyDeviationDerivative) at `count` stations t_j = j/(count − 1), once per segment; every
+/// sample then takes the piecewise cubic Hermite interpolant through them
+/// (shaders/shared/proxy_math.h proxyHermiteStencil), no q(x) and no G. Exact at both ends,
+/// O(h⁴) in between. A Polynomial baseline has no derivative here: its stations take the
+/// Catmull-Rom tangents (ξ_{j+1} − ξ_{j−1})/2h, one-sided (ξ_1 − ξ_0)/h, (ξ_{N−1} − ξ_{N−2})/h
+/// at the ends, which makes the interpolant the Catmull-Rom spline through the stations
+/// (catmullRom). The C++ twin of shaders/proxy.glsl ProxyStations, proxyStations,
+/// proxyStationXi.
 struct ProxyStations {
   int count = 0;
   std::array<Eigen::Vector3d, kProxyMaxStations> xi;
-  /// ξ(t) on the spline, t ∈ [0, 1].
+  std::array<Eigen::Vector3d, kProxyMaxStations> tangent;  ///< dξ/dt at the stations
+  /// ξ(t) on the interpolant, t ∈ [0, 1].
   Eigen::Vector3d at(double t) const;
 };
 

@@ -4,6 +4,7 @@
 #include <array>
 #include <chrono>
 #include <cmath>
+#include <limits>
 
 #include <Eigen/Cholesky>
 
@@ -282,8 +283,12 @@ int chooseStationCount(const Element& element, const ElementProxies& proxies, in
     for (int count = 2; count <= kProxyMaxStations; ++count) {
       const ProxyStations st = proxyStations(curve, baseline, count, xIn, xOut);
       double worst = 0.0;
-      for (int i = 0; i < 33; ++i)
-        worst = std::max(worst, (st.at(i / 32.0) - exact[i]).cwiseAbs().maxCoeff());
+      for (int i = 0; i < 33; ++i) {
+        const Eigen::Vector3d miss = st.at(i / 32.0) - exact[i];
+        // A derivative that is not finite (a station on the coordinates' axis) fails the count.
+        worst = miss.allFinite() ? std::max(worst, miss.cwiseAbs().maxCoeff())
+                                 : std::numeric_limits<double>::infinity();
+      }
       errors[count].push_back(worst);
     }
   }

@@ -43,7 +43,7 @@ struct ProxyTraceOptions {
   /// element beside the polynomial; 0 = none.
   int baselineSpline = 10;
   /// ξ (largest component): each element gets the fewest run-time stations (core/proxy.h
-  /// ProxyStations, 2 to kProxyMaxStations) whose spline stays this close to its proxies'
+  /// ProxyStations, 2 to kProxyMaxStations) whose Hermite interpolant stays this close to its proxies'
   /// curves b(t) + δ(t), or 0 (exact per sample) when none does (chooseStationCount).
   double stationTolerance = 2.5e-4;
 };
@@ -90,7 +90,7 @@ struct ElementProxies {
   int stations = 0;
 };
 
-/// The fewest stations (2 to kProxyMaxStations) whose Catmull-Rom spline (core/proxy.h
+/// The fewest stations (2 to kProxyMaxStations) whose Hermite interpolant (core/proxy.h
 /// ProxyStations) stays within `tolerance` (ξ, largest component) of b(t) + δ(t) on a
 /// deterministic sample of up to 512 of the element's valid proxies (33 points each), with
 /// the element's own fitted δ (the table's clustered δ differs by the cluster error, which the

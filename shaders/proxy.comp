@@ -44,7 +44,7 @@ void main() {
                            item.xOut.xyz);
   ProxyLookupResult result;
   result.info = vec4(float(curve.kind), curve.validWeight, 0.0, 0.0);
-  ProxyCurve stations =
+  ProxyStations stations =
       proxyStations(curve, baseline, int(item.xiIn.w), item.xIn.xyz, item.xOut.xyz);
   for (int i = 0; i < 4; ++i) {
     vec3 x = item.xIn.xyz + item.t[i] * (item.xOut.xyz - item.xIn.xyz);
@@ -123,6 +123,63 @@ vec2 faceUv(uint face, vec3 xi) {
   return vec2(xi[ua], xi[va]);
 }
 
+// One sample at ξ of element e (header el): skipped outside the element (beyond the table's
+// tolerance), as the direct mode's point location skips it, and where the element has no
+// field. With the inflated peeling (runtime/depth_peeling.h) a segment's confirmed ends may
+// enclose a stretch outside the element: a ray that dips out of it through a concave part of
+// the surface by less than the inflation, as a chord across the edge of the heart's cavity,
+// gets no fragments there. True when the ray is terminated.
+bool integrateSample(uint e, GpuElement el, vec3 xi, inout vec4 accumulated, inout uint samples) {
+  if (any(lessThan(xi, vec3(-kTableXiSlack))) || any(greaterThan(xi, vec3(1.0 + kTableXiSlack))))
+    return false;
+  float value;
+  if (!fieldValueOf(e, el, xi, value)) return false;
+  compositeSample(accumulated, transferLookup(value, push.transferPointCount), push.stepRatio);
+  ++samples;
+  return rayTerminated(accumulated);
+}
+
+// The samples of a segment from s_in to s_out on its stations' Hermite interpolant
+// (proxyStationXi), interval by interval: each interval's two stations are selected once
+// (constant indices, see shaders/proxy.glsl), so a sample costs a cubic in τ, not a select
+// over every station. A sample takes the interval catmullRomSegment gives it, as
+// proxyStationXi does, and the same weights (proxyHermiteStencil).
+void integrateStations(ProxyStations st, uint e, GpuElement el, float sIn, float sOut,
+                       inout vec4 accumulated, inout uint samples) {
+  float span = sOut - sIn, intervals = float(st.count - 1), h = 1.0 / intervals;
+  int k = firstSampleIndex(sIn, push.step);
+  bool done = false;
+  for (int j = 0; j < kProxyMaxStations - 1; ++j) {
+    if (done || j >= st.count - 1) break;
+    vec3 p0 = st.xi[0], m0 = st.tangent[0], p1 = st.xi[1], m1 = st.tangent[1];
+    for (int i = 1; i < kProxyMaxStations - 1; ++i)
+      if (i == j) {
+        p0 = st.xi[i];
+        m0 = st.tangent[i];
+        p1 = st.xi[i + 1];
+        m1 = st.tangent[i + 1];
+      }
+    bool lastInterval = j == st.count - 2;
+    for (;; ++k) {
+      float s = float(k) * push.step;
+      if (s >= sOut) {
+        done = true;
+        break;
+      }
+      float t = span > 0.0 ? (s - sIn) / span : 0.0;
+      float g = clamp(t, 0.0, 1.0) * intervals;
+      if (!lastInterval && g >= float(j + 1)) break;  // the next interval's
+      float f = g - float(j), f2 = f * f, f3 = f2 * f;
+      vec3 xi = (2.0 * f3 - 3.0 * f2 + 1.0) * p0 + ((f3 - 2.0 * f2 + f) * h) * m0 +
+                (3.0 * f2 - 2.0 * f3) * p1 + ((f3 - f2) * h) * m1;
+      if (integrateSample(e, el, xi, accumulated, samples)) {
+        done = true;
+        break;
+      }
+    }
+  }
+}
+
 // Element e's segment along `curve` (not a fallback) from (ξ_in, s_in) to (ξ_out, s_out) of the
 // ray o + s·d. The baseline is set up from the ray's points o + s·d at s_in and s_out, so that
 // x(t) = o + s·d at every sample.
@@ -136,31 +193,22 @@ void integrateCurve(ProxyCurve curve, uint e, vec3 o, vec3 d, vec3 xiIn, float s
                            o + sIn * d, o + sOut * d);
   GpuElement el = elements[e];
   // The element's stations (ProxyTable::stations): 0 = ξ(t) = b(t) + δ(t) at every sample, else
-  // once per station and the spline through them per sample (shaders/proxy.glsl
+  // once per station and the Hermite interpolant through them per sample (shaders/proxy.glsl
   // proxyStations). Only the forms the table holds are compiled (kTableStationForms).
   int stationCount = proxyStationCount(e);
   bool useStations = kTableHasStations && (!kTableHasExact || stationCount > 0);
-  ProxyCurve stations;
-  if (kTableHasStations)
-    stations = proxyStations(curve, baseline, stationCount, o + sIn * d, o + sOut * d);
-  for (int k = firstSampleIndex(sIn, push.step);; ++k) {
-    float s = float(k) * push.step;
-    if (s >= sOut) break;
-    float t = span > 0.0 ? (s - sIn) / span : 0.0;
-    vec3 xi = kTableHasExact && !useStations ? proxyXi(curve, baseline, t, o + s * d)
-                                             : proxyStationXi(stations, t);
-    // Outside the element (beyond the table's tolerance): skipped, as the direct mode's point
-    // location skips it. With the inflated peeling (runtime/depth_peeling.h) a segment's
-    // confirmed ends may enclose a stretch outside the element: a ray that dips out of it
-    // through a concave part of the surface by less than the inflation, as a chord across the
-    // edge of the heart's cavity, gets no fragments there.
-    if (any(lessThan(xi, vec3(-kTableXiSlack))) || any(greaterThan(xi, vec3(1.0 + kTableXiSlack))))
-      continue;
-    float value;
-    if (!fieldValueOf(e, el, xi, value)) continue;
-    compositeSample(accumulated, transferLookup(value, push.transferPointCount), push.stepRatio);
-    ++samples;
-    if (rayTerminated(accumulated)) break;
+  if (useStations) {
+    ProxyStations stations =
+        proxyStations(curve, baseline, stationCount, o + sIn * d, o + sOut * d);
+    integrateStations(stations, e, el, sIn, sOut, accumulated, samples);
+  } else if (kTableHasExact) {
+    for (int k = firstSampleIndex(sIn, push.step);; ++k) {
+      float s = float(k) * push.step;
+      if (s >= sOut) break;
+      float t = span > 0.0 ? (s - sIn) / span : 0.0;
+      if (integrateSample(e, el, proxyXi(curve, baseline, t, o + s * d), accumulated, samples))
+        break;
+    }
   }
   atomicAdd(counters[kCounterSamples], samples);
 }

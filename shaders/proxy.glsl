@@ -1,5 +1,6 @@
 // Proxy-ray lookup (docs/design.md §7 "Runtime lookup"): line-parallel twin of
-// xiray::lookupProxyCurve, xiray::catmullRom, xiray::proxyDeviation and xiray::proxyXi
+// xiray::lookupProxyCurve, xiray::catmullRom, xiray::proxyDeviation, xiray::proxyXi and the
+// stations (xiray::ProxyStations, proxyStations, proxyBaselineJet, proxyDeviationDerivative)
 // (core/proxy.cpp), float. The arithmetic (grid cells, bilinear and Catmull-Rom weights, term
 // counts) is single source in shaders/shared/proxy_math.h. Declares the proxy-table buffers of
 // shaders/shared/proxy.h.
@@ -135,6 +136,43 @@ vec3 proxySplineEvaluate(uint base, uint first, int n, vec3 q) {
   return sum;
 }
 
+// xiray::ProxyBaselinePolynomial::evaluateSpline: proxySplineEvaluate's G at q, and in
+// `derivative` ∇G · dq (the B-spline weights' derivatives, proxySplineWeightDerivatives).
+vec3 proxySplineJet(uint base, uint first, int n, vec3 q, vec3 dq, out vec3 derivative) {
+  vec3 halfWidth = proxyPolynomial(base + 1u);
+  vec3 z = (q - proxyPolynomial(base)) / halfWidth;
+  vec3 dz = dq / halfWidth;
+  vec4 wx, wy, wz, dx, dy, dw;
+  int i = proxySplineInterval(z.x, n, wx.x, wx.y, wx.z, wx.w);
+  int j = proxySplineInterval(z.y, n, wy.x, wy.y, wy.z, wy.w);
+  int k = proxySplineInterval(z.z, n, wz.x, wz.y, wz.z, wz.w);
+  proxySplineWeightDerivatives(z.x, n, dx.x, dx.y, dx.z, dx.w);
+  proxySplineWeightDerivatives(z.y, n, dy.x, dy.y, dy.z, dy.w);
+  proxySplineWeightDerivatives(z.z, n, dw.x, dw.y, dw.z, dw.w);
+  dx *= dz.x;
+  dy *= dz.y;
+  dw *= dz.z;
+  uint row = first + uint((i * n + j) * n + k);
+  uint stepJ = uint(n), stepI = uint(n * n);
+  vec3 sum = vec3(0.0);
+  derivative = vec3(0.0);
+  for (int a = 0; a < 4; ++a) {
+    vec3 plane = vec3(0.0), planeD = vec3(0.0);
+    for (int b = 0; b < 4; ++b) {
+      uint r = row + uint(a) * stepI + uint(b) * stepJ;
+      vec3 p0 = proxyPolynomial(r), p1 = proxyPolynomial(r + 1u), p2 = proxyPolynomial(r + 2u),
+           p3 = proxyPolynomial(r + 3u);
+      vec3 line = wz.x * p0 + wz.y * p1 + wz.z * p2 + wz.w * p3;
+      vec3 lineD = dw.x * p0 + dw.y * p1 + dw.z * p2 + dw.w * p3;
+      plane += wy[b] * line;
+      planeD += dy[b] * line + wy[b] * lineD;
+    }
+    sum += wx[a] * plane;
+    derivative += dx[a] * plane + wx[a] * planeD;
+  }
+  return sum;
+}
+
 // G of the segment's baseline (Polynomial or Spline) at q. Only the forms the table holds are
 // kept (kTableBaselineForms, specialised by runtime/gpu_proxy.cpp): on lavapipe a sample loop
 // that holds both runs about 30 % slower than one that holds either.
@@ -224,6 +262,44 @@ vec3 proxyBaselineXi(ProxySegmentBaseline b, float t, vec3 x) {
   }
   vec3 q = proxyCoordinatesOf(b.coordinates, b.focus, x, a >= 0 ? b.qIn[a] : 0.0);
   return b.xiIn + b.matrix * (q - b.qIn) + t * b.rest;
+}
+
+// xiray::proxyBaselineJet: b(t) at x = x(t) in `value` and b'(t) in `derivative` for a world
+// point moving at dxdt; false (derivative unset) for a Polynomial baseline. Only the forms the
+// table holds are compiled, as in proxyBaselineXi.
+bool proxyBaselineJet(ProxySegmentBaseline b, float t, vec3 x, vec3 dxdt, out vec3 value,
+                      out vec3 derivative) {
+  derivative = vec3(0.0);
+  if (kTableHasXiChord &&
+      (!(kTableHasFitted || kTableHasCoordinates) || b.kind == kProxyBaselineXiChord)) {
+    value = b.xiIn + t * b.rest;
+    derivative = b.rest;
+    return true;
+  }
+  if (kTableHasPolynomial && b.kind == kProxyBaselinePolynomial) {
+    value = proxyBaselineXi(b, t, x);
+    return false;
+  }
+  int a = proxyAngleComponent(b.coordinates);
+  bool spline = kTableHasSpline && (!kTableHasCoordinates || b.kind == kProxyBaselineSpline);
+  float thetaRef = a < 0 ? 0.0 : spline ? b.centre[a] : b.qIn[a];
+  vec3 q = proxyCoordinatesOf(b.coordinates, b.focus, x, thetaRef);
+  vec3 dq;
+  coordinatesDerivative(b.coordinates, b.focus, q.x, q.y, q.z, dxdt.x, dxdt.y, dxdt.z, dq.x, dq.y,
+                        dq.z);
+  if (spline) {
+    uint first = b.polynomial + 2u + uint(proxyBaselineTerms(b.degree));
+    value = proxySplineJet(b.polynomial, first, b.spline, q, dq, derivative) +
+            (1.0 - t) * b.correctionIn + t * b.correctionOut;
+    derivative += b.correctionOut - b.correctionIn;
+    // The ends exactly, as proxyBaselineXi.
+    if (t <= 0.0) value = b.xiIn;
+    if (t >= 1.0) value = b.xiIn + b.rest;
+    return true;
+  }
+  value = b.xiIn + b.matrix * (q - b.qIn) + t * b.rest;
+  derivative = b.matrix * dq + b.rest;
+  return true;
 }
 
 // The twin of xiray::ProxyCurve: the full control polygon (C points, zero ends).
@@ -346,33 +422,89 @@ vec3 proxyXi(ProxyCurve curve, ProxySegmentBaseline baseline, float t, vec3 x) {
   return proxyBaselineXi(baseline, t, x) + proxyDeviation(curve, t);
 }
 
-// The twin of xiray::ProxyStations: the segment's curve as a uniform Catmull-Rom spline through
-// ξ(t_j) = b(t_j) + δ(t_j) at `count` stations t_j = j/(count − 1) (proxyXi, once each per
-// segment, count clamped to [2, kProxyMaxStations]); a sample then costs the spline alone, no
-// q(x) and no G. The stations are a ProxyCurve's control polygon (kProxyMaxStations ≤
-// kProxyMaxControlPoints), written and read with constant indices only (see the top of this
-// file); the loop runs to the element's own count, so a row of lanes pays for its largest.
-ProxyCurve proxyStations(ProxyCurve curve, ProxySegmentBaseline baseline, int count, vec3 xIn,
-                         vec3 xOut) {
-  ProxyCurve st;
-  st.kind = kProxyCurve;
-  st.validWeight = 1.0;
-  st.controlPoints = clamp(count, 2, kProxyMaxStations);
-  for (int i = 0; i < kProxyMaxControlPoints; ++i) st.control[i] = vec3(0.0);
-  float last = float(st.controlPoints - 1);
-  for (int j = 0; j < st.controlPoints; ++j) {
-    float t = float(j) / last;
-    vec3 xi = proxyXi(curve, baseline, t, xIn + t * (xOut - xIn));
-    for (int i = 0; i < kProxyMaxStations; ++i)
-      if (i == j) st.control[i] = xi;
+// xiray::proxyDeviationDerivative: δ'(t), zero for an affine curve. Requires kind !=
+// kProxyFallback.
+vec3 proxyDeviationDerivative(ProxyCurve curve, float t) {
+  if (!kTableHasCurves || curve.kind == kProxyAffineCurve) return vec3(0.0);
+  int i0, i1, i2, i3;
+  float w0, w1, w2, w3;
+  catmullRomDerivativeStencil(t, curve.controlPoints, i0, i1, i2, i3, w0, w1, w2, w3);
+  vec3 sum = vec3(0.0);  // gathered with constant indices, as proxyCatmullRom
+  for (int j = 0; j < kProxyMaxControlPoints; ++j) {
+    float w = (j == i0 ? w0 : 0.0) + (j == i1 ? w1 : 0.0) + (j == i2 ? w2 : 0.0) +
+              (j == i3 ? w3 : 0.0);
+    sum += w * curve.control[j];
   }
+  return sum;
+}
+
+// The twin of xiray::ProxyStations: the segment's curve at `count` stations t_j = j/(count − 1)
+// (count clamped to [2, kProxyMaxStations]), ξ(t_j) = b(t_j) + δ(t_j) and its derivative
+// ξ'(t_j) = b'(t_j) + δ'(t_j) (proxyBaselineJet, proxyDeviationDerivative), once each per
+// segment; a sample then costs the piecewise cubic Hermite interpolant alone
+// (proxyStationXi), no q(x) and no G. A Polynomial baseline takes the Catmull-Rom tangents
+// instead, as the C++. The arrays are written and read with constant indices only (see the
+// top of this file); the loop runs to the element's own count, so a row of lanes pays for its
+// largest.
+struct ProxyStations {
+  int count;
+  vec3 xi[kProxyMaxStations];
+  vec3 tangent[kProxyMaxStations];  // dξ/dt
+};
+
+// xiray::proxyStations.
+ProxyStations proxyStations(ProxyCurve curve, ProxySegmentBaseline baseline, int count, vec3 xIn,
+                            vec3 xOut) {
+  ProxyStations st;
+  st.count = clamp(count, 2, kProxyMaxStations);
+  for (int i = 0; i < kProxyMaxStations; ++i) {
+    st.xi[i] = vec3(0.0);
+    st.tangent[i] = vec3(0.0);
+  }
+  int last = st.count - 1;
+  vec3 dxdt = xOut - xIn;
+  bool exact = true;
+  for (int j = 0; j < st.count; ++j) {
+    float t = float(j) / float(last);
+    vec3 b, db;
+    exact = proxyBaselineJet(baseline, t, xIn + t * dxdt, dxdt, b, db);
+    vec3 xi = b + proxyDeviation(curve, t);
+    vec3 tangent = db + proxyDeviationDerivative(curve, t);
+    for (int i = 0; i < kProxyMaxStations; ++i)
+      if (i == j) {
+        st.xi[i] = xi;
+        st.tangent[i] = tangent;
+      }
+  }
+  // No derivative of the baseline (Polynomial): Catmull-Rom tangents, one-sided at the ends.
+  if (kTableHasPolynomial && !exact)
+    for (int j = 0; j < kProxyMaxStations; ++j) {
+      if (j > last) continue;
+      vec3 lo = j > 0 ? st.xi[max(j - 1, 0)] : st.xi[j];
+      vec3 hi = j < last ? st.xi[min(j + 1, kProxyMaxStations - 1)] : st.xi[j];
+      float span = float((j < last ? 1 : 0) + (j > 0 ? 1 : 0));
+      st.tangent[j] = (hi - lo) * (float(last) / span);
+    }
   return st;
 }
 
 // The element's station count (kBindingProxyBaseline, row 1's w; 0 = exact per sample).
 int proxyStationCount(uint e) { return int(texelFetch(proxyBaselines, int(e * 3u + 1u)).w); }
 
-// xiray::ProxyStations::at: ξ(t) on the stations' spline.
-vec3 proxyStationXi(ProxyCurve stations, float t) { return proxyCatmullRom(stations, t); }
+// xiray::ProxyStations::at: ξ(t) on the stations' Hermite interpolant.
+vec3 proxyStationXi(ProxyStations st, float t) {
+  float w0, w1, w2, w3;
+  int s = proxyHermiteStencil(t, st.count, w0, w1, w2, w3);
+  // The interval's two stations, selected with constant indices (see the top of this file).
+  vec3 p0 = st.xi[0], m0 = st.tangent[0], p1 = st.xi[1], m1 = st.tangent[1];
+  for (int j = 1; j < kProxyMaxStations - 1; ++j)
+    if (j == s) {
+      p0 = st.xi[j];
+      m0 = st.tangent[j];
+      p1 = st.xi[j + 1];
+      m1 = st.tangent[j + 1];
+    }
+  return w0 * p0 + w1 * m0 + w2 * p1 + w3 * m1;
+}
 
 #endif

@@ -143,7 +143,7 @@ int main(int argc, char** argv) {
       ->capture_default_str();
   app.add_option("--station-tolerance", options.trace.stationTolerance,
                  "ξ: each element gets the fewest run-time stations per segment (2 to 8) whose "
-                 "Catmull-Rom spline stays this close to its proxies' curves, or none (the "
+                 "Hermite interpolant stays this close to its proxies' curves, or none (the "
                  "curve evaluated at every sample) when 8 do not")
       ->check(cli::finiteRange(1e-9, 1.0))
       ->capture_default_str();

@@ -106,7 +106,7 @@ struct ProxyLookupItem {
 };
 
 /// Its result: info = (kind, valid weight); xi[i] = ξ(t_i) (proxyXi) and stationXi[i] = ξ(t_i)
-/// on the stations' spline (proxyStations, proxyStationXi), undefined for Fallback.
+/// on the stations' Hermite interpolant (proxyStations, proxyStationXi), undefined for Fallback.
 struct ProxyLookupResult {
   vec4 info;
   vec4 xi[4];

@@ -1,9 +1,13 @@
-// Proxy table lookup (docs/design.md §7): Catmull-Rom spline, blend weights, fallback, nearest.
+// Proxy table lookup (docs/design.md §7): Catmull-Rom spline, blend weights, fallback, nearest,
+// the stations' Hermite interpolant.
 #include <catch2/catch.hpp>
 
+#include <cstdio>
 #include <random>
 
+#include "core/builtin.h"
 #include "core/element.h"
+#include "core/newton.h"
 #include "core/proxy.h"
 #include "shaders/shared/proxy_math.h"
 
@@ -192,4 +196,116 @@ TEST_CASE("Nearest lookup returns the proxy of the nearest grid points", "[core]
   const int pIn = pm::proxyPointIndex(3, 1, 2, k), pOut = pm::proxyPointIndex(5, 4, 1, k);
   CHECK(c.control[1] == Eigen::Vector3d(pIn, pOut, 0));
   CHECK(c.control[2] == Eigen::Vector3d(pIn, pOut, 1));
+}
+
+TEST_CASE("Proxy stations: Hermite reproduces cubics, δ' and the heart's spline baseline at "
+          "fourth order",
+          "[core]") {
+  // A cubic curve with its exact derivative at the stations: reproduced exactly.
+  const auto cubic = [](double t) {
+    return Eigen::Vector3d(1 + 2 * t - 3 * t * t + 4 * t * t * t, -0.5 + t * t * t,
+                           0.25 - t + 0.5 * t * t - 2 * t * t * t);
+  };
+  const auto cubicDerivative = [](double t) {
+    return Eigen::Vector3d(2 - 6 * t + 12 * t * t, 3 * t * t, -1 + t - 6 * t * t);
+  };
+  for (int count = 2; count <= kProxyMaxStations; ++count) {
+    ProxyStations st;
+    st.count = count;
+    for (int j = 0; j < count; ++j) {
+      st.xi[j] = cubic(double(j) / (count - 1));
+      st.tangent[j] = cubicDerivative(double(j) / (count - 1));
+    }
+    for (int i = 0; i <= 100; ++i) {
+      CAPTURE(count, i);
+      CHECK((st.at(i / 100.0) - cubic(i / 100.0)).cwiseAbs().maxCoeff() <= 1e-13);
+    }
+  }
+
+  // δ is a C¹ piecewise cubic on t_i = i/(C−1): stations on the same knots reproduce the
+  // ξ-chord plus δ exactly, with δ' from proxyDeviationDerivative.
+  {
+    std::mt19937 rng(11);
+    std::uniform_real_distribution<double> u(-0.1, 0.1);
+    ProxyCurve curve;
+    curve.kind = ProxyCurveKind::Curve;
+    curve.controlPoints = kProxyMaxStations;
+    curve.validWeight = 1.0;
+    for (Eigen::Vector3d& v : curve.control) v.setZero();
+    for (int i = 1; i + 1 < curve.controlPoints; ++i) curve.control[i] = {u(rng), u(rng), u(rng)};
+    ProxySegmentBaseline chord;
+    chord.xiIn = {0.1, 0.2, 0.3};
+    chord.rest = {0.5, 0.6, -0.2};
+    const ProxyStations st = proxyStations(curve, chord, kProxyMaxStations, {0, 0, 0}, {1, 1, 1});
+    for (int i = 0; i <= 100; ++i) {
+      const double t = i / 100.0;
+      CAPTURE(i);
+      CHECK((st.at(t) - proxyXi(curve, chord, t, {t, t, t})).cwiseAbs().maxCoeff() <= 1e-13);
+    }
+  }
+
+  // The heart's spline baseline (an element off the apex): b' agrees with central differences,
+  // and the error of the stations falls as h⁴ from 4 to 8 stations: (7/3)⁴ ≈ 30 asymptotically,
+  // about 20 measured; third order (Catmull-Rom tangents) would give at most (7/3)³ ≈ 12.7, a
+  // wrong or missing derivative O(h), about 2.3.
+  const Result<Model> heart = makeBuiltinModel("heart");
+  REQUIRE(heart.ok());
+  for (int e : {6, 10}) {
+    const Element& el = heart->elements[e];
+    const ProxyBaselinePolynomial g = fitProxyBaselineSpline(el, 10);
+    ProxyCurve affine;
+    affine.kind = ProxyCurveKind::Affine;
+    affine.controlPoints = 2;
+    std::mt19937 rng(7 + e);
+    std::uniform_real_distribution<double> u(0.15, 0.85);
+    double worst4 = 0.0, worst8 = 0.0, worstDerivative = 0.0;
+    int chords = 0;
+    for (int chord = 0; chord < 48; ++chord) {
+      const int fa = chord % 6, fb = (chord / 6 + 1 + fa) % 6;
+      Eigen::Vector3d a(u(rng), u(rng), u(rng)), b(u(rng), u(rng), u(rng));
+      a[fa / 2] = fa % 2;
+      b[fb / 2] = fb % 2;
+      const Eigen::Vector3d xa = el.worldFromXi(a), xb = el.worldFromXi(b);
+      // Chords inside the element only, as the precompute's (one that leaves it reaches G's
+      // clamped margin, where G is not smooth).
+      bool inside = true;
+      Eigen::Vector3d guess = a;
+      for (int i = 1; i < 64 && inside; ++i) {
+        const InverseResult r = inverseMap(el, xa + (i / 64.0) * (xb - xa), {}, guess);
+        inside = r.status == InverseStatus::Inside;
+        guess = r.xi;
+      }
+      if (!inside) continue;
+      ++chords;
+      const ProxySegmentBaseline bl = proxySegmentBaseline(
+          ProxyBaseline::Spline, Eigen::Matrix3d::Zero(), g, el, a, b, xa, xb);
+      for (double t : {0.2, 0.5, 0.8}) {
+        Eigen::Vector3d value, derivative;
+        REQUIRE(proxyBaselineJet(bl, t, xa + t * (xb - xa), xb - xa, value, derivative));
+        const double h = 1e-5;
+        const Eigen::Vector3d fd = (proxyBaselineXi(bl, t + h, xa + (t + h) * (xb - xa)) -
+                                    proxyBaselineXi(bl, t - h, xa + (t - h) * (xb - xa))) /
+                                   (2 * h);
+        worstDerivative = std::max(worstDerivative, (derivative - fd).cwiseAbs().maxCoeff() /
+                                                        std::max(1.0, fd.cwiseAbs().maxCoeff()));
+        CHECK((value - proxyBaselineXi(bl, t, xa + t * (xb - xa))).norm() <= 1e-14);
+      }
+      const ProxyStations s4 = proxyStations(affine, bl, 4, xa, xb);
+      const ProxyStations s8 = proxyStations(affine, bl, 8, xa, xb);
+      for (int i = 0; i <= 64; ++i) {
+        const double t = i / 64.0;
+        const Eigen::Vector3d exact = proxyBaselineXi(bl, t, xa + t * (xb - xa));
+        worst4 = std::max(worst4, (s4.at(t) - exact).cwiseAbs().maxCoeff());
+        worst8 = std::max(worst8, (s8.at(t) - exact).cwiseAbs().maxCoeff());
+      }
+    }
+    std::printf("heart element %d spline baseline, %d chords: stations 4 %.2e, 8 %.2e (ratio "
+                "%.1f), derivative vs differences %.1e\n",
+                e + 1, chords, worst4, worst8, worst4 / worst8, worstDerivative);
+    CAPTURE(e, chords, worst4, worst8, worstDerivative);
+    CHECK(chords >= 8);
+    CHECK(worstDerivative <= 1e-6);
+    CHECK(worst8 <= 2.5e-4);
+    CHECK(worst4 / worst8 >= 15.0);
+  }
 }

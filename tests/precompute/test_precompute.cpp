@@ -584,9 +584,9 @@ TEST_CASE("Precompute is repeatable: cap_lv_16 (EX files)", "[precompute][slow]"
   requireRepeatable(*model, ProxyPrecomputeOptions{}, "cap_lv_16", 16);
 }
 
-TEST_CASE("Stations: two on an affine element, none where eight miss the heart's curves",
+TEST_CASE("Stations: two on an affine element, six to eight off the heart's apex, none at it",
           "[precompute]") {
-  // An affine map has straight chords in ξ: the spline through two stations is exact.
+  // An affine map has straight chords in ξ: the interpolant through two stations is exact.
   const ElementProxies affine = traceElementProxies(parallelepiped(), smallOptions());
   CHECK(affine.stations == 2);
   // A distorted tricubic element needs more than two, and fewer at a looser tolerance.
@@ -600,16 +600,21 @@ TEST_CASE("Stations: two on an affine element, none where eight miss the heart's
   CHECK(loose >= 3);
   CHECK((strict == 0 || strict > loose));
   CHECK(chooseStationCount(curved, ep, o.facePoints, o.controlPoints, 10.0) == 2);
-  // The heart's chords between faces bend too much in ξ for eight stations at the default
-  // tolerance (measured: the 99th percentile of the per-chord error is 0.0074 at eight on a
-  // non-apex element): the exact curve, 0.
+  // The heart's chords between faces bend in ξ: Catmull-Rom through eight stations missed them
+  // (the 99th percentile of the per-chord error was 0.0074 at eight on element 6), the
+  // Hermite interpolant with exact derivatives serves them with six to eight at the default
+  // tolerance, and fewer at a looser one. Element 1 touches the apex, where θ and so the
+  // derivatives are undefined: the exact curve, 0.
   Result<Model> heart = makeBuiltinModel("heart");
   REQUIRE(heart.ok());
   ProxyTraceOptions h;
   h.steps = 16;
   const ElementProxies hp = traceElementProxies(heart->elements[5], h);
-  CHECK(hp.stations == 0);
+  CHECK(hp.stations >= 6);
+  CHECK(hp.stations <= 8);
   const int coarse = chooseStationCount(heart->elements[5], hp, h.facePoints, h.controlPoints, 0.03);
-  CHECK(coarse >= 4);
-  CHECK(coarse <= 6);
+  CAPTURE(hp.stations, coarse);
+  CHECK(coarse >= 2);
+  CHECK(coarse < hp.stations);
+  CHECK(traceElementProxies(heart->elements[0], h).stations == 0);
 }

@@ -327,18 +327,27 @@ LookupCounts compareLookups(const ProxyTable& source, uint32_t seed) {
       REQUIRE((got - expected).cwiseAbs().maxCoeff() <= bound);
       worstXi = std::max(worstXi, (got - expected).cwiseAbs().maxCoeff());
     }
-    // The stations' spline (core/proxy.h ProxyStations): the same ξ at the stations, then
-    // Catmull-Rom weights whose absolute values sum to at most 1.25.
+    // The stations' Hermite interpolant (core/proxy.h ProxyStations): the same ξ and ξ' at the
+    // stations (ξ' through proxyBaselineJet and proxyDeviationDerivative, or Catmull-Rom
+    // tangents for a polynomial baseline), then weights |w0| + |w2| = 1 on the values and at
+    // most 4h/27 each on the tangents. The tangents' float error is relative to their size
+    // (and grows towards the coordinates' axis, where q' does), so the bound scales with the
+    // largest h|ξ'| where that exceeds 1 (chords next to the heart's apex, whose interpolant
+    // reaches far outside the unit cube).
     const ProxyStations stations = proxyStations(curve, baseline, int(it.xiIn.w), xIn, xOut);
+    double tangentScale = 1.0;
+    for (int j = 0; j < stations.count; ++j)
+      tangentScale = std::max(tangentScale,
+                              stations.tangent[j].cwiseAbs().maxCoeff() / (stations.count - 1));
     for (int i = 0; i < 4; ++i) {
       const Eigen::Vector3d expected = stations.at(ts[i]);
       const Eigen::Vector3d got(r.stationXi[i].x, r.stationXi[i].y, r.stationXi[i].z);
-      CAPTURE(i, ts[i], int(it.xiIn.w), expected.transpose(), got.transpose());
-      const double bound = baseline.kind == ProxyBaseline::Polynomial ||
-                                   baseline.kind == ProxyBaseline::Spline
-                               ? 4e-5
-                           : coordinates                              ? 1.5e-5
-                                                                      : 3e-6;
+      CAPTURE(i, ts[i], int(it.xiIn.w), tangentScale, expected.transpose(), got.transpose());
+      const double bound = tangentScale * (baseline.kind == ProxyBaseline::Polynomial ||
+                                                   baseline.kind == ProxyBaseline::Spline
+                                               ? 4e-5
+                                           : coordinates ? 1.5e-5
+                                                         : 3e-6);
       REQUIRE((got - expected).cwiseAbs().maxCoeff() <= bound);
       ++counts.stationSamples;
     }
