@@ -25,7 +25,8 @@ target_compile_options(xiray_imgui_backends PRIVATE -w)  # third-party sources
 target_link_libraries(xiray_imgui_backends PUBLIC PkgConfig::IMGUI glfw Vulkan::Vulkan)
 add_library(xiray_view_core STATIC xiray_view/viewer_orbit.cpp xiray_view/viewer_script.cpp)
 target_link_libraries(xiray_view_core PUBLIC xiray_core)
-add_executable(xiray-view xiray_view/xiray_view.cpp xiray_view/viewer_window.cpp
+add_executable(xiray-view xiray_view/xiray_view.cpp xiray_view/viewer_app.cpp
+  xiray_view/viewer_panel.cpp xiray_view/viewer_actions.cpp xiray_view/viewer_window.cpp
   xiray_view/viewer_tf_editor.cpp xiray_view/viewer_reference.cpp)
 target_link_libraries(xiray-view PRIVATE xiray_view_core xiray_imgui_backends xiray_runtime
   xiray_formats CLI11::CLI11)

@@ -1,0 +1,157 @@
+// The interactive viewer's state and event loop (docs/design.md §9): what the command line
+// asks for (ViewRequest), the panel's field choice, and the Viewer class that owns the
+// RenderSession, the orbit camera, the transfer-function editor and the script. xiray_view.cpp
+// parses the command line and runs it.
+#pragma once
+
+#include <chrono>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "core/model.h"
+#include "core/transfer_function.h"
+#include "runtime/render_session.h"
+#include "tools/cli_common.h"
+#include "tools/xiray_view/viewer_orbit.h"
+#include "tools/xiray_view/viewer_reference.h"
+#include "tools/xiray_view/viewer_script.h"
+#include "tools/xiray_view/viewer_tf_editor.h"
+#include "tools/xiray_view/viewer_window.h"
+
+namespace xiray {
+
+using ViewerClock = std::chrono::steady_clock;
+
+/// What the command line asks for.
+struct ViewRequest {
+  std::string model;
+  std::string cache;
+  std::string grid;
+  int resampleSamples = 0;
+  std::string script;
+  std::string mode;  ///< empty: proxy with --cache, else direct
+  std::string field;
+  std::string tf = "cool-warm";
+  std::string size = "1024x768";
+  double interactionScale = 0.5;
+  std::string cameraFile;
+  std::string orbit;
+  double fovDegrees = 30.0;
+  double step = 0.0;
+  std::string device;
+  int threads = 0;
+};
+
+/// The field choices of the panel: a field (or a derived quantity) and a component.
+struct FieldChoice {
+  int field = -1;       ///< index into Model::fields, -1 = derived
+  std::string derived;  ///< "xi1", "xi2", "xi3", "detJ"
+  int component = -1;   ///< vector fields: -1 = magnitude
+};
+
+/// The --field spec of a panel choice (resolveScalarField reads it back).
+std::string fieldSpec(const Model& model, const FieldChoice& c);
+
+/// Seconds from a to b.
+inline double secondsBetween(ViewerClock::time_point a, ViewerClock::time_point b) {
+  return std::chrono::duration<double>(b - a).count();
+}
+
+/// The viewer: one window, one RenderSession, the panel and the script; its methods are
+/// spread over viewer_app.cpp (fields, input, rendering, the event loop), viewer_panel.cpp
+/// (the Dear ImGui panel) and viewer_actions.cpp (script actions).
+class Viewer {
+ public:
+  Viewer(const ViewRequest& request, const Model& model, ViewerWindow& window,
+         std::vector<ScriptAction> script, OrbitController orbit, TransferFunction tf,
+         RenderMode mode)
+      : request_(request),
+        model_(model),
+        window_(window),
+        script_(std::move(script)),
+        orbit_(std::move(orbit)),
+        reference_(model),
+        mode_(mode),
+        previewMode_(request.cache.empty() ? RenderMode::Direct : RenderMode::Proxy),
+        interactionScale_(request.interactionScale) {
+    settings_.transferFunction = std::move(tf);
+    settings_.step = request.step;
+  }
+
+  /// Sets the first field; false with error() set when it does not resolve.
+  bool initField(const std::string& spec);
+  /// The event loop; returns the exit code.
+  int run();
+  const std::string& error() const { return error_; }
+
+ private:
+  bool setField(const std::string& spec);
+  bool modeAvailable(RenderMode m) const;
+  void handleInput();
+  void drawPanel();
+  void renderIfNeeded(bool interacting);
+  bool ready() const {
+    return shown_.version == version_ && shown_.full &&
+           (mode_ != RenderMode::Reference || shown_.reference || !error_.empty());
+  }
+  /// Runs the due script actions; false = stop with exit code exitCode_.
+  bool runScript(double t);
+  Status execute(const ScriptAction& a);
+  Status writeScreenshot(const std::string& path) const;
+  void changed() { ++version_; }
+  void fail(const std::string& message) {
+    std::fprintf(stderr, "xiray-view: %s\n", message.c_str());
+    exitCode_ = kExitFailure;
+    quit_ = true;
+  }
+
+  const ViewRequest& request_;
+  const Model& model_;
+  ViewerWindow& window_;
+  std::vector<ScriptAction> script_;
+  size_t nextAction_ = 0;
+  OrbitController orbit_;
+  std::unique_ptr<RenderSession> session_;
+  BackgroundReference reference_;
+  TransferFunctionEditor editor_;
+  FrameSettings settings_;
+  FieldChoice fieldChoice_;
+  RenderMode mode_;
+  RenderMode previewMode_;
+  bool doublePrecision_ = false;
+  double interactionScale_;
+  long version_ = 0;
+  struct Shown {
+    Image image;
+    long version = -1;
+    bool full = false;
+    bool reference = false;
+    int windowWidth = 0, windowHeight = 0;
+    RenderMode mode = RenderMode::Direct;
+    double renderMs = 0.0;
+    std::vector<PassTiming> passes;
+  } shown_;
+  std::string error_;
+  std::string status_;
+  bool showPanel_ = true;
+  bool quit_ = false;
+  int exitCode_ = kExitOk;
+  ViewerClock::time_point lastInteraction_{};
+  ViewerClock::time_point referenceStart_{};
+  double frameMs_ = 0.0;  ///< smoothed frame time
+  int screenshotCount_ = 0;
+  std::string screenshotPath_ = "xiray-view.png";
+  std::string cameraPath_ = "camera.json";
+  std::string windowShotPath_;  ///< a window capture requested
+  int windowShotDelay_ = 0;     ///< frames to wait before it
+  // spin (script): frames left, degrees per frame, full size or not, and the tallies.
+  int spinLeft_ = 0, spinFrames_ = 0;
+  double spinDegrees_ = 0.0;
+  bool spinFull_ = false;
+  double spinFrameSeconds_ = 0.0, spinRenderSeconds_ = 0.0;
+  std::vector<PassTiming> spinPasses_;
+  int spinWidth_ = 0, spinHeight_ = 0;
+};
+
+}  // namespace xiray
