@@ -11,6 +11,16 @@ namespace xiray::hdf5 {
 
 void quiet() { H5Eset_auto2(H5E_DEFAULT, nullptr, nullptr); }
 
+Result<Handle> openReadOnly(const std::filesystem::path& path) {
+  quiet();
+  std::error_code ec;
+  if (!std::filesystem::is_regular_file(path, ec)) return Error{"file not found"};
+  Handle file(H5Fopen(path.string().c_str(), H5F_ACC_RDONLY, H5P_DEFAULT), H5Fclose);
+  if (!file.valid())
+    return Error{"cannot be opened as HDF5 (not an HDF5 file, or truncated or corrupted)"};
+  return file;
+}
+
 bool writeStringAttr(hid_t loc, const char* name, const std::string& value) {
   Handle type(H5Tcopy(H5T_C_S1), H5Tclose);
   H5Tset_size(type.get(), std::max<size_t>(value.size(), 1));

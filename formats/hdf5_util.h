@@ -10,8 +10,11 @@
 
 #include <hdf5.h>
 
+#include <filesystem>
 #include <string>
 #include <vector>
+
+#include "core/result.h"
 
 namespace xiray::hdf5 {
 
@@ -49,6 +52,10 @@ class Handle {
 /// Turns off HDF5's printing of its error stack: the readers and writers report failures
 /// themselves.
 void quiet();
+
+/// Opens an existing file read-only (quiet() first). The error, for the caller to prefix with
+/// the path: "file not found" (no regular file there) or "cannot be opened as HDF5 (...)".
+Result<Handle> openReadOnly(const std::filesystem::path& path);
 
 /// Writes a fixed-length, null-padded string attribute (an empty string as one NUL).
 bool writeStringAttr(hid_t loc, const char* name, const std::string& value);

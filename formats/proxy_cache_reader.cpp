@@ -402,14 +402,10 @@ Status readStats(Reader& rd, ProxyTable& t, hsize_t e) {
 
 Result<ProxyTable> readProxyCache(const std::filesystem::path& path,
                                   const std::string& expectedModelHash) {
-  hdf5::quiet();
   Reader rd{path};
-  std::error_code ec;
-  if (!std::filesystem::is_regular_file(path, ec)) return rd.fail("file not found");
-  Handle file(H5Fopen(path.string().c_str(), H5F_ACC_RDONLY, H5P_DEFAULT), H5Fclose);
-  if (!file.valid())
-    return rd.fail("cannot be opened as HDF5 (not an HDF5 file, or truncated or corrupted)");
-  rd.file = file.get();
+  Result<Handle> file = hdf5::openReadOnly(path);
+  if (!file) return rd.fail(file.error());
+  rd.file = file->get();
 
   ProxyTable t;
   if (Status s = readRootAttributes(rd, expectedModelHash, t); !s) return Error{s.error()};
@@ -450,10 +446,9 @@ bool isProxyCacheFile(const std::filesystem::path& path) {
 }
 
 Result<ProxyCacheStorage> proxyCacheStorage(const std::filesystem::path& path) {
-  hdf5::quiet();
   Reader rd{path};
-  Handle file(H5Fopen(path.string().c_str(), H5F_ACC_RDONLY, H5P_DEFAULT), H5Fclose);
-  if (!file.valid()) return rd.fail("cannot be opened as HDF5");
+  Result<Handle> file = hdf5::openReadOnly(path);
+  if (!file) return rd.fail(file.error());
   ProxyCacheStorage out;
   std::error_code ec;
   out.fileBytes = std::filesystem::file_size(path, ec);
@@ -462,8 +457,8 @@ Result<ProxyCacheStorage> proxyCacheStorage(const std::filesystem::path& path) {
         "/elements/baseline_matrix", "/elements/baseline_domain", "/elements/baseline_polynomial",
         "/elements/baseline_spline", "/elements/stations", "/proxies/cluster", "/proxies/centroids",
         "/stats/fit_error", "/stats/cluster_error", "/stats/invalid_fraction", "/stats/seconds"}) {
-    if (H5Lexists(file.get(), name + 1, H5P_DEFAULT) <= 0) continue;
-    Handle set(H5Dopen2(file.get(), name, H5P_DEFAULT), H5Dclose);
+    if (H5Lexists(file->get(), name + 1, H5P_DEFAULT) <= 0) continue;
+    Handle set(H5Dopen2(file->get(), name, H5P_DEFAULT), H5Dclose);
     if (!set.valid()) continue;
     ProxyCacheDatasetStorage d;
     d.name = name;

@@ -183,14 +183,10 @@ Status writeResampleGrid(const std::filesystem::path& path, const ResampleGrid& 
 
 Result<ResampleGrid> readResampleGrid(const std::filesystem::path& path,
                                       const std::string& expectedModelHash, bool* verified) {
-  hdf5::quiet();
   Reader rd{path};
-  std::error_code ec;
-  if (!std::filesystem::is_regular_file(path, ec)) return rd.fail("file not found");
-  Handle file(H5Fopen(path.string().c_str(), H5F_ACC_RDONLY, H5P_DEFAULT), H5Fclose);
-  if (!file.valid())
-    return rd.fail("cannot be opened as HDF5 (not an HDF5 file, or truncated or corrupted)");
-  const hid_t f = file.get();
+  Result<Handle> file = hdf5::openReadOnly(path);
+  if (!file) return rd.fail(file.error());
+  const hid_t f = file->get();
 
   ResampleGrid g;
   Result<std::string> format = rd.stringAttr(f, "/format", "format");
