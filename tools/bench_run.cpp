@@ -166,16 +166,8 @@ class BenchRunner {
  private:
   /// --up and --orbit: the orbit camera's parameters.
   std::optional<Failure> parseCamera() {
-    std::vector<double> v;
-    if (!parseNumbers(r_.up, ',', 3, v) || Eigen::Vector3d(v[0], v[1], v[2]).norm() == 0.0)
-      return Failure{kExitUsage, "--up: expected a non-zero x,y,z, found '" + r_.up + "'"};
-    orbit_.up = {v[0], v[1], v[2]};
-    if (!parseNumbers(r_.orbit, ',', 3, v) || v[2] < 0.0)
-      return Failure{kExitUsage, "--orbit: expected AZ,EL,DIST (degrees, degrees, distance "
-                                 ">= 0; 0 = fit), found '" + r_.orbit + "'"};
-    orbit_.azimuthDegrees = v[0];
-    orbit_.elevationDegrees = v[1];
-    orbit_.distance = v[2];
+    if (auto message = parseOrbitOptions(r_.orbit, r_.up, orbit_))
+      return Failure{kExitUsage, *message};
     return std::nullopt;
   }
 

@@ -14,6 +14,7 @@
 
 #include <CLI/CLI.hpp>
 
+#include "core/camera.h"
 #include "formats/atomic_file.h"
 
 namespace xiray {
@@ -61,6 +62,28 @@ inline bool parseNumbers(const std::string& text, char separator, size_t count,
     }
   }
   return out.size() == count;
+}
+
+/// --orbit AZ,EL,DIST and --up x,y,z into `orbit` (an empty text leaves its part as it is).
+/// The message of the first that fails ("--up: expected ..., found '...'"), else nullopt.
+inline std::optional<std::string> parseOrbitOptions(const std::string& orbitText,
+                                                    const std::string& upText,
+                                                    OrbitParameters& orbit) {
+  std::vector<double> v;
+  if (!upText.empty()) {
+    if (!parseNumbers(upText, ',', 3, v) || Eigen::Vector3d(v[0], v[1], v[2]).norm() == 0.0)
+      return "--up: expected a non-zero x,y,z, found '" + upText + "'";
+    orbit.up = {v[0], v[1], v[2]};
+  }
+  if (!orbitText.empty()) {
+    if (!parseNumbers(orbitText, ',', 3, v) || v[2] < 0.0)
+      return "--orbit: expected AZ,EL,DIST (degrees, degrees, distance >= 0; 0 = fit), found '" +
+             orbitText + "'";
+    orbit.azimuthDegrees = v[0];
+    orbit.elevationDegrees = v[1];
+    orbit.distance = v[2];
+  }
+  return std::nullopt;
 }
 
 /// A number as people write it ("%g": 2, 0.5, 1e-06), for option bounds and messages.

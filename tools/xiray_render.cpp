@@ -135,20 +135,9 @@ std::optional<Failure> prepare(const RenderRequest& r, Model& model, RenderJob& 
   if (!parseNumbers(r.background, ',', 3, v))
     return Failure{kExitUsage, "--background: expected r,g,b, found '" + r.background + "'"};
   job.background = {v[0], v[1], v[2]};
-  Eigen::Vector3d up;
-  if (!parseNumbers(r.up, ',', 3, v) || Eigen::Vector3d(v[0], v[1], v[2]).norm() == 0.0)
-    return Failure{kExitUsage, "--up: expected a non-zero x,y,z, found '" + r.up + "'"};
-  up = {v[0], v[1], v[2]};
   OrbitParameters orbit;
-  orbit.up = up;
-  if (!r.orbit.empty()) {
-    if (!parseNumbers(r.orbit, ',', 3, v) || v[2] < 0.0)
-      return Failure{kExitUsage, "--orbit: expected AZ,EL,DIST (degrees, degrees, distance >= 0; "
-                                 "0 = fit), found '" + r.orbit + "'"};
-    orbit.azimuthDegrees = v[0];
-    orbit.elevationDegrees = v[1];
-    orbit.distance = v[2];
-  }
+  if (auto message = parseOrbitOptions(r.orbit, r.up, orbit))
+    return Failure{kExitUsage, *message};
   if (!(r.fovDegrees > 0.0 && r.fovDegrees < 180.0))
     return Failure{kExitUsage, "--fov: expected degrees in (0, 180)"};
   if (!(std::isfinite(r.step) && r.step >= 0.0))
