@@ -23,29 +23,26 @@ uint elementFieldKind(GpuElement el) {
   return el.offsets.z;
 }
 
-// The degrees (p1, p2, p3) of element `el`: the model's when specialised (kSpecDegrees; the
-// loops below then have constant bounds and index their basis arrays by constants only), else
-// the element's.
+// The model's degrees p1, p2, p3 when specialised (kSpecDegrees packs them, 4 bits each), and
+// their largest. Specialisation-constant expressions allow no built-in functions, so the
+// maximum is written with selects.
+const int kModelDegree1 = int(kModelDegrees & 15u);
+const int kModelDegree2 = int((kModelDegrees >> kSpecDegreeBits) & 15u);
+const int kModelDegree3 = int((kModelDegrees >> (2u * kSpecDegreeBits)) & 15u);
+const int kModelDegree12 = kModelDegree1 >= kModelDegree2 ? kModelDegree1 : kModelDegree2;
+const int kModelDegreeMax = kModelDegree12 >= kModelDegree3 ? kModelDegree12 : kModelDegree3;
+
+// The degrees (p1, p2, p3) of element `el`: the model's when specialised (the loops below then
+// have constant bounds and index their basis arrays by constants only), else the element's.
 ivec3 elementDegrees(GpuElement el) {
-  if (kModelDegrees != kSpecGeneric)
-    return ivec3(int(kModelDegrees & 15u), int((kModelDegrees >> kSpecDegreeBits) & 15u),
-                 int((kModelDegrees >> (2u * kSpecDegreeBits)) & 15u));
+  if (kModelDegrees != kSpecGeneric) return ivec3(kModelDegree1, kModelDegree2, kModelDegree3);
   return ivec3(el.degrees.xyz);
 }
 
 // The largest degree of any element along any axis: the model's when specialised, else 3
 // (core/bernstein.h kMaxDegree, the bound of the basis arrays): the constant bound of the face
 // sums.
-const int kModelDegreeBound =
-    kModelDegrees == kSpecGeneric ? 3
-    : int(kModelDegrees & 15u) >= int((kModelDegrees >> kSpecDegreeBits) & 15u)
-        ? (int(kModelDegrees & 15u) >= int((kModelDegrees >> (2u * kSpecDegreeBits)) & 15u)
-               ? int(kModelDegrees & 15u)
-               : int((kModelDegrees >> (2u * kSpecDegreeBits)) & 15u))
-        : (int((kModelDegrees >> kSpecDegreeBits) & 15u) >=
-                   int((kModelDegrees >> (2u * kSpecDegreeBits)) & 15u)
-               ? int((kModelDegrees >> kSpecDegreeBits) & 15u)
-               : int((kModelDegrees >> (2u * kSpecDegreeBits)) & 15u));
+const int kModelDegreeBound = kModelDegrees == kSpecGeneric ? 3 : kModelDegreeMax;
 
 // q(ξ): the coordinate-system components.
 VEC3 elementComponents(uint e, VEC3 xi) {
