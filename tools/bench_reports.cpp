@@ -59,29 +59,18 @@ std::string plotLabel(const Column& c) {
   return "";
 }
 
-}  // namespace
-
-/// Three significant digits, whole numbers from 100 up ("0.0123", "4.56", "123", "31720"):
-/// seconds and milliseconds.
-std::string seconds3(double v) {
-  char text[64];
-  if (v >= 100.0)
-    std::snprintf(text, sizeof(text), "%.0f", v);
-  else
-    std::snprintf(text, sizeof(text), "%.3g", v);
-  return text;
+/// The last column of mode `mode`, if any.
+std::optional<size_t> columnOf(const BenchPlan& p, RenderMode mode) {
+  std::optional<size_t> found;
+  for (size_t ci = 0; ci < p.columns.size(); ++ci)
+    if (p.columns[ci].mode == mode) found = ci;
+  return found;
 }
 
-std::string general(double v, int digits) {
-  char text[64];
-  std::snprintf(text, sizeof(text), "%.*g", digits, v);
-  return text;
-}
-
-std::string reportMarkdown(const BenchRun& run) {
+/// The title and the settings paragraph: model, field, camera, step, machine, timing rule, cache.
+void reportSettings(std::ostringstream& md, const BenchRun& run) {
   const BenchPlan& p = run.plan;
   const BenchRequest& r = run.request;
-  std::ostringstream md;
   md << "# xiray-bench: " << (r.title.empty() ? r.model : r.title) << "\n\n";
   md << "Model `" << r.model << "`, field `" << run.fieldLabel << "`, transfer function `"
      << run.tfName << "`, orbit camera " << r.orbit << " (up " << r.up << ", fov "
@@ -111,7 +100,11 @@ std::string reportMarkdown(const BenchRun& run) {
        << ", lookup " << r.proxyLookup << ".";
   }
   md << "\n\n";
+}
 
+/// Figure 10's table: wall time per frame, then the GPU pass sums.
+void reportTimes(std::ostringstream& md, const BenchRun& run) {
+  const BenchPlan& p = run.plan;
   auto header = [&](const std::string& first) {
     md << "| " << first << " |";
     for (const Column& c : p.columns) md << " " << c.heading() << " |";
@@ -159,6 +152,11 @@ std::string reportMarkdown(const BenchRun& run) {
       md << "\nNote: for " << suspicious << " the GPU time is under 1 % of the wall time, so "
             "its timestamps do not cover the frame's work; read the wall-clock table for it.\n";
   }
+}
+
+/// The seed paper's Figure 10, labelled as theirs (--compare-seed).
+void reportSeedFigure10(std::ostringstream& md, const BenchRun& run) {
+  const BenchRequest& r = run.request;
   if (r.compareSeed) {
     md << "\n### The seed paper's Figure 10 — their numbers, not ours\n\n"
           "Seconds per frame on their machine: **NVIDIA GeForce GTX 580** (512 CUDA cores, "
@@ -171,13 +169,15 @@ std::string reportMarkdown(const BenchRun& run) {
       md << "| " << row.size << "² px | " << general(row.cpu) << " | " << general(row.gpuDirect)
          << " | " << general(row.proxy) << " | < 0.01 |\n";
   }
-  // Ratios.
-  std::optional<size_t> direct, proxy, reference;
-  for (size_t ci = 0; ci < p.columns.size(); ++ci) {
-    if (p.columns[ci].mode == RenderMode::Direct) direct = ci;
-    if (p.columns[ci].mode == RenderMode::Proxy) proxy = ci;
-    if (p.columns[ci].mode == RenderMode::Reference) reference = ci;
-  }
+}
+
+/// Proxy ÷ direct per size, and against the seed's machine (--compare-seed).
+void reportRatios(std::ostringstream& md, const BenchRun& run) {
+  const BenchPlan& p = run.plan;
+  const BenchRequest& r = run.request;
+  const std::optional<size_t> direct = columnOf(p, RenderMode::Direct),
+                              proxy = columnOf(p, RenderMode::Proxy),
+                              reference = columnOf(p, RenderMode::Reference);
   if ((direct && proxy) || (reference && r.compareSeed)) {
     md << "\n### Ratios\n\n| Resolution |";
     if (direct && proxy) md << " proxy / direct (ours) |";
@@ -211,8 +211,14 @@ std::string reportMarkdown(const BenchRun& run) {
       md << "\n";
     }
   }
+}
 
+/// Figure 8: errors against the reference, proxy ÷ resample RMSE, the image panel.
+void reportErrors(std::ostringstream& md, const BenchRun& run) {
+  const BenchPlan& p = run.plan;
+  const BenchRequest& r = run.request;
   if (run.hasReference() && p.columns.size() > 1) {
+    const std::optional<size_t> proxy = columnOf(p, RenderMode::Proxy);
     md << "\n## Error against the reference — the seed's Figure 8\n\n"
           "Over the colour channels (r, g, b in [0, 1]): RMSE, PSNR (peak 1), the largest "
           "per-channel |mode − reference| and the fraction of pixels whose largest channel "
@@ -266,7 +272,12 @@ std::string reportMarkdown(const BenchRun& run) {
          << ") |\n";
     }
   }
+}
 
+/// Model load, context, precompute and each column's setup.
+void reportOneOffCosts(std::ostringstream& md, const BenchRun& run) {
+  const BenchPlan& p = run.plan;
+  const BenchRequest& r = run.request;
   md << "\n## One-off costs (seconds)\n\n| Cost | Seconds |\n|---|---:|\n";
   md << "| Model load (`" << r.model << "`) | " << general(run.modelLoadSeconds, 3) << " |\n";
   if (run.contextSeconds > 0)
@@ -306,6 +317,11 @@ std::string reportMarkdown(const BenchRun& run) {
         break;
     }
   }
+}
+
+/// Peak memory per column, the plots and the file list.
+void reportMemoryAndPlots(std::ostringstream& md, const BenchRun& run) {
+  const BenchPlan& p = run.plan;
   md << "\n## Peak memory\n\nProcess maximum resident set size (getrusage) after each column; "
         "on lavapipe the device memory is host memory and is included.\n\n"
         "| After | Max RSS (MiB) |\n|---|---:|\n";
@@ -317,6 +333,36 @@ std::string reportMarkdown(const BenchRun& run) {
     md << "\n![error against time](error_vs_time.png)\n";
   md << "\nFiles: `results.csv`, `results.json`, images `<mode>_<size>.png`, heatmaps "
         "`diff_<mode>_<size>.png`.\n";
+}
+
+}  // namespace
+
+/// Three significant digits, whole numbers from 100 up ("0.0123", "4.56", "123", "31720"):
+/// seconds and milliseconds.
+std::string seconds3(double v) {
+  char text[64];
+  if (v >= 100.0)
+    std::snprintf(text, sizeof(text), "%.0f", v);
+  else
+    std::snprintf(text, sizeof(text), "%.3g", v);
+  return text;
+}
+
+std::string general(double v, int digits) {
+  char text[64];
+  std::snprintf(text, sizeof(text), "%.*g", digits, v);
+  return text;
+}
+
+std::string reportMarkdown(const BenchRun& run) {
+  std::ostringstream md;
+  reportSettings(md, run);
+  reportTimes(md, run);
+  reportSeedFigure10(md, run);
+  reportRatios(md, run);
+  reportErrors(md, run);
+  reportOneOffCosts(md, run);
+  reportMemoryAndPlots(md, run);
   return md.str();
 }
 
