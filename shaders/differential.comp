@@ -7,6 +7,8 @@
 #include "shared/differential.h"
 #include "newton.glsl"
 #include "grid_field.glsl"
+#include "integral.glsl"
+#include "camera.glsl"
 
 layout(local_size_x = kDiffWorkgroupSize) in;
 
@@ -19,6 +21,8 @@ layout(std430, set = 0, binding = kBindingDiffOutputs) writeonly buffer Outputs 
 layout(push_constant) uniform Push {
   DiffPush push;
 };
+layout(set = 0, binding = kBindingDiffTransferFunction) uniform samplerBuffer transferTexels;
+#include "transfer_function.glsl"
 
 VEC3 inputVec(uint base, uint at) {
   return VEC3(inputs[base + at], inputs[base + at + 1], inputs[base + at + 2]);
@@ -90,5 +94,22 @@ void main() {
     gridFieldWithGradient(e, a, value, gradient);
     outputs[out0] = value;
     writeVec(out0, 1, gradient);
+  } else if (push.function == kDiffComposite) {
+    vec4 accumulated = vec4(vec3(a), float(c.x));
+    float stepRatio = float(c.z);
+    compositeSample(accumulated, vec4(vec3(b), float(c.y)), stepRatio);
+    for (uint i = 0; i < 4; ++i) outputs[out0 + i] = REAL(accumulated[i]);
+    outputs[out0 + 4] = REAL(correctedOpacity(float(c.y), stepRatio));
+    outputs[out0 + 5] = rayTerminated(accumulated) ? REAL(1) : REAL(0);
+  } else if (push.function == kDiffFirstSample) {
+    outputs[out0] = REAL(firstSampleIndex(a.x, a.y));
+  } else if (push.function == kDiffCameraRay) {
+    vec3 origin, direction;
+    cameraRayAt(push.camera, float(a.x), float(a.y), origin, direction);
+    writeVec(out0, 0, VEC3(origin));
+    writeVec(out0, 3, VEC3(direction));
+  } else if (push.function == kDiffTransferLookup) {
+    vec4 rgba = transferLookup(float(a.x), uint(inputs[in0]));
+    for (uint i = 0; i < 4; ++i) outputs[out0 + i] = REAL(rgba[i]);
   }
 }

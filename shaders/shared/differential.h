@@ -16,14 +16,25 @@
 /// - kDiffInverseMap:     b = target, c = guess; out[0..2] = ξ, out[3] = status (kStatus*),
 ///                                               out[4] = iterations, out[5] = |X(ξ) − x|
 /// - kDiffGridField:      a = ξ;                out[0] = value, out[1..3] = ∂v/∂ξ
+/// - kDiffComposite:      a = accumulated rgb, b = sample rgb, c = (accumulated A, sample α,
+///                        step ratio);          out[0..3] = accumulated after compositeSample,
+///                                               out[4] = correctedOpacity(α, ratio),
+///                                               out[5] = 1 if rayTerminated afterwards
+/// - kDiffFirstSample:    a.x = s_in, a.y = Δ;  out[0] = firstSampleIndex(s_in, Δ)
+/// - kDiffCameraRay:      a.xy = image position (pixels) of DiffPush::camera;
+///                                               out[0..2] = origin, out[3..5] = direction
+/// - kDiffTransferLookup: a.x = v, id = point count of the transfer function bound at
+///                        kBindingDiffTransferFunction; out[0..3] = transferLookup(v)
 
 #include "common.h"
 #include "newton_options.h"
+#include "peel.h"
 
 XIRAY_GPU_BEGIN
 
 XIRAY_CONST(uint, kBindingDiffInputs, 4u);
 XIRAY_CONST(uint, kBindingDiffOutputs, 5u);
+XIRAY_CONST(uint, kBindingDiffTransferFunction, 6u);
 XIRAY_CONST(uint, kDiffInputStride, 12u);
 XIRAY_CONST(uint, kDiffOutputStride, 16u);
 XIRAY_CONST(uint, kDiffWorkgroupSize, 64u);
@@ -35,6 +46,10 @@ XIRAY_CONST(uint, kDiffWorldJacobian, 3u);
 XIRAY_CONST(uint, kDiffNewtonStep, 4u);
 XIRAY_CONST(uint, kDiffInverseMap, 5u);
 XIRAY_CONST(uint, kDiffGridField, 6u);
+XIRAY_CONST(uint, kDiffComposite, 7u);
+XIRAY_CONST(uint, kDiffFirstSample, 8u);
+XIRAY_CONST(uint, kDiffCameraRay, 9u);
+XIRAY_CONST(uint, kDiffTransferLookup, 10u);
 
 struct DiffPush {
   uint function;  ///< kDiff*
@@ -42,12 +57,14 @@ struct DiffPush {
   uint pad0;
   uint pad1;
   GpuNewtonOptions newton;
+  GpuCamera camera;  ///< kDiffCameraRay's
 };
 
 XIRAY_GPU_END
 
 #ifdef __cplusplus
-static_assert(sizeof(xiray::gpu::DiffPush) == 48);
+static_assert(sizeof(xiray::gpu::DiffPush) == 128);  // the least maxPushConstantsSize
+static_assert(offsetof(xiray::gpu::DiffPush, camera) == 48);
 static_assert(offsetof(xiray::gpu::DiffPush, newton) == 16);
 #endif
 

@@ -8,7 +8,9 @@
 #include <catch2/catch.hpp>
 
 #include "core/model.h"
+#include "core/transfer_function.h"
 #include "runtime/gpu_model.h"
+#include "runtime/peeled_frame.h"
 #include "runtime/gpu_pipeline.h"
 #include "runtime/gpu_timestamps.h"
 #include "shaders/shared/differential.h"
@@ -35,13 +37,27 @@ class DiffRunner {
     std::vector<ResourceBinding> bindings = elementBindings(doublePrecision);
     bindings.push_back({gpu::kBindingDiffInputs, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER});
     bindings.push_back({gpu::kBindingDiffOutputs, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER});
+    bindings.push_back(
+        {gpu::kBindingDiffTransferFunction, VK_DESCRIPTOR_TYPE_UNIFORM_TEXEL_BUFFER});
     Result<ComputeKernel> k =
         ComputeKernel::create(ctx, doublePrecision ? "differential_d" : "differential_f", bindings,
                               sizeof(gpu::DiffPush));
     if (!k) FAIL(k.error());
     kernel_ = std::move(*k);
     model_.bindTo(kernel_.resources());
+    setTransferFunction(coolWarmPreset());
   }
+
+  /// The transfer function kDiffTransferLookup reads (uploaded as the renderers upload it).
+  void setTransferFunction(const TransferFunction& tf) {
+    Result<GpuBuffer> buffer = uploadTransferFunction(ctx_, tf);
+    if (!buffer) FAIL(buffer.error());
+    transfer_ = std::move(*buffer);
+    kernel_.resources().setTexelBuffer(gpu::kBindingDiffTransferFunction, transfer_);
+  }
+
+  /// The camera kDiffCameraRay reads.
+  void setCamera(const gpu::GpuCamera& camera) { camera_ = camera; }
 
   /// Runs `function` on the items; returns kDiffOutputStride doubles per item. With `timer`,
   /// the dispatch is timed as one pass called `passName`.
@@ -78,6 +94,7 @@ class DiffRunner {
     push.function = function;
     push.count = static_cast<gpu::uint>(n);
     push.newton = newton;
+    push.camera = camera_;
     const uint32_t groups =
         static_cast<uint32_t>((n + gpu::kDiffWorkgroupSize - 1) / gpu::kDiffWorkgroupSize);
     Status s = ctx_.submitAndWait([&](VkCommandBuffer cmd) {
@@ -104,6 +121,8 @@ class DiffRunner {
   bool double_;
   GpuModelBuffers model_;
   ComputeKernel kernel_;
+  GpuBuffer transfer_;
+  gpu::GpuCamera camera_{};
 };
 
 }  // namespace xiray::test
