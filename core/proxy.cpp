@@ -70,6 +70,15 @@ void chebyshev(double z, int degree, double* values) {
   for (int n = 2; n <= degree; ++n) values[n] = 2.0 * z * values[n - 1] - values[n - 2];
 }
 
+/// T_0 .. T_d at z and their derivatives dT_n/dz.
+void chebyshevWithDerivative(double z, int degree, double* values, double* derivatives) {
+  chebyshev(z, degree, values);
+  derivatives[0] = 0.0;
+  if (degree >= 1) derivatives[1] = 1.0;
+  for (int n = 2; n <= degree; ++n)
+    derivatives[n] = 2.0 * values[n - 1] + 2.0 * z * derivatives[n - 1] - derivatives[n - 2];
+}
+
 /// The T(d) basis values at z, in ProxyBaselinePolynomial's term order.
 void polynomialBasis(const Eigen::Vector3d& z, int degree, double* basis) {
   double t0[kProxyMaxBaselineDegree + 1], t1[kProxyMaxBaselineDegree + 1],
@@ -144,6 +153,32 @@ Eigen::Vector3d ProxyBaselinePolynomial::evaluate(const Eigen::Vector3d& q) cons
   for (int n = 0; n < terms; ++n)
     xi += basis[n] * Eigen::Vector3d(coefficients[n * 3], coefficients[n * 3 + 1],
                                      coefficients[n * 3 + 2]);
+  return xi;
+}
+
+Eigen::Vector3d ProxyBaselinePolynomial::evaluatePolynomial(const Eigen::Vector3d& q,
+                                                            const Eigen::Vector3d& dq,
+                                                            Eigen::Vector3d& derivative) const {
+  XIRAY_CHECK(splineSize == 0);
+  const Eigen::Vector3d z = (q - centre).cwiseQuotient(halfWidth);
+  const Eigen::Vector3d dz = dq.cwiseQuotient(halfWidth);
+  double t[3][kProxyMaxBaselineDegree + 1], dt[3][kProxyMaxBaselineDegree + 1];
+  for (int d = 0; d < 3; ++d) chebyshevWithDerivative(z[d], degree, t[d], dt[d]);
+  // The terms in evaluate's order, with the same basis products, so that the value is
+  // evaluate(q)'s.
+  Eigen::Vector3d xi(0, 0, 0);
+  derivative.setZero();
+  int n = 0;
+  for (int a = 0; a <= degree; ++a)
+    for (int b = 0; a + b <= degree; ++b)
+      for (int c = 0; a + b + c <= degree; ++c, ++n) {
+        const Eigen::Vector3d coefficient(coefficients[n * 3], coefficients[n * 3 + 1],
+                                          coefficients[n * 3 + 2]);
+        xi += (t[0][a] * t[1][b] * t[2][c]) * coefficient;
+        derivative += (dt[0][a] * dz[0] * t[1][b] * t[2][c] + t[0][a] * dt[1][b] * dz[1] * t[2][c] +
+                       t[0][a] * t[1][b] * dt[2][c] * dz[2]) *
+                      coefficient;
+      }
   return xi;
 }
 
@@ -414,37 +449,33 @@ Eigen::Vector3d proxyBaselineXi(const ProxySegmentBaseline& b, double t,
   return b.xiIn + b.matrix * (q - b.qIn) + t * b.rest;
 }
 
-bool proxyBaselineJet(const ProxySegmentBaseline& b, double t, const Eigen::Vector3d& x,
+void proxyBaselineJet(const ProxySegmentBaseline& b, double t, const Eigen::Vector3d& x,
                       const Eigen::Vector3d& dxdt, Eigen::Vector3d& value,
                       Eigen::Vector3d& derivative) {
   if (b.kind == ProxyBaseline::XiChord) {
     value = b.xiIn + t * b.rest;
     derivative = b.rest;
-    return true;
-  }
-  if (b.kind == ProxyBaseline::Polynomial) {
-    value = proxyBaselineXi(b, t, x);
-    return false;
+    return;
   }
   const int a = angleComponent(b.coordinates);
-  const double thetaRef =
-      a < 0 ? 0.0 : b.kind == ProxyBaseline::Spline ? b.polynomial.centre[a] : b.qIn[a];
+  const bool fitted = b.kind == ProxyBaseline::Spline || b.kind == ProxyBaseline::Polynomial;
+  const double thetaRef = a < 0 ? 0.0 : fitted ? b.polynomial.centre[a] : b.qIn[a];
   const Eigen::Vector3d q = coordinatesOf(b.coordinates, b.focus, x, thetaRef);
   Eigen::Vector3d dq;
   pm::coordinatesDerivative(b.coordinates, b.focus, q[0], q[1], q[2], dxdt[0], dxdt[1], dxdt[2],
                             dq[0], dq[1], dq[2]);
-  if (b.kind == ProxyBaseline::Spline) {
-    value = b.polynomial.evaluateSpline(q, dq, derivative) + (1.0 - t) * b.correctionIn +
-            t * b.correctionOut;
+  if (fitted) {
+    value = (b.kind == ProxyBaseline::Spline ? b.polynomial.evaluateSpline(q, dq, derivative)
+                                              : b.polynomial.evaluatePolynomial(q, dq, derivative)) +
+            (1.0 - t) * b.correctionIn + t * b.correctionOut;
     derivative += b.correctionOut - b.correctionIn;
     // The ends exactly, as proxyBaselineXi.
     if (t <= 0.0) value = b.xiIn;
     if (t >= 1.0) value = b.xiIn + b.rest;
-    return true;
+    return;
   }
   value = b.xiIn + b.matrix * (q - b.qIn) + t * b.rest;
   derivative = b.matrix * dq + b.rest;
-  return true;
 }
 
 Eigen::Vector3d proxyXi(const ProxyCurve& curve, const ProxySegmentBaseline& baseline, double t,
@@ -577,20 +608,13 @@ ProxyStations proxyStations(const ProxyCurve& curve, const ProxySegmentBaseline&
   for (Eigen::Vector3d& v : st.tangent) v.setZero();
   const int last = st.count - 1;
   const Eigen::Vector3d dxdt = xOut - xIn;
-  bool exact = true;
   for (int j = 0; j < st.count; ++j) {
     const double t = double(j) / last;
     Eigen::Vector3d b, db;
-    exact = proxyBaselineJet(baseline, t, xIn + t * dxdt, dxdt, b, db);
+    proxyBaselineJet(baseline, t, xIn + t * dxdt, dxdt, b, db);
     st.xi[j] = b + proxyDeviation(curve, t);
     st.tangent[j] = db + proxyDeviationDerivative(curve, t);
   }
-  // No derivative of the baseline (Polynomial): Catmull-Rom tangents, one-sided at the ends.
-  if (!exact)
-    for (int j = 0; j < st.count; ++j) {
-      const int lo = std::max(j - 1, 0), hi = std::min(j + 1, last);
-      st.tangent[j] = (st.xi[hi] - st.xi[lo]) * (double(last) / (hi - lo));
-    }
   return st;
 }
 

@@ -84,6 +84,11 @@ struct ProxyBaselinePolynomial {
   /// shaders/shared/proxy_math.h proxySplineWeightDerivatives).
   Eigen::Vector3d evaluateSpline(const Eigen::Vector3d& q, const Eigen::Vector3d& dq,
                                  Eigen::Vector3d& derivative) const;
+  /// The same for a Chebyshev G (splineSize 0): the value evaluate(q) gives, and ∇G · dq from
+  /// the Chebyshev derivatives T_n' (T_n' = 2 T_{n−1} + 2z T_{n−1}' − T_{n−2}').
+  /// GLSL twin: shaders/proxy.glsl proxyPolynomialJet.
+  Eigen::Vector3d evaluatePolynomial(const Eigen::Vector3d& q, const Eigen::Vector3d& dq,
+                                     Eigen::Vector3d& derivative) const;
 };
 
 /// The least-squares fit of ξ on q = Element::components(ξ) over a (2d + 3)³ grid of the
@@ -281,9 +286,9 @@ Eigen::Vector3d proxyBaselineXi(const ProxySegmentBaseline& baseline, double t,
 /// b(t) at x = x(t) as proxyBaselineXi, and in `derivative` b'(t) for a segment whose world
 /// point moves at dx/dt = xOut − xIn: XiChord: rest; Coordinates: M q'(t) + rest; Spline:
 /// ∇G · q'(t) + (correctionOut − correctionIn), with q'(t) = (∂x/∂q)⁻¹ dx/dt
-/// (shaders/shared/proxy_math.h coordinatesDerivative). Polynomial: returns false and leaves
-/// `derivative` unset (the stations then take Catmull-Rom tangents, ProxyStations).
-bool proxyBaselineJet(const ProxySegmentBaseline& baseline, double t, const Eigen::Vector3d& x,
+/// (shaders/shared/proxy_math.h coordinatesDerivative); Polynomial: the same with the
+/// Chebyshev G (ProxyBaselinePolynomial::evaluatePolynomial).
+void proxyBaselineJet(const ProxySegmentBaseline& baseline, double t, const Eigen::Vector3d& x,
                       const Eigen::Vector3d& dxdt, Eigen::Vector3d& value,
                       Eigen::Vector3d& derivative);
 /// δ'(t) of a curve, the derivative of its Catmull-Rom spline (zero for Affine). Requires kind
@@ -298,10 +303,7 @@ Eigen::Vector3d proxyXi(const ProxyCurve& curve, const ProxySegmentBaseline& bas
 /// proxyDeviationDerivative) at `count` stations t_j = j/(count − 1), once per segment; every
 /// sample then takes the piecewise cubic Hermite interpolant through them
 /// (shaders/shared/proxy_math.h proxyHermiteStencil), no q(x) and no G. Exact at both ends,
-/// O(h⁴) in between. A Polynomial baseline has no derivative here: its stations take the
-/// Catmull-Rom tangents (ξ_{j+1} − ξ_{j−1})/2h, one-sided (ξ_1 − ξ_0)/h, (ξ_{N−1} − ξ_{N−2})/h
-/// at the ends, which makes the interpolant the Catmull-Rom spline through the stations
-/// (catmullRom). The C++ twin of shaders/proxy.glsl ProxyStations, proxyStations,
+/// O(h⁴) in between. The C++ twin of shaders/proxy.glsl ProxyStations, proxyStations,
 /// proxyStationXi.
 struct ProxyStations {
   int count = 0;

@@ -111,6 +111,62 @@ vec3 proxyPolynomialEvaluate(uint base, int degree, vec3 q) {
   return result;
 }
 
+// xiray::ProxyBaselinePolynomial::evaluatePolynomial: proxyPolynomialEvaluate's value, by the
+// same recurrences, and in `derivative` its rate of change along dq, each recurrence carried
+// with its derivative (forward mode: d(2z·u − v) = 2 dz·u + 2z·du − dv, dz = dq/halfWidth).
+vec3 proxyPolynomialJet(uint base, int degree, vec3 q, vec3 dq, out vec3 derivative) {
+  vec3 halfWidth = proxyPolynomial(base + 1u);
+  vec3 z = (q - proxyPolynomial(base)) / halfWidth, dz = dq / halfWidth;
+  uint first = base + 2u;
+  int terms = proxyPolynomialTerms(degree);
+  vec3 outer1 = vec3(0.0), outer2 = vec3(0.0), result = vec3(0.0);
+  vec3 dOuter1 = vec3(0.0), dOuter2 = vec3(0.0);
+  derivative = vec3(0.0);
+  for (int a = degree; a >= 0; --a) {
+    int m = degree - a;
+    int offset = terms - proxyPolynomialTerms(m);
+    vec3 middle1 = vec3(0.0), middle2 = vec3(0.0), sumB = vec3(0.0);
+    vec3 dMiddle1 = vec3(0.0), dMiddle2 = vec3(0.0), dSumB = vec3(0.0);
+    for (int b = m; b >= 0; --b) {
+      uint row = first + uint(offset + b * (m + 1) - b * (b - 1) / 2);
+      vec3 inner1 = vec3(0.0), inner2 = vec3(0.0), dInner1 = vec3(0.0), dInner2 = vec3(0.0);
+      for (int c = m - b; c >= 1; --c) {
+        vec3 next = proxyPolynomial(row + uint(c)) + 2.0 * z.z * inner1 - inner2;
+        vec3 dNext = 2.0 * dz.z * inner1 + 2.0 * z.z * dInner1 - dInner2;
+        inner2 = inner1;
+        inner1 = next;
+        dInner2 = dInner1;
+        dInner1 = dNext;
+      }
+      vec3 sumC = proxyPolynomial(row) + z.z * inner1 - inner2;
+      vec3 dSumC = dz.z * inner1 + z.z * dInner1 - dInner2;
+      if (b >= 1) {
+        vec3 next = sumC + 2.0 * z.y * middle1 - middle2;
+        vec3 dNext = dSumC + 2.0 * dz.y * middle1 + 2.0 * z.y * dMiddle1 - dMiddle2;
+        middle2 = middle1;
+        middle1 = next;
+        dMiddle2 = dMiddle1;
+        dMiddle1 = dNext;
+      } else {
+        sumB = sumC + z.y * middle1 - middle2;
+        dSumB = dSumC + dz.y * middle1 + z.y * dMiddle1 - dMiddle2;
+      }
+    }
+    if (a >= 1) {
+      vec3 next = sumB + 2.0 * z.x * outer1 - outer2;
+      vec3 dNext = dSumB + 2.0 * dz.x * outer1 + 2.0 * z.x * dOuter1 - dOuter2;
+      outer2 = outer1;
+      outer1 = next;
+      dOuter2 = dOuter1;
+      dOuter1 = dNext;
+    } else {
+      result = sumB + z.x * outer1 - outer2;
+      derivative = dSumB + dz.x * outer1 + z.x * dOuter1 - dOuter2;
+    }
+  }
+  return result;
+}
+
 // The spline G of ProxyBaselinePolynomial::evaluate: its n³ control points start at
 // proxyPolynomial(first); the header (box) is at base.
 vec3 proxySplineEvaluate(uint base, uint first, int n, vec3 q) {
@@ -265,41 +321,41 @@ vec3 proxyBaselineXi(ProxySegmentBaseline b, float t, vec3 x) {
 }
 
 // xiray::proxyBaselineJet: b(t) at x = x(t) in `value` and b'(t) in `derivative` for a world
-// point moving at dxdt; false (derivative unset) for a Polynomial baseline. Only the forms the
-// table holds are compiled, as in proxyBaselineXi.
-bool proxyBaselineJet(ProxySegmentBaseline b, float t, vec3 x, vec3 dxdt, out vec3 value,
+// point moving at dxdt. Only the forms the table holds are compiled, as in proxyBaselineXi.
+void proxyBaselineJet(ProxySegmentBaseline b, float t, vec3 x, vec3 dxdt, out vec3 value,
                       out vec3 derivative) {
   derivative = vec3(0.0);
   if (kTableHasXiChord &&
       (!(kTableHasFitted || kTableHasCoordinates) || b.kind == kProxyBaselineXiChord)) {
     value = b.xiIn + t * b.rest;
     derivative = b.rest;
-    return true;
-  }
-  if (kTableHasPolynomial && b.kind == kProxyBaselinePolynomial) {
-    value = proxyBaselineXi(b, t, x);
-    return false;
+    return;
   }
   int a = proxyAngleComponent(b.coordinates);
-  bool spline = kTableHasSpline && (!kTableHasCoordinates || b.kind == kProxyBaselineSpline);
-  float thetaRef = a < 0 ? 0.0 : spline ? b.centre[a] : b.qIn[a];
+  bool fitted = kTableHasFitted && (!kTableHasCoordinates || proxyFittedBaseline(b.kind));
+  bool spline = kTableHasSpline && (!kTableHasPolynomial || b.kind == kProxyBaselineSpline);
+  float thetaRef = a < 0 ? 0.0 : fitted ? b.centre[a] : b.qIn[a];
   vec3 q = proxyCoordinatesOf(b.coordinates, b.focus, x, thetaRef);
   vec3 dq;
   coordinatesDerivative(b.coordinates, b.focus, q.x, q.y, q.z, dxdt.x, dxdt.y, dxdt.z, dq.x, dq.y,
                         dq.z);
-  if (spline) {
-    uint first = b.polynomial + 2u + uint(proxyBaselineTerms(b.degree));
-    value = proxySplineJet(b.polynomial, first, b.spline, q, dq, derivative) +
-            (1.0 - t) * b.correctionIn + t * b.correctionOut;
+  if (fitted) {
+    vec3 g;
+    if (spline) {
+      uint first = b.polynomial + 2u + uint(proxyBaselineTerms(b.degree));
+      g = proxySplineJet(b.polynomial, first, b.spline, q, dq, derivative);
+    } else {
+      g = proxyPolynomialJet(b.polynomial, b.degree, q, dq, derivative);
+    }
+    value = g + (1.0 - t) * b.correctionIn + t * b.correctionOut;
     derivative += b.correctionOut - b.correctionIn;
     // The ends exactly, as proxyBaselineXi.
     if (t <= 0.0) value = b.xiIn;
     if (t >= 1.0) value = b.xiIn + b.rest;
-    return true;
+    return;
   }
   value = b.xiIn + b.matrix * (q - b.qIn) + t * b.rest;
   derivative = b.matrix * dq + b.rest;
-  return true;
 }
 
 // The twin of xiray::ProxyCurve: the full control polygon (C points, zero ends).
@@ -442,8 +498,7 @@ vec3 proxyDeviationDerivative(ProxyCurve curve, float t) {
 // (count clamped to [2, kProxyMaxStations]), ξ(t_j) = b(t_j) + δ(t_j) and its derivative
 // ξ'(t_j) = b'(t_j) + δ'(t_j) (proxyBaselineJet, proxyDeviationDerivative), once each per
 // segment; a sample then costs the piecewise cubic Hermite interpolant alone
-// (proxyStationXi), no q(x) and no G. A Polynomial baseline takes the Catmull-Rom tangents
-// instead, as the C++. The arrays are written and read with constant indices only (see the
+// (proxyStationXi), no q(x) and no G. The arrays are written and read with constant indices only (see the
 // top of this file); the loop runs to the element's own count, so a row of lanes pays for its
 // largest.
 struct ProxyStations {
@@ -463,11 +518,10 @@ ProxyStations proxyStations(ProxyCurve curve, ProxySegmentBaseline baseline, int
   }
   int last = st.count - 1;
   vec3 dxdt = xOut - xIn;
-  bool exact = true;
   for (int j = 0; j < st.count; ++j) {
     float t = float(j) / float(last);
     vec3 b, db;
-    exact = proxyBaselineJet(baseline, t, xIn + t * dxdt, dxdt, b, db);
+    proxyBaselineJet(baseline, t, xIn + t * dxdt, dxdt, b, db);
     vec3 xi = b + proxyDeviation(curve, t);
     vec3 tangent = db + proxyDeviationDerivative(curve, t);
     for (int i = 0; i < kProxyMaxStations; ++i)
@@ -476,15 +530,6 @@ ProxyStations proxyStations(ProxyCurve curve, ProxySegmentBaseline baseline, int
         st.tangent[i] = tangent;
       }
   }
-  // No derivative of the baseline (Polynomial): Catmull-Rom tangents, one-sided at the ends.
-  if (kTableHasPolynomial && !exact)
-    for (int j = 0; j < kProxyMaxStations; ++j) {
-      if (j > last) continue;
-      vec3 lo = j > 0 ? st.xi[max(j - 1, 0)] : st.xi[j];
-      vec3 hi = j < last ? st.xi[min(j + 1, kProxyMaxStations - 1)] : st.xi[j];
-      float span = float((j < last ? 1 : 0) + (j > 0 ? 1 : 0));
-      st.tangent[j] = (hi - lo) * (float(last) / span);
-    }
   return st;
 }
 

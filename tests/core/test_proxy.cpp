@@ -9,6 +9,7 @@
 #include "core/element.h"
 #include "core/newton.h"
 #include "core/proxy.h"
+#include "tests/core/test_elements.h"
 #include "shaders/shared/proxy_math.h"
 
 using namespace xiray;
@@ -41,6 +42,40 @@ ProxyTable makeTable(int k, int c, Fill fill) {
     }
   REQUIRE(t.consistent());
   return t;
+}
+
+/// Over a chord's baseline: |b − proxyBaselineXi| and the derivative's error against central
+/// differences (relative to max(1, |b'|)) at t = 0.2, 0.5, 0.8, and the largest error of the
+/// 4- and 8-station interpolants against b on 65 samples.
+struct BaselineJetErrors {
+  double value = 0.0, derivative = 0.0, worst4 = 0.0, worst8 = 0.0;
+};
+
+void measureBaselineJet(const ProxySegmentBaseline& bl, const Eigen::Vector3d& xa,
+                        const Eigen::Vector3d& xb, BaselineJetErrors& errors) {
+  ProxyCurve affine;
+  affine.kind = ProxyCurveKind::Affine;
+  affine.controlPoints = 2;
+  for (double t : {0.2, 0.5, 0.8}) {
+    Eigen::Vector3d value, derivative;
+    proxyBaselineJet(bl, t, xa + t * (xb - xa), xb - xa, value, derivative);
+    const double h = 1e-5;
+    const Eigen::Vector3d fd = (proxyBaselineXi(bl, t + h, xa + (t + h) * (xb - xa)) -
+                                proxyBaselineXi(bl, t - h, xa + (t - h) * (xb - xa))) /
+                               (2 * h);
+    errors.derivative = std::max(errors.derivative, (derivative - fd).cwiseAbs().maxCoeff() /
+                                                        std::max(1.0, fd.cwiseAbs().maxCoeff()));
+    errors.value =
+        std::max(errors.value, (value - proxyBaselineXi(bl, t, xa + t * (xb - xa))).norm());
+  }
+  const ProxyStations s4 = proxyStations(affine, bl, 4, xa, xb);
+  const ProxyStations s8 = proxyStations(affine, bl, 8, xa, xb);
+  for (int i = 0; i <= 64; ++i) {
+    const double t = i / 64.0;
+    const Eigen::Vector3d exact = proxyBaselineXi(bl, t, xa + t * (xb - xa));
+    errors.worst4 = std::max(errors.worst4, (s4.at(t) - exact).cwiseAbs().maxCoeff());
+    errors.worst8 = std::max(errors.worst8, (s8.at(t) - exact).cwiseAbs().maxCoeff());
+  }
 }
 
 }  // namespace
@@ -253,12 +288,9 @@ TEST_CASE("Proxy stations: Hermite reproduces cubics, δ' and the heart's spline
   for (int e : {6, 10}) {
     const Element& el = heart->elements[e];
     const ProxyBaselinePolynomial g = fitProxyBaselineSpline(el, 10);
-    ProxyCurve affine;
-    affine.kind = ProxyCurveKind::Affine;
-    affine.controlPoints = 2;
     std::mt19937 rng(7 + e);
     std::uniform_real_distribution<double> u(0.15, 0.85);
-    double worst4 = 0.0, worst8 = 0.0, worstDerivative = 0.0;
+    BaselineJetErrors jet;
     int chords = 0;
     for (int chord = 0; chord < 48; ++chord) {
       const int fa = chord % 6, fb = (chord / 6 + 1 + fa) % 6;
@@ -279,33 +311,49 @@ TEST_CASE("Proxy stations: Hermite reproduces cubics, δ' and the heart's spline
       ++chords;
       const ProxySegmentBaseline bl = proxySegmentBaseline(
           ProxyBaseline::Spline, Eigen::Matrix3d::Zero(), g, el, a, b, xa, xb);
-      for (double t : {0.2, 0.5, 0.8}) {
-        Eigen::Vector3d value, derivative;
-        REQUIRE(proxyBaselineJet(bl, t, xa + t * (xb - xa), xb - xa, value, derivative));
-        const double h = 1e-5;
-        const Eigen::Vector3d fd = (proxyBaselineXi(bl, t + h, xa + (t + h) * (xb - xa)) -
-                                    proxyBaselineXi(bl, t - h, xa + (t - h) * (xb - xa))) /
-                                   (2 * h);
-        worstDerivative = std::max(worstDerivative, (derivative - fd).cwiseAbs().maxCoeff() /
-                                                        std::max(1.0, fd.cwiseAbs().maxCoeff()));
-        CHECK((value - proxyBaselineXi(bl, t, xa + t * (xb - xa))).norm() <= 1e-14);
-      }
-      const ProxyStations s4 = proxyStations(affine, bl, 4, xa, xb);
-      const ProxyStations s8 = proxyStations(affine, bl, 8, xa, xb);
-      for (int i = 0; i <= 64; ++i) {
-        const double t = i / 64.0;
-        const Eigen::Vector3d exact = proxyBaselineXi(bl, t, xa + t * (xb - xa));
-        worst4 = std::max(worst4, (s4.at(t) - exact).cwiseAbs().maxCoeff());
-        worst8 = std::max(worst8, (s8.at(t) - exact).cwiseAbs().maxCoeff());
-      }
+      measureBaselineJet(bl, xa, xb, jet);
     }
     std::printf("heart element %d spline baseline, %d chords: stations 4 %.2e, 8 %.2e (ratio "
                 "%.1f), derivative vs differences %.1e\n",
-                e + 1, chords, worst4, worst8, worst4 / worst8, worstDerivative);
-    CAPTURE(e, chords, worst4, worst8, worstDerivative);
+                e + 1, chords, jet.worst4, jet.worst8, jet.worst4 / jet.worst8, jet.derivative);
+    CAPTURE(e, chords, jet.worst4, jet.worst8, jet.derivative, jet.value);
     CHECK(chords >= 8);
-    CHECK(worstDerivative <= 1e-6);
-    CHECK(worst8 <= 2.5e-4);
-    CHECK(worst4 / worst8 >= 15.0);
+    CHECK(jet.value <= 1e-14);
+    CHECK(jet.derivative <= 1e-6);
+    CHECK(jet.worst8 <= 2.5e-4);
+    CHECK(jet.worst4 / jet.worst8 >= 15.0);
+  }
+}
+
+TEST_CASE("Proxy stations: the polynomial baseline's derivative, and its stations at fourth order",
+          "[core]") {
+  // A distorted tricubic element (rectangular coordinates: q(t) linear) and a heart element off
+  // the apex (prolate spheroidal: q(t) curved), each with its degree-5 Chebyshev baseline.
+  std::mt19937 rng(21);
+  const Result<Model> heart = makeBuiltinModel("heart");
+  REQUIRE(heart.ok());
+  const Element tricubic = test::distortedTricubic(rng, 0.1);
+  for (const Element* el : {&tricubic, &heart->elements[6]}) {
+    const ProxyBaselinePolynomial g = fitProxyBaselinePolynomial(*el, 5);
+    REQUIRE(g.splineSize == 0);
+    std::uniform_real_distribution<double> u(0.15, 0.85);
+    BaselineJetErrors jet;
+    for (int chord = 0; chord < 24; ++chord) {
+      const int fa = chord % 6, fb = (chord / 6 + 1 + fa) % 6;
+      Eigen::Vector3d a(u(rng), u(rng), u(rng)), b(u(rng), u(rng), u(rng));
+      a[fa / 2] = fa % 2;
+      b[fb / 2] = fb % 2;
+      const Eigen::Vector3d xa = el->worldFromXi(a), xb = el->worldFromXi(b);
+      const ProxySegmentBaseline bl = proxySegmentBaseline(
+          ProxyBaseline::Polynomial, Eigen::Matrix3d::Zero(), g, *el, a, b, xa, xb);
+      measureBaselineJet(bl, xa, xb, jet);
+    }
+    CAPTURE(el == &tricubic, jet.worst4, jet.worst8, jet.derivative, jet.value);
+    // The value is evaluate's (the same basis products in the same order); the derivative
+    // agrees with central differences; the stations converge as h⁴ ((7/3)⁴ ≈ 30; Catmull-Rom
+    // tangents, third order, would give at most 12.7).
+    CHECK(jet.value <= 1e-14);
+    CHECK(jet.derivative <= 1e-6);
+    CHECK(jet.worst4 / jet.worst8 >= 15.0);
   }
 }

@@ -328,8 +328,7 @@ LookupCounts compareLookups(const ProxyTable& source, uint32_t seed) {
       worstXi = std::max(worstXi, (got - expected).cwiseAbs().maxCoeff());
     }
     // The stations' Hermite interpolant (core/proxy.h ProxyStations): the same ξ and ξ' at the
-    // stations (ξ' through proxyBaselineJet and proxyDeviationDerivative, or Catmull-Rom
-    // tangents for a polynomial baseline), then weights |w0| + |w2| = 1 on the values and at
+    // stations (ξ' through proxyBaselineJet and proxyDeviationDerivative), then weights |w0| + |w2| = 1 on the values and at
     // most 4h/27 each on the tangents. The tangents' float error is relative to their size
     // (and grows towards the coordinates' axis, where q' does), so the bound scales with the
     // largest h|ξ'| where that exceeds 1 (chords next to the heart's apex, whose interpolant
