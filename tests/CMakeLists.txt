@@ -65,6 +65,8 @@ xiray_test_executable(xiray_tests_gpu
     runtime/test_vulkan_depth_peeling.cpp
     runtime/test_vulkan_direct.cpp
     runtime/test_vulkan_proxy.cpp
+    runtime/test_vulkan_proxy_lookup.cpp
+    runtime/proxy_test_tables.cpp
     runtime/test_vulkan_resample.cpp
   LIBS xiray_runtime xiray_core)
 # The runtime does not link the precompute; the proxy tests build their tables with it.

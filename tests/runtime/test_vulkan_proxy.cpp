@@ -1,14 +1,12 @@
-// The `proxy` mode on the Vulkan device (lavapipe here): (a) the GLSL lookup
-// (shaders/proxy.glsl) against core/proxy.cpp lookupProxyCurve + proxyXi on seeded segments;
-// (b) images against the CPU reference renderer (runtime/reference_renderer.h) on builtin:heart
-// and a tongue; (c) the 16-proxy blend closer to the reference than the seed's nearest proxy.
-// Proxy tables come from precomputeProxyTable (k = 5, C = 8) once per executable.
+// The `proxy` mode on the Vulkan device (lavapipe here): (a) images against the CPU reference
+// renderer (runtime/reference_renderer.h) on builtin:heart and a tongue; (b) the 16-proxy blend
+// closer to the reference than the seed's nearest proxy; (c) the segment work list against
+// per-layer integration, and frame times. The GLSL lookup against core/proxy.cpp is in
+// test_vulkan_proxy_lookup.cpp; the proxy tables (tests/runtime/proxy_test_tables.h) are built
+// once per executable.
 #include <chrono>
 #include <cmath>
 #include <cstdio>
-#include <map>
-#include <tuple>
-#include <random>
 #include <string>
 #include <vector>
 
@@ -16,106 +14,25 @@
 
 #include "core/builtin.h"
 #include "core/camera.h"
-#include "core/check.h"
 #include "core/element.h"
 #include "core/image.h"
 #include "core/proxy.h"
 #include "formats/resample_grid_build.h"
-#include "precompute/proxy_precompute.h"
 #include "runtime/gpu_direct.h"
 #include "runtime/gpu_proxy.h"
 #include "runtime/gpu_resample.h"
 #include "runtime/reference_renderer.h"
 #include "shaders/shared/proxy.h"
 #include "tests/runtime/gpu_test_context.h"
+#include "tests/runtime/proxy_test_tables.h"
 #include "tests/runtime/silhouette_camera.h"
 
 using namespace xiray;
+using test::heartModel;
+using test::tableFor;
+using test::tongueModel;
 
 namespace {
-
-// k = 5, C = 8 (the defaults); M = 16 continuation steps instead of 64 (the control points are
-// traced stations either way, M only sets the continuation's step) and a fixed cut of K = 4096
-// clusters instead of the automatic search, so that a table costs seconds, not a minute.
-// `baselineDegree` and `baselineSpline` 0: the ξ-chord and affine coordinate baselines (so that
-// the blend, not the baseline, carries the accuracy); otherwise the fitted baselines with a
-// tolerance of 1e-5, so that proxies sit on top (at the default 1e-3 the heart's elements are
-// all affine).
-ProxyTable precomputeTestTable(const Model& model, int baselineDegree, int baselineSpline) {
-  ProxyPrecomputeOptions o;
-  o.trace.baselineDegree = baselineDegree;
-  o.trace.baselineSpline = baselineSpline;
-  if (baselineDegree > 0 || baselineSpline > 0) o.trace.tolerance = 1e-5;
-  o.trace.steps = 16;
-  o.cluster.mode = ClusterMode::Fixed;
-  o.cluster.clusters = 4096;
-  o.progress = false;
-  o.threads = 2;
-  ProxyPrecomputeReport report;
-  const auto start = std::chrono::steady_clock::now();
-  Result<ProxyTable> t = precomputeProxyTable(model, o, &report);
-  if (!t) FAIL(t.error());
-  std::printf("proxy table for %s: %zu valid of %zu proxies, K = %zu, max cluster error %.4f, "
-              "%.1f s\n",
-              model.name.c_str(), report.validProxies, report.proxies, report.clusters,
-              report.maxClusterError,
-              std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count());
-  return std::move(*t);
-}
-
-const Model& heartModel() {
-  static const Model m = [] {
-    Result<Model> r = makeBuiltinModel("heart");
-    XIRAY_CHECK(r.ok());
-    return std::move(*r);
-  }();
-  return m;
-}
-
-// The tongue's fields are nodal tricubic (Bernstein) fields, which the GPU packer does not
-// take yet (runtime/gpu_model.h): the test adds a 9×9×9 grid copy of component 0 of its first
-// field, and every renderer (the reference included) samples that copy.
-Model tongueWithGridField(const std::string& name) {
-  Result<Model> r = makeBuiltinModel(name);
-  XIRAY_CHECK(r.ok());
-  Model m = std::move(*r);
-  XIRAY_CHECK(!m.fields.empty());
-  const Field& source = m.fields[0];
-  Field grid;
-  grid.name = "fibre_grid";
-  grid.components = 1;
-  grid.representation = FieldRepresentation::Grid;
-  std::vector<double> value(source.components);
-  for (int e = 0; e < static_cast<int>(m.elements.size()); ++e) {
-    GridSamples g;
-    g.n = {9, 9, 9};
-    for (int c = 0; c < 9; ++c)
-      for (int b = 0; b < 9; ++b)
-        for (int a = 0; a < 9; ++a) {
-          XIRAY_CHECK(source.evaluate(e, Eigen::Vector3d(a / 8.0, b / 8.0, c / 8.0), value.data()));
-          g.values.push_back(value[0]);
-        }
-    grid.grid.push_back(std::move(g));
-  }
-  m.fields.push_back(std::move(grid));
-  return m;
-}
-
-const Model& tongueModel(const std::string& name) {
-  static std::map<std::string, Model> models;
-  auto it = models.find(name);
-  if (it == models.end()) it = models.emplace(name, tongueWithGridField(name)).first;
-  return it->second;
-}
-
-const ProxyTable& tableFor(const Model& model, int baselineDegree = 0, int baselineSpline = 0) {
-  static std::map<std::tuple<const Model*, int, int>, ProxyTable> tables;
-  const auto key = std::make_tuple(&model, baselineDegree, baselineSpline);
-  auto it = tables.find(key);
-  if (it == tables.end())
-    it = tables.emplace(key, precomputeTestTable(model, baselineDegree, baselineSpline)).first;
-  return it->second;
-}
 
 struct ModeErrors {
   ImageDifference blend, nearest, direct;
@@ -193,201 +110,7 @@ ModeErrors renderAndCompare(const Model& model, const char* fieldSpec, const cha
   return out;
 }
 
-
-struct LookupCounts {
-  int kinds[3] = {0, 0, 0};
-  int nearestCurves = 0;
-  int baselines[4] = {0, 0, 0, 0};  // per ProxyBaseline of the non-fallback segments
-  int stationSamples = 0;           // ProxyStations points compared
-};
-
-// Runs the GLSL lookup on 4000 seeded segments of `source` (one element flagged affine) and
-// requires it to equal core/proxy.cpp's.
-LookupCounts compareLookups(const ProxyTable& source, uint32_t seed) {
-  VulkanContext& ctx = test::gpuTestContext();
-  const Model& heart = heartModel();
-  // A copy with one element flagged affine, so that the Affine branch is exercised too.
-  ProxyTable table = source;
-  const int affineElement = 5;
-  table.affine[affineElement] = 1;
-  Result<GpuProxyTable> gpuTable = GpuProxyTable::upload(ctx, table);
-  if (!gpuTable) FAIL(gpuTable.error());
-
-  std::mt19937 rng(seed);
-  std::uniform_real_distribution<double> unit(0.0, 1.0);
-  std::uniform_int_distribution<int> element(0, table.elementCount - 1), face(0, 5);
-  const int k = table.facePoints;
-  // u on grid lines, on the box edges and anywhere; rounded to float as the GPU sees it.
-  const auto randomU = [&] {
-    const double r = unit(rng);
-    double u = unit(rng);
-    if (r < 0.15) u = std::floor(u * k) / (k - 1);
-    if (r > 0.9) u = r > 0.95 ? 0.0 : 1.0;
-    return static_cast<double>(static_cast<float>(std::min(u, 1.0)));
-  };
-  const int count = 4000;
-  std::vector<gpu::ProxyLookupItem> items(count);
-  for (int n = 0; n < count; ++n) {
-    gpu::ProxyLookupItem& it = items[n];
-    it.ids = {gpu::uint(element(rng)), gpu::uint(face(rng)), gpu::uint(face(rng)),
-              n % 2 == 0 ? gpu::kProxyLookupBlend : gpu::kProxyLookupNearest};
-    it.uv = {float(randomU()), float(randomU()), float(randomU()), float(randomU())};
-    const Eigen::Vector3d in = faceXi(int(it.ids.y), it.uv.x, it.uv.y);
-    const Eigen::Vector3d out = faceXi(int(it.ids.z), it.uv.z, it.uv.w);
-    it.xiIn = {float(in[0]), float(in[1]), float(in[2]), float(2 + n % (kProxyMaxStations - 1))};
-    it.xiOut = {float(out[0]), float(out[1]), float(out[2]), 0};
-    it.t = {0.0f, float(unit(rng)), float(unit(rng)), 1.0f};
-    const Element& el = heart.elements[it.ids.x];
-    const Eigen::Vector3d xIn = el.worldFromXi(in), xOut = el.worldFromXi(out);
-    it.xIn = {float(xIn[0]), float(xIn[1]), float(xIn[2]), float(el.coordinates().focus)};
-    it.xOut = {float(xOut[0]), float(xOut[1]), float(xOut[2]),
-               float(static_cast<int>(el.coordinates().type))};
-  }
-
-  std::vector<ResourceBinding> bindings(std::begin(kProxyTableBindings),
-                                        std::end(kProxyTableBindings));
-  bindings.push_back({gpu::kBindingProxyLookupItems, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER});
-  bindings.push_back({gpu::kBindingProxyLookupResults, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER});
-  Result<ComputeKernel> kernel =
-      ComputeKernel::create(ctx, "proxy_lookup", bindings, sizeof(gpu::ProxyPush));
-  if (!kernel) FAIL(kernel.error());
-  Result<GpuBuffer> in = GpuBuffer::fromSpan(ctx, std::span<const gpu::ProxyLookupItem>(items));
-  Result<GpuBuffer> out = GpuBuffer::create(ctx, count * sizeof(gpu::ProxyLookupResult),
-                                            VK_BUFFER_USAGE_STORAGE_BUFFER_BIT);
-  REQUIRE(in.ok());
-  REQUIRE(out.ok());
-  gpuTable->bindTo(kernel->resources());
-  kernel->resources().setBuffer(gpu::kBindingProxyLookupItems, *in);
-  kernel->resources().setBuffer(gpu::kBindingProxyLookupResults, *out);
-  gpu::ProxyPush push{};
-  push.facePoints = gpu::uint(table.facePoints);
-  push.controlPoints = gpu::uint(table.controlPoints);
-  push.clusterCount = gpu::uint(table.clusterCount());
-  push.baselineDegree = gpu::uint(table.baselineDegree);
-  push.baselineSpline = gpu::uint(table.baselineSplineSize);
-  Status ran = ctx.submitAndWait([&](VkCommandBuffer cmd) {
-    kernel->record(cmd, &push, (count + 63) / 64);
-  });
-  if (!ran) FAIL(ran.error());
-  const std::vector<gpu::ProxyLookupResult> results = out->read<gpu::ProxyLookupResult>();
-
-  LookupCounts counts;
-  double worstXi = 0.0;
-  for (int n = 0; n < count; ++n) {
-    const gpu::ProxyLookupItem& it = items[n];
-    const ProxyLookupMode mode =
-        it.ids.w == gpu::kProxyLookupBlend ? ProxyLookupMode::Blend : ProxyLookupMode::Nearest;
-    const ProxyCurve curve =
-        lookupProxyCurve(table, int(it.ids.x), int(it.ids.y), {it.uv.x, it.uv.y},
-                         int(it.ids.z), {it.uv.z, it.uv.w}, mode);
-    const gpu::ProxyLookupResult& r = results[n];
-    CAPTURE(n, it.ids.x, it.ids.y, it.ids.z, it.ids.w, it.uv.x, it.uv.y, it.uv.z, it.uv.w,
-            curve.validWeight, r.info.y);
-    // float vs double weights (measured 2.4e-7): the kind may differ only right at the ½
-    // threshold.
-    REQUIRE(std::abs(r.info.y - curve.validWeight) <= 1e-6);
-    if (std::abs(curve.validWeight - 0.5) < 1e-6) continue;
-    REQUIRE(int(r.info.x) == int(curve.kind));
-    ++counts.kinds[int(curve.kind)];
-    if (curve.kind == ProxyCurveKind::Fallback) continue;
-    if (mode == ProxyLookupMode::Nearest && curve.kind == ProxyCurveKind::Curve)
-      ++counts.nearestCurves;
-    const Eigen::Vector3d xiIn(it.xiIn.x, it.xiIn.y, it.xiIn.z);
-    const Eigen::Vector3d xiOut(it.xiOut.x, it.xiOut.y, it.xiOut.z);
-    const Eigen::Vector3d xIn(it.xIn.x, it.xIn.y, it.xIn.z), xOut(it.xOut.x, it.xOut.y, it.xOut.z);
-    const ProxySegmentBaseline baseline = proxySegmentBaseline(
-        table, int(it.ids.x), heart.elements[it.ids.x], xiIn, xiOut, xIn, xOut);
-    // The GLSL polynomial baseline takes q of the world end points, C++ the element's own
-    // coordinates at ξ: the two differ only where the end lies on a collapsed face (the
-    // coordinates' axis, where θ of a world point is undefined).
-    if (baseline.kind == ProxyBaseline::Polynomial || baseline.kind == ProxyBaseline::Spline) {
-      bool onAxis = false;
-      for (int f = 0; f < 6; ++f)
-        if (table.degenerate[it.ids.x * 6 + f])
-          onAxis = onAxis || xiIn[faceAxis(f)] == faceSide(f) || xiOut[faceAxis(f)] == faceSide(f);
-      if (onAxis) continue;
-    }
-    const bool coordinates = baseline.kind != ProxyBaseline::XiChord;
-    ++counts.baselines[int(baseline.kind)];
-    const float ts[4] = {it.t.x, it.t.y, it.t.z, it.t.w};
-    for (int i = 0; i < 4; ++i) {
-      const Eigen::Vector3d x = xIn + double(ts[i]) * (xOut - xIn);
-      const Eigen::Vector3d expected = proxyXi(curve, baseline, ts[i], x);
-      const Eigen::Vector3d got(r.xi[i].x, r.xi[i].y, r.xi[i].z);
-      CAPTURE(i, ts[i], coordinates, expected.transpose(), got.transpose());
-      // Float: centroids are float already; the blend of ≤ 16 curves and the spline add
-      // rounding of a few 1e-7 on |ξ| ≤ ~2. The coordinate baselines add float coordinates
-      // (λ, μ, θ to ~2e-7 each) times M or ∂G/∂q (up to ~6 ξ per unit λ on the heart).
-      // The polynomial's Chebyshev sum adds a few float roundings of terms of order one.
-      const double bound = baseline.kind == ProxyBaseline::Polynomial ||
-                                   baseline.kind == ProxyBaseline::Spline
-                               ? 3e-5
-                           : coordinates                              ? 1e-5
-                                                                      : 2e-6;
-      REQUIRE((got - expected).cwiseAbs().maxCoeff() <= bound);
-      worstXi = std::max(worstXi, (got - expected).cwiseAbs().maxCoeff());
-    }
-    // The stations' Hermite interpolant (core/proxy.h ProxyStations): the same ξ and ξ' at the
-    // stations (ξ' through proxyBaselineJet and proxyDeviationDerivative), then weights |w0| + |w2| = 1 on the values and at
-    // most 4h/27 each on the tangents. The tangents' float error is relative to their size
-    // (and grows towards the coordinates' axis, where q' does), so the bound scales with the
-    // largest h|ξ'| where that exceeds 1 (chords next to the heart's apex, whose interpolant
-    // reaches far outside the unit cube).
-    const ProxyStations stations = proxyStations(curve, baseline, int(it.xiIn.w), xIn, xOut);
-    double tangentScale = 1.0;
-    for (int j = 0; j < stations.count; ++j)
-      tangentScale = std::max(tangentScale,
-                              stations.tangent[j].cwiseAbs().maxCoeff() / (stations.count - 1));
-    for (int i = 0; i < 4; ++i) {
-      const Eigen::Vector3d expected = stations.at(ts[i]);
-      const Eigen::Vector3d got(r.stationXi[i].x, r.stationXi[i].y, r.stationXi[i].z);
-      CAPTURE(i, ts[i], int(it.xiIn.w), tangentScale, expected.transpose(), got.transpose());
-      const double bound = tangentScale * (baseline.kind == ProxyBaseline::Polynomial ||
-                                                   baseline.kind == ProxyBaseline::Spline
-                                               ? 4e-5
-                                           : coordinates ? 1.5e-5
-                                                         : 3e-6);
-      REQUIRE((got - expected).cwiseAbs().maxCoeff() <= bound);
-      ++counts.stationSamples;
-    }
-  }
-  std::printf("proxy lookup (baseline degree %d, spline %d): %d curves, %d affine, %d "
-              "fallbacks; baselines %d xi-chord, %d coordinates, %d polynomial, %d spline; "
-              "worst |Δξ| %.2e\n",
-              table.baselineDegree, table.baselineSplineSize, counts.kinds[0], counts.kinds[1],
-              counts.kinds[2], counts.baselines[0], counts.baselines[1], counts.baselines[2],
-              counts.baselines[3], worstXi);
-  test::requireNoValidationErrors(ctx);
-  return counts;
-}
-
 }  // namespace
-
-TEST_CASE("Proxy lookup: GLSL blend and nearest equal core/proxy.cpp on seeded segments",
-          "[gpu]") {
-  const LookupCounts c = compareLookups(tableFor(heartModel()), 20261213);
-  // The seeds must reach every branch.
-  CHECK(c.kinds[0] > 200);
-  CHECK(c.kinds[1] > 10);
-  CHECK(c.kinds[2] > 200);
-  CHECK(c.nearestCurves > 100);
-  CHECK(c.stationSamples > 4 * 1000);
-  CHECK(c.baselines[1] > 1000);
-}
-
-TEST_CASE("Proxy lookup: GLSL polynomial baseline equals core/proxy.cpp", "[gpu]") {
-  const LookupCounts c = compareLookups(tableFor(heartModel(), 5, 0), 20261214);
-  CHECK(c.kinds[0] > 200);
-  CHECK(c.baselines[2] > 2000);  // every element has it, the apex ones included
-  CHECK(c.baselines[1] == 0);
-}
-
-TEST_CASE("Proxy lookup: GLSL spline baseline equals core/proxy.cpp", "[gpu]") {
-  const LookupCounts c = compareLookups(tableFor(heartModel(), 5, 10), 20261215);
-  CHECK(c.kinds[0] + c.kinds[1] > 2000);
-  CHECK(c.baselines[3] > 2000);  // the spline wins on every element
-  CHECK(c.baselines[2] == 0);
-}
 
 TEST_CASE("Proxy mode: refuses a table of other geometry", "[gpu]") {
   VulkanContext& ctx = test::gpuTestContext();
