@@ -76,6 +76,7 @@ xiray_test_executable(xiray_tests_proxy
   SOURCES
     core/test_proxy.cpp
     precompute/test_precompute.cpp
+    precompute/test_precompute_repeatable.cpp
     formats/test_proxy_cache.cpp
   LIBS xiray_precompute xiray_formats xiray_core hdf5::hdf5)
 
