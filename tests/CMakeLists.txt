@@ -38,6 +38,7 @@ xiray_test_executable(xiray_tests_render
 xiray_test_executable(xiray_tests_vtu
   SOURCES
     formats/test_vtu.cpp
+    formats/test_vtu_reader.cpp
   LIBS xiray_formats xiray_core ZLIB::ZLIB)
 
 xiray_test_executable(xiray_tests_corpus_replay
