@@ -9,6 +9,7 @@
 #include "grid_field.glsl"
 #include "integral.glsl"
 #include "camera.glsl"
+#include "face_hit.glsl"
 
 layout(local_size_x = kDiffWorkgroupSize) in;
 
@@ -111,5 +112,14 @@ void main() {
   } else if (push.function == kDiffTransferLookup) {
     vec4 rgba = transferLookup(float(a.x), uint(inputs[in0]));
     for (uint i = 0; i < 4; ++i) outputs[out0 + i] = REAL(rgba[i]);
+  } else if (push.function == kDiffRefineHit) {
+    uint flags = uint(inputs[in0 + 11]);
+    VEC3 xi = a;
+    REAL s = inputs[in0 + 10];
+    bool confirmed =
+        refinePeeledHit(e, flags & 7u, (flags & 8u) != 0u, (flags & 16u) != 0u, b, c, xi, s);
+    writeVec(out0, 0, xi);
+    outputs[out0 + 3] = s;
+    outputs[out0 + 4] = confirmed ? REAL(1) : REAL(0);
   }
 }

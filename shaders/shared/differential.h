@@ -5,7 +5,7 @@
 /// double, as the shader variant) with fixed strides, so both precisions share one layout.
 ///
 /// Input item (kDiffInputStride reals): [0] = element index or Bernstein degree p,
-/// [1..3] = a, [4..6] = b, [7..9] = c. Output item (kDiffOutputStride reals), per function:
+/// [1..3] = a, [4..6] = b, [7..9] = c, [10], [11] = two more scalars. Output item (kDiffOutputStride reals), per function:
 /// - kDiffBernstein:      a.x = t;              out[0..3] = B_i^p(t), out[4..7] = dB_i^p/dt
 /// - kDiffComponents:     a = ξ;                out[0..2] = q(ξ), out[3 + 3c + a] = ∂q_c/∂ξ_a
 /// - kDiffConversion:     a = q (system and focus of the element);
@@ -25,6 +25,10 @@
 ///                                               out[0..2] = origin, out[3..5] = direction
 /// - kDiffTransferLookup: a.x = v, id = point count of the transfer function bound at
 ///                        kBindingDiffTransferFunction; out[0..3] = transferLookup(v)
+/// - kDiffRefineHit:      a = ξ and [10] = s of a peeled hit of element id's face on the ray
+///                        o = b, d = c, [11] = face | 8·boundary | 16·entry;
+///                                               out[0..2] = ξ, out[3] = s after
+///                                               refinePeeledHit, out[4] = 1 if confirmed
 
 #include "common.h"
 #include "newton_options.h"
@@ -50,6 +54,7 @@ XIRAY_CONST(uint, kDiffComposite, 7u);
 XIRAY_CONST(uint, kDiffFirstSample, 8u);
 XIRAY_CONST(uint, kDiffCameraRay, 9u);
 XIRAY_CONST(uint, kDiffTransferLookup, 10u);
+XIRAY_CONST(uint, kDiffRefineHit, 11u);
 
 struct DiffPush {
   uint function;  ///< kDiff*

@@ -22,6 +22,7 @@ namespace xiray::test {
 struct DiffItem {
   double id = 0;  ///< element index or Bernstein degree
   Eigen::Vector3d a{0, 0, 0}, b{0, 0, 0}, c{0, 0, 0};
+  double e0 = 0, e1 = 0;  ///< input reals [10] and [11]
 };
 
 class DiffRunner {
@@ -74,6 +75,8 @@ class DiffRunner {
         p[4 + k] = items[i].b[k];
         p[7 + k] = items[i].c[k];
       }
+      p[10] = items[i].e0;
+      p[11] = items[i].e1;
     }
     const size_t realBytes = double_ ? 8 : 4;
     Result<GpuBuffer> inBuffer =

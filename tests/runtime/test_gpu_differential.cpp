@@ -3,7 +3,8 @@
 // outside, dispatched on the Vulkan device (lavapipe here) through shaders/differential.comp,
 // compared with core/bernstein.h, core/coordinate_system.h, core/element.h, core/newton.h,
 // core/field.h, core/integral.h (compositing, termination, the first sample), core/camera.h
-// (pixel rays) and core/transfer_function.h (lookup) at stated tolerances, in float and double (a device without shaderFloat64
+// (pixel rays), core/transfer_function.h (lookup) and core/segments.h (the exact face crossings
+// that shaders/face_hit.glsl refinePeeledHit refines) at stated tolerances, in float and double (a device without shaderFloat64
 // fails).
 #include <algorithm>
 #include <cmath>
@@ -16,7 +17,9 @@
 #include "core/builtin.h"
 #include "core/camera.h"
 #include "core/integral.h"
+#include "core/faces.h"
 #include "core/newton.h"
+#include "core/segments.h"
 #include "core/transfer_function.h"
 #include "runtime/depth_peeling.h"
 #include "tests/core/test_elements.h"
@@ -527,6 +530,80 @@ TEST_CASE("GPU differential: transfer-function lookup", "[gpu]") {
       CAPTURE(err);
       REQUIRE(err <= 1e-6);
     }
+  }
+  test::requireNoValidationErrors(ctx);
+}
+
+TEST_CASE("GPU differential: refinePeeledHit finds the exact face crossings of the heart",
+          "[gpu]") {
+  // Every face crossing of 32² pixel rays through the heart (core/segments.h, double, exact),
+  // handed to the GLSL refinement as a rasterised hit would be: (u, v) and s off by up to
+  // 2e-3 (of the face, of the element's diameter). Interior and exterior faces, entries and
+  // exits; a confirmed hit must be the exact crossing.
+  VulkanContext& ctx = test::gpuTestContext();
+  Result<Model> heart = makeBuiltinModel("heart");
+  REQUIRE(heart.ok());
+  const RaySegmenter segmenter(*heart);
+  const Camera camera = orbitCamera(heart->bounds(), OrbitParameters{});
+  const int n = 32;
+  std::mt19937 rng(15);
+  std::uniform_real_distribution<double> u(-1.0, 1.0);
+  std::vector<test::DiffItem> items;
+  std::vector<double> exactS, diameters;
+  std::vector<Eigen::Vector3d> exactXi;
+  int boundaryItems = 0;
+  SegmentWorkspace ws;
+  std::vector<RaySegment> segments;
+  for (int y = 0; y < n; ++y)
+    for (int x = 0; x < n; ++x) {
+      const Ray ray = camera.rayAt(x + 0.5, y + 0.5, n, n);
+      segmenter.trace(ray.origin, ray.direction, ws, segments);
+      for (const RaySegment& seg : segments)
+        for (bool entry : {true, false}) {
+          const int face = entry ? seg.faceIn : seg.faceOut;
+          if (face < 0) continue;
+          const Element& el = heart->elements[seg.element];
+          const bool boundary = !segmenter.adjacency().neighbour[seg.element][face].valid();
+          const Eigen::Vector3d xi = entry ? seg.xiIn : seg.xiOut;
+          const double s = entry ? seg.sIn : seg.sOut;
+          int ua, va;
+          faceParameterAxes(face, ua, va);
+          Eigen::Vector3d guess = xi;
+          guess[ua] += 2e-3 * u(rng);
+          guess[va] += 2e-3 * u(rng);
+          test::DiffItem item{double(seg.element), guess, ray.origin, ray.direction};
+          item.e0 = s + 2e-3 * el.diameter() * u(rng);
+          item.e1 = face + (boundary ? 8 : 0) + (entry ? 16 : 0);
+          items.push_back(item);
+          exactS.push_back(s);
+          exactXi.push_back(xi);
+          diameters.push_back(el.diameter());
+          boundaryItems += boundary ? 1 : 0;
+        }
+    }
+  REQUIRE(items.size() > 800);
+  REQUIRE(boundaryItems > 300);
+  REQUIRE(items.size() - boundaryItems > 250);
+  for (const Precision& prec : precisions(ctx)) {
+    CAPTURE(prec.isDouble);
+    test::DiffRunner runner(ctx, *heart, prec.isDouble);
+    const std::vector<double> out = runner.run(gpu::kDiffRefineHit, items);
+    // Float: the refinement's own stop (steps below 1e-5) and float positions; double: that
+    // stop after quadratic convergence.
+    const double tolerance = prec.isDouble ? 1e-8 : 5e-5;
+    size_t confirmed = 0;
+    double worstS = 0.0, worstXi = 0.0;
+    for (size_t i = 0; i < items.size(); ++i) {
+      const double* o = &out[i * gpu::kDiffOutputStride];
+      if (o[4] != 1.0) continue;
+      ++confirmed;
+      worstS = std::max(worstS, std::abs(o[3] - exactS[i]) / diameters[i]);
+      worstXi = std::max(worstXi, (vec(o) - exactXi[i]).cwiseAbs().maxCoeff());
+    }
+    CAPTURE(items.size(), boundaryItems, confirmed, worstS, worstXi);
+    REQUIRE(worstS <= tolerance);
+    REQUIRE(worstXi <= tolerance);
+    REQUIRE(double(confirmed) >= 0.99 * double(items.size()));
   }
   test::requireNoValidationErrors(ctx);
 }
