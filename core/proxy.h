@@ -91,18 +91,10 @@ struct ProxyBaselinePolynomial {
                                      Eigen::Vector3d& derivative) const;
 };
 
-/// The least-squares fit of ξ on q = Element::components(ξ) over a (2d + 3)³ grid of the
-/// element's ξ box [0, 1]³ (θ continuous). Deterministic. Requires 1 ≤ degree ≤
-/// kProxyMaxBaselineDegree.
-ProxyBaselinePolynomial fitProxyBaselinePolynomial(const Element& element, int degree);
-/// The least-squares fit of the spline G with n control points per axis on a 17³ grid of the
-/// element's ξ box, with a small second-difference penalty that fixes the control points no
-/// sample reaches. Deterministic. Requires kProxyMinBaselineSpline ≤ n ≤
-/// kProxyMaxBaselineSpline.
-ProxyBaselinePolynomial fitProxyBaselineSpline(const Element& element, int n);
-/// The largest |ξ − G(components(ξ))| over a 16³ grid of the element (a check of the fit).
-double proxyBaselinePolynomialResidual(const Element& element,
-                                       const ProxyBaselinePolynomial& polynomial);
+/// The Chebyshev basis T_a(z0) T_b(z1) T_c(z2), a + b + c ≤ degree, at z, in
+/// ProxyBaselinePolynomial's term order (proxyPolynomialTerms(degree) values); what evaluate
+/// sums and what the fit (precompute/proxy_baseline_fit.h) solves for.
+void proxyPolynomialBasis(const Eigen::Vector3d& z, int degree, double* basis);
 
 /// Cluster index of an invalid proxy (all ones, docs/design.md §8).
 inline constexpr uint32_t kInvalidProxy = 0xffffffffu;

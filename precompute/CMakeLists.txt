@@ -1,4 +1,5 @@
 add_library(xiray_precompute STATIC
+  proxy_baseline_fit.cpp
   proxy_trace.cpp
   proxy_cluster.cpp
   proxy_precompute.cpp

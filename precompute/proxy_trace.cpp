@@ -10,6 +10,7 @@
 
 #include "core/check.h"
 #include "core/faces.h"
+#include "precompute/proxy_baseline_fit.h"
 #include "shaders/shared/proxy_math.h"
 
 namespace xiray {

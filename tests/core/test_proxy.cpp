@@ -9,6 +9,7 @@
 #include "core/element.h"
 #include "core/newton.h"
 #include "core/proxy.h"
+#include "precompute/proxy_baseline_fit.h"
 #include "tests/core/test_elements.h"
 #include "shaders/shared/proxy_math.h"
 

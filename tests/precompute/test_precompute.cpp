@@ -9,6 +9,7 @@
 
 #include "core/faces.h"
 #include "core/proxy.h"
+#include "precompute/proxy_baseline_fit.h"
 #include "precompute/proxy_cluster.h"
 #include "precompute/proxy_precompute.h"
 #include "precompute/proxy_trace.h"
