@@ -18,6 +18,33 @@
 
 namespace xiray::test {
 
+// Tolerances per precision. Relative ones multiply the item's own scale (stated per test).
+struct Precision {
+  bool isDouble;
+  double basis;     // absolute, Bernstein values and derivatives (|B| <= 1, |dB| <= 3)
+  double relative;  // evaluation, conversion, Jacobian: × scale of the quantity
+  double xi;        // Newton ξ agreement on well-conditioned points
+  double residual;  // Newton |X(ξ_gpu) − x| / diameter on near-singular points
+};
+// Measured on lavapipe: float 3.1e-7, 1.4e-6, 3.4e-6, 1.8e-5; double 0, 7.8e-16, 7.5e-15,
+// 5.2e-16.
+inline constexpr Precision kFloat{false, 2e-6, 4e-6, 1e-5, 1e-4};
+inline constexpr Precision kDouble{true, 1e-14, 1e-14, 1e-12, 1e-13};
+
+/// Float and double. The double half belongs to every test: on a device without shaderFloat64
+/// the test fails (after its float half) rather than passing on the float half alone.
+inline std::vector<Precision> precisions(const VulkanContext& ctx) {
+  std::vector<Precision> p{kFloat};
+  if (ctx.hasShaderFloat64())
+    p.push_back(kDouble);
+  else
+    FAIL_CHECK("the test device " << ctx.deviceName()
+                                  << " has no shaderFloat64: the double half cannot run "
+                                     "(lavapipe has it)");
+  return p;
+}
+
+
 /// One input item of the differential kernel, in double on the host.
 struct DiffItem {
   double id = 0;  ///< element index or Bernstein degree
