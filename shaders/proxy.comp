@@ -143,7 +143,7 @@ bool integrateSample(uint e, GpuElement el, vec3 xi, inout vec4 accumulated, ino
 // (proxyStationXi), interval by interval: each interval's two stations are selected once
 // (constant indices, see shaders/proxy.glsl), so a sample costs a cubic in τ, not a select
 // over every station. A sample takes the interval catmullRomSegment gives it, as
-// proxyStationXi does, and the same weights (proxyHermiteStencil).
+// proxyStationXi does, and the same weights (proxyHermiteWeights, as proxyHermiteStencil).
 void integrateStations(ProxyStations st, uint e, GpuElement el, float sIn, float sOut,
                        inout vec4 accumulated, inout uint samples) {
   float span = sOut - sIn, intervals = float(st.count - 1), h = 1.0 / intervals;
@@ -169,9 +169,9 @@ void integrateStations(ProxyStations st, uint e, GpuElement el, float sIn, float
       float t = span > 0.0 ? (s - sIn) / span : 0.0;
       float g = clamp(t, 0.0, 1.0) * intervals;
       if (!lastInterval && g >= float(j + 1)) break;  // the next interval's
-      float f = g - float(j), f2 = f * f, f3 = f2 * f;
-      vec3 xi = (2.0 * f3 - 3.0 * f2 + 1.0) * p0 + ((f3 - 2.0 * f2 + f) * h) * m0 +
-                (3.0 * f2 - 2.0 * f3) * p1 + ((f3 - f2) * h) * m1;
+      float w0, w1, w2, w3;
+      proxyHermiteWeights(g - float(j), h, w0, w1, w2, w3);
+      vec3 xi = w0 * p0 + w1 * m0 + w2 * p1 + w3 * m1;
       if (integrateSample(e, el, xi, accumulated, samples)) {
         done = true;
         break;

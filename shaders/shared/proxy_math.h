@@ -158,17 +158,23 @@ XR_FN void catmullRomDerivativeStencil(XR_REAL t, int controlPoints, XR_OUT(int)
 // s (0 ≤ s ≤ count − 2) that holds t ∈ [0, 1] and the weights of p_s, m_s, p_{s+1}, m_{s+1},
 // f(t) = w0 p_s + w1 m_s + w2 p_{s+1} + w3 m_{s+1} (the derivatives' weights include the
 // interval's length h). Exact for cubics; O(h⁴) for a smooth curve.
-XR_FN int proxyHermiteStencil(XR_REAL t, int count, XR_OUT(XR_REAL) w0, XR_OUT(XR_REAL) w1,
-                              XR_OUT(XR_REAL) w2, XR_OUT(XR_REAL) w3) {
-  XR_REAL f;
-  int s = catmullRomSegment(t, count, f);
-  XR_REAL h = XR_REAL(1) / XR_REAL(count - 1);
+// The weights alone, for the local parameter f ∈ [0, 1] of an interval of length h (what a
+// caller that already knows the interval needs: shaders/proxy.comp integrateStations).
+XR_FN void proxyHermiteWeights(XR_REAL f, XR_REAL h, XR_OUT(XR_REAL) w0, XR_OUT(XR_REAL) w1,
+                               XR_OUT(XR_REAL) w2, XR_OUT(XR_REAL) w3) {
   XR_REAL f2 = f * f;
   XR_REAL f3 = f2 * f;
   w0 = XR_REAL(2) * f3 - XR_REAL(3) * f2 + XR_REAL(1);
   w1 = (f3 - XR_REAL(2) * f2 + f) * h;
   w2 = XR_REAL(3) * f2 - XR_REAL(2) * f3;
   w3 = (f3 - f2) * h;
+}
+
+XR_FN int proxyHermiteStencil(XR_REAL t, int count, XR_OUT(XR_REAL) w0, XR_OUT(XR_REAL) w1,
+                              XR_OUT(XR_REAL) w2, XR_OUT(XR_REAL) w3) {
+  XR_REAL f;
+  int s = catmullRomSegment(t, count, f);
+  proxyHermiteWeights(f, XR_REAL(1) / XR_REAL(count - 1), w0, w1, w2, w3);
   return s;
 }
 

@@ -45,6 +45,12 @@ inline std::vector<Precision> precisions(const VulkanContext& ctx) {
 }
 
 
+/// Three reals of an output item as a vector, nine (row-major) as a matrix.
+inline Eigen::Vector3d vec(const double* p) { return {p[0], p[1], p[2]}; }
+inline Eigen::Matrix3d rowMajor(const double* p) {
+  return Eigen::Map<const Eigen::Matrix<double, 3, 3, Eigen::RowMajor>>(p);
+}
+
 /// One input item of the differential kernel, in double on the host.
 struct DiffItem {
   double id = 0;  ///< element index or Bernstein degree

@@ -17,6 +17,8 @@
 using namespace xiray;
 using test::Precision;
 using test::precisions;
+using test::rowMajor;
+using test::vec;
 
 namespace {
 
@@ -66,11 +68,6 @@ std::vector<Eigen::Vector3d> seededXi(std::mt19937& rng, int interior, int perFa
 }
 
 double maxAbs(const Eigen::MatrixXd& m) { return m.cwiseAbs().maxCoeff(); }
-
-Eigen::Vector3d vec(const double* p) { return {p[0], p[1], p[2]}; }
-Eigen::Matrix3d rowMajor(const double* p) {
-  return Eigen::Map<const Eigen::Matrix<double, 3, 3, Eigen::RowMajor>>(p);
-}
 
 }  // namespace
 

@@ -26,12 +26,7 @@
 using namespace xiray;
 using test::Precision;
 using test::precisions;
-
-namespace {
-
-Eigen::Vector3d vec(const double* p) { return {p[0], p[1], p[2]}; }
-
-}  // namespace
+using test::vec;
 
 TEST_CASE("GPU differential: compositing, opacity correction and termination", "[gpu]") {
   // integral.glsl composites in float in both kernel precisions; the reference composites
