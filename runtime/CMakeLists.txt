@@ -24,6 +24,8 @@ xiray_embed_spirv(TARGET xiray_runtime
   SHADERS
     differential.comp|differential_f
     differential.comp|differential_d|XIRAY_DOUBLE
+    differential.comp|differential_walk_f|XIRAY_DIFF_WALK
+    differential.comp|differential_walk_d|XIRAY_DOUBLE|XIRAY_DIFF_WALK
     peel.vert|peel_vert
     peel.frag|peel_frag
     peel_sort.comp|peel_sort

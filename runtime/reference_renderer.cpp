@@ -179,6 +179,45 @@ Result<std::pair<double, double>> scalarFieldRange(const Model& model, const Sca
   return Error{"field '" + ref.label + "': unknown kind"};
 }
 
+bool integrateSegmentReference(const Model& model, const ScalarFieldRef& field,
+                               const TransferFunction& tf, const Ray& ray,
+                               const RaySegment& seg, const ResolvedSteps& steps,
+                               const NewtonOptions& newton, Eigen::Vector4d& acc,
+                               RenderStatistics& stats) {
+  NewtonOptions given = newton;
+  given.initialGuess = InitialGuess::Given;
+  NewtonOptions grid = newton;
+  grid.initialGuess = InitialGuess::BestOfGrid;
+  const Element& element = model.elements[seg.element];
+  Eigen::Vector3d xiPrev = seg.xiIn;
+  double sPrev = seg.sIn;
+  for (int64_t k = firstSampleIndex(seg.sIn, steps.step);; ++k) {
+    const double s = samplePosition(k, steps.step);
+    if (s >= seg.sOut) break;
+    const Eigen::Vector3d x = ray.at(s);
+    const Eigen::Vector3d guess = predictXi(element, xiPrev, (s - sPrev) * ray.direction);
+    InverseResult r = inverseMap(element, x, given, guess);
+    stats.newtonIterations += r.iterations;
+    if (r.status != InverseStatus::Inside) {
+      ++stats.newtonRetries;
+      r = inverseMap(element, x, grid);
+      stats.newtonIterations += r.iterations;
+      if (r.status != InverseStatus::Inside) {
+        ++stats.newtonFailures;
+        continue;
+      }
+    }
+    xiPrev = r.xi;
+    sPrev = s;
+    double v;
+    if (!evaluateScalar(model, field, seg.element, r.xi, v)) continue;
+    ++stats.samples;
+    compositeSample(acc, tf.lookup(v), steps.stepRatio);
+    if (rayTerminated(acc)) return true;
+  }
+  return false;
+}
+
 ReferenceRenderer::ReferenceRenderer(const Model& model, const SegmentOptions& segmentOptions)
     : model_(model), segmenter_(model, segmentOptions) {}
 
@@ -194,45 +233,12 @@ Eigen::Vector4d ReferenceRenderer::renderRay(const Ray& ray, const ScalarFieldRe
   Eigen::Vector4d acc = Eigen::Vector4d::Zero();
   if (!segments.empty()) ++stats.raysHit;
   stats.segments += static_cast<int64_t>(segments.size());
-  NewtonOptions given = options.newton;
-  given.initialGuess = InitialGuess::Given;
-  NewtonOptions grid = options.newton;
-  grid.initialGuess = InitialGuess::BestOfGrid;
-  bool done = false;
-  for (const RaySegment& seg : segments) {
-    if (done) break;
-    const Element& element = model_.elements[seg.element];
-    Eigen::Vector3d xiPrev = seg.xiIn;
-    double sPrev = seg.sIn;
-    for (int64_t k = firstSampleIndex(seg.sIn, steps.step);; ++k) {
-      const double s = samplePosition(k, steps.step);
-      if (s >= seg.sOut) break;
-      const Eigen::Vector3d x = ray.at(s);
-      const Eigen::Vector3d guess = predictXi(element, xiPrev, (s - sPrev) * ray.direction);
-      InverseResult r = inverseMap(element, x, given, guess);
-      stats.newtonIterations += r.iterations;
-      if (r.status != InverseStatus::Inside) {
-        ++stats.newtonRetries;
-        r = inverseMap(element, x, grid);
-        stats.newtonIterations += r.iterations;
-        if (r.status != InverseStatus::Inside) {
-          ++stats.newtonFailures;
-          continue;
-        }
-      }
-      xiPrev = r.xi;
-      sPrev = s;
-      double v;
-      if (!evaluateScalar(model_, field, seg.element, r.xi, v)) continue;
-      ++stats.samples;
-      compositeSample(acc, tf.lookup(v), steps.stepRatio);
-      if (rayTerminated(acc)) {
-        ++stats.terminatedEarly;
-        done = true;
-        break;
-      }
+  for (const RaySegment& seg : segments)
+    if (integrateSegmentReference(model_, field, tf, ray, seg, steps, options.newton, acc,
+                                  stats)) {
+      ++stats.terminatedEarly;
+      break;
     }
-  }
   return finishRay(acc, options.background);
 }
 

@@ -96,6 +96,20 @@ Status checkHostMemory(uint64_t bytes, const std::string& what);
 /// and for magnitudes and det J the extremes over a 5³ lattice per element.
 Result<std::pair<double, double>> scalarFieldRange(const Model& model, const ScalarFieldRef& ref);
 
+/// One segment of a ray (the per-segment loop of ReferenceRenderer::renderRay): every sample
+/// s_k = k·Δ in [sIn, sOut) by Newton from the previous sample's ξ plus the predictor
+/// (`newton` with InitialGuess::Given; the first from the entry ξ), retried from the seed
+/// grid where that does not report Inside, composited front to back into `acc`. Returns true
+/// when the ray terminated (rayTerminated). Counts samples, iterations, retries and failures
+/// in `stats`. Its float twin is shaders/newton_segment.glsl (integrateSegmentNewton,
+/// walkSegmentNewton), which the direct mode and the proxy mode's fallback run; the two are
+/// compared in tests/runtime/test_gpu_differential_segment.cpp.
+bool integrateSegmentReference(const Model& model, const ScalarFieldRef& field,
+                               const TransferFunction& tf, const Ray& ray,
+                               const RaySegment& seg, const ResolvedSteps& steps,
+                               const NewtonOptions& newton, Eigen::Vector4d& acc,
+                               RenderStatistics& stats);
+
 class ReferenceRenderer {
  public:
   /// Builds the ray segmenter (BVH, adjacency, seeds) once; `model` must outlive the renderer.
@@ -110,9 +124,8 @@ class ReferenceRenderer {
 
   /// One ray through the volume (the per-pixel work of render()): the final RGBA (colour over
   /// the background, alpha A). `tf` must be ready to use (rescale = false, validated) and
-  /// `steps` resolved; `segments` and `workspace` are caller scratch. Its per-segment loop
-  /// (Newton per sample from the predictor, retried from the seed grid) has a float twin in
-  /// shaders/newton_segment.glsl (walkSegmentNewton), which the direct mode runs.
+  /// `steps` resolved; `segments` and `workspace` are caller scratch. Each segment is
+  /// integrateSegmentReference.
   Eigen::Vector4d renderRay(const Ray& ray, const ScalarFieldRef& field,
                             const TransferFunction& tf, const ResolvedSteps& steps,
                             const ReferenceOptions& options, SegmentWorkspace& workspace,

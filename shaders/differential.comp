@@ -1,6 +1,8 @@
 #version 450
 // Runs one GLSL twin of a core function per invocation (shaders/shared/differential.h) for
 // tests/runtime/test_gpu_differential.cpp. Compiled in float and double (-DXIRAY_DOUBLE).
+// The Newton segment walk (kDiffNewtonWalk) is a variant of its own (-DXIRAY_DIFF_WALK): its
+// code doubles the kernel's, and lavapipe compiles a kernel anew at every pipeline creation.
 #extension GL_GOOGLE_include_directive : require
 
 #include "element_buffers.glsl"
@@ -24,6 +26,9 @@ layout(push_constant) uniform Push {
 };
 layout(set = 0, binding = kBindingDiffTransferFunction) uniform samplerBuffer transferTexels;
 #include "transfer_function.glsl"
+#ifdef XIRAY_DIFF_WALK
+#include "newton_segment.glsl"
+#endif
 
 VEC3 inputVec(uint base, uint at) {
   return VEC3(inputs[base + at], inputs[base + at + 1], inputs[base + at + 2]);
@@ -49,6 +54,7 @@ void main() {
   uint e = uint(inputs[in0]);
   VEC3 a = inputVec(in0, 1), b = inputVec(in0, 4), c = inputVec(in0, 7);
 
+#ifndef XIRAY_DIFF_WALK
   if (push.function == kDiffBernstein) {
     REAL v[4], d[4];
     bernsteinWithDerivative(int(inputs[in0]), a.x, v, d);
@@ -122,4 +128,30 @@ void main() {
     outputs[out0 + 3] = s;
     outputs[out0 + 4] = confirmed ? REAL(1) : REAL(0);
   }
+#else
+  if (push.function == kDiffNewtonWalk) {
+    REAL sOut = inputs[in0 + 11], step = inputs[in0 + 12];
+    float stepRatio = float(inputs[in0 + 13]);
+    int k = int(inputs[in0 + 14]);
+    NewtonWalk walk = startNewtonWalk(c, inputs[in0 + 10], step);
+    if (k >= 0) walk.k = k;
+    GpuNewtonOptions given = push.newton;
+    given.initialGuess = kGuessGiven;
+    vec4 accumulated = vec4(inputs[in0 + 16], inputs[in0 + 17], inputs[in0 + 18],
+                            inputs[in0 + 19]);
+    uint samples = 0u, failures = 0u, outside = 0u, iterations = 0u;
+    bool done = walkSegmentNewton(e, a, b, walk, sOut, step, stepRatio,
+                                  push.transferPointCount, given, inputs[in0 + 15] != REAL(0),
+                                  accumulated, samples, failures, outside, iterations);
+    for (uint i = 0; i < 4; ++i) outputs[out0 + i] = REAL(accumulated[i]);
+    outputs[out0 + 4] = REAL(samples);
+    outputs[out0 + 5] = REAL(failures);
+    outputs[out0 + 6] = REAL(outside);
+    outputs[out0 + 7] = REAL(iterations);
+    outputs[out0 + 8] = done ? REAL(1) : REAL(0);
+    outputs[out0 + 9] = REAL(walk.k);
+    writeVec(out0, 10, walk.xi);
+    outputs[out0 + 13] = walk.sPrev;
+  }
+#endif
 }

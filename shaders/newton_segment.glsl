@@ -1,8 +1,9 @@
 // Newton per sample along one ray segment (REAL: float, or double with XIRAY_DOUBLE): the
 // integration of the `direct` mode
 // (shaders/direct.comp) and of the `proxy` mode's fallback segments (shaders/proxy.comp). The
-// float twin of the per-segment loop of ReferenceRenderer::renderRay
-// (runtime/reference_renderer.cpp). Needs newton.glsl, grid_field.glsl, integral.glsl and
+// float twin of integrateSegmentReference (runtime/reference_renderer.h), compared with it in
+// tests/runtime/test_gpu_differential_segment.cpp; lavapipe's loop limit bounds its walks
+// (docs/design.md "Limits of the GPU runtime"). Needs newton.glsl, grid_field.glsl, integral.glsl and
 // transfer_function.glsl (with the including shader's `transferTexels`).
 #ifndef XIRAY_NEWTON_SEGMENT_GLSL
 #define XIRAY_NEWTON_SEGMENT_GLSL

@@ -64,6 +64,7 @@ xiray_test_executable(xiray_tests_gpu
     runtime/test_vulkan_context.cpp
     runtime/test_gpu_differential.cpp
     runtime/test_gpu_differential_frame.cpp
+    runtime/test_gpu_differential_segment.cpp
     runtime/test_vulkan_depth_peeling.cpp
     runtime/test_vulkan_direct.cpp
     runtime/test_vulkan_proxy.cpp

@@ -5,7 +5,7 @@
 /// double, as the shader variant) with fixed strides, so both precisions share one layout.
 ///
 /// Input item (kDiffInputStride reals): [0] = element index or Bernstein degree p,
-/// [1..3] = a, [4..6] = b, [7..9] = c, [10], [11] = two more scalars. Output item (kDiffOutputStride reals), per function:
+/// [1..3] = a, [4..6] = b, [7..9] = c, [10..19] = ten more scalars. Output item (kDiffOutputStride reals), per function:
 /// - kDiffBernstein:      a.x = t;              out[0..3] = B_i^p(t), out[4..7] = dB_i^p/dt
 /// - kDiffComponents:     a = ξ;                out[0..2] = q(ξ), out[3 + 3c + a] = ∂q_c/∂ξ_a
 /// - kDiffConversion:     a = q (system and focus of the element);
@@ -29,6 +29,18 @@
 ///                        o = b, d = c, [11] = face | 8·boundary | 16·entry;
 ///                                               out[0..2] = ξ, out[3] = s after
 ///                                               refinePeeledHit, out[4] = 1 if confirmed
+/// - kDiffNewtonWalk:     element id's segment of the ray o = a, d = b, walked on
+///                        (walkSegmentNewton) from ξ = c at s = [10] (the walk's last point),
+///                        sample index [14] (negative: a new walk, startNewtonWalk), to
+///                        s_out = [11] with Δ = [12], step ratio = [13], retry if [15] != 0,
+///                        compositing onto accumulated = [16..19]; the transfer function at
+///                        kBindingDiffTransferFunction (DiffPush::transferPointCount points),
+///                        Newton options DiffPush::newton (initialGuess ignored);
+///                                               out[0..3] = accumulated, out[4] = samples,
+///                                               out[5] = failures, out[6] = outside,
+///                                               out[7] = iterations, out[8] = 1 if done,
+///                                               out[9] = the walk's sample index,
+///                                               out[10..12] = its ξ, out[13] = its s
 
 #include "common.h"
 #include "newton_options.h"
@@ -39,7 +51,7 @@ XIRAY_GPU_BEGIN
 XIRAY_CONST(uint, kBindingDiffInputs, 4u);
 XIRAY_CONST(uint, kBindingDiffOutputs, 5u);
 XIRAY_CONST(uint, kBindingDiffTransferFunction, 6u);
-XIRAY_CONST(uint, kDiffInputStride, 12u);
+XIRAY_CONST(uint, kDiffInputStride, 20u);
 XIRAY_CONST(uint, kDiffOutputStride, 16u);
 XIRAY_CONST(uint, kDiffWorkgroupSize, 64u);
 
@@ -55,11 +67,12 @@ XIRAY_CONST(uint, kDiffFirstSample, 8u);
 XIRAY_CONST(uint, kDiffCameraRay, 9u);
 XIRAY_CONST(uint, kDiffTransferLookup, 10u);
 XIRAY_CONST(uint, kDiffRefineHit, 11u);
+XIRAY_CONST(uint, kDiffNewtonWalk, 12u);
 
 struct DiffPush {
   uint function;  ///< kDiff*
   uint count;     ///< number of items
-  uint pad0;
+  uint transferPointCount;  ///< kDiffNewtonWalk's
   uint pad1;
   GpuNewtonOptions newton;
   GpuCamera camera;  ///< kDiffCameraRay's

@@ -1,6 +1,7 @@
 #pragma once
 // Runs shaders/differential.comp (shaders/shared/differential.h) on a packed model for the
 // [gpu] tests: items in, items out, in float or double.
+#include <array>
 #include <cmath>
 #include <cstring>
 #include <vector>
@@ -55,13 +56,17 @@ inline Eigen::Matrix3d rowMajor(const double* p) {
 struct DiffItem {
   double id = 0;  ///< element index or Bernstein degree
   Eigen::Vector3d a{0, 0, 0}, b{0, 0, 0}, c{0, 0, 0};
-  double e0 = 0, e1 = 0;  ///< input reals [10] and [11]
+  std::array<double, 10> r{};  ///< input reals [10] to [19]
 };
 
 class DiffRunner {
  public:
+  /// With `specialised`, the kernel gets the model's specialisation constants
+  /// (GpuModelBuffers::specialisations), as the rendering modes' kernels do, and runs their
+  /// code path for this model; without, the generic path (every element kind at run time).
+  /// With `walk`, the kernel variant that runs kDiffNewtonWalk (and only that).
   DiffRunner(VulkanContext& ctx, const Model& model, bool doublePrecision,
-             const ScalarFieldRef* field = nullptr)
+             const ScalarFieldRef* field = nullptr, bool specialised = false, bool walk = false)
       : ctx_(ctx), double_(doublePrecision) {
     Result<GpuModelData> data = packModel(model, field);
     if (!data) FAIL(data.error());
@@ -74,19 +79,26 @@ class DiffRunner {
     bindings.push_back(
         {gpu::kBindingDiffTransferFunction, VK_DESCRIPTOR_TYPE_UNIFORM_TEXEL_BUFFER});
     Result<ComputeKernel> k =
-        ComputeKernel::create(ctx, doublePrecision ? "differential_d" : "differential_f", bindings,
-                              sizeof(gpu::DiffPush));
+        ComputeKernel::create(ctx,
+                              walk ? (doublePrecision ? "differential_walk_d" : "differential_walk_f")
+                                   : (doublePrecision ? "differential_d" : "differential_f"),
+                              bindings,
+                              sizeof(gpu::DiffPush),
+                              specialised ? std::span<const Specialisation>(model_.specialisations)
+                                          : std::span<const Specialisation>());
     if (!k) FAIL(k.error());
     kernel_ = std::move(*k);
     model_.bindTo(kernel_.resources());
     setTransferFunction(coolWarmPreset());
   }
 
-  /// The transfer function kDiffTransferLookup reads (uploaded as the renderers upload it).
+  /// The transfer function kDiffTransferLookup and kDiffNewtonSegment read (uploaded as the
+  /// renderers upload it; ready to use: not rescaled here).
   void setTransferFunction(const TransferFunction& tf) {
     Result<GpuBuffer> buffer = uploadTransferFunction(ctx_, tf);
     if (!buffer) FAIL(buffer.error());
     transfer_ = std::move(*buffer);
+    transferPoints_ = static_cast<gpu::uint>(tf.points.size());
     kernel_.resources().setTexelBuffer(gpu::kBindingDiffTransferFunction, transfer_);
   }
 
@@ -108,8 +120,7 @@ class DiffRunner {
         p[4 + k] = items[i].b[k];
         p[7 + k] = items[i].c[k];
       }
-      p[10] = items[i].e0;
-      p[11] = items[i].e1;
+      for (size_t k = 0; k < items[i].r.size(); ++k) p[10 + k] = items[i].r[k];
     }
     const size_t realBytes = double_ ? 8 : 4;
     Result<GpuBuffer> inBuffer =
@@ -131,6 +142,7 @@ class DiffRunner {
     push.count = static_cast<gpu::uint>(n);
     push.newton = newton;
     push.camera = camera_;
+    push.transferPointCount = transferPoints_;
     const uint32_t groups =
         static_cast<uint32_t>((n + gpu::kDiffWorkgroupSize - 1) / gpu::kDiffWorkgroupSize);
     Status s = ctx_.submitAndWait([&](VkCommandBuffer cmd) {
@@ -159,6 +171,7 @@ class DiffRunner {
   ComputeKernel kernel_;
   GpuBuffer transfer_;
   gpu::GpuCamera camera_{};
+  gpu::uint transferPoints_ = 0;
 };
 
 }  // namespace xiray::test

@@ -250,8 +250,8 @@ TEST_CASE("GPU differential: refinePeeledHit finds the exact face crossings of t
           guess[ua] += 2e-3 * u(rng);
           guess[va] += 2e-3 * u(rng);
           test::DiffItem item{double(seg.element), guess, ray.origin, ray.direction};
-          item.e0 = s + 2e-3 * el.diameter() * u(rng);
-          item.e1 = face + (boundary ? 8 : 0) + (entry ? 16 : 0);
+          item.r[0] = s + 2e-3 * el.diameter() * u(rng);
+          item.r[1] = face + (boundary ? 8 : 0) + (entry ? 16 : 0);
           items.push_back(item);
           exactS.push_back(s);
           exactXi.push_back(xi);
