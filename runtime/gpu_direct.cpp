@@ -114,6 +114,8 @@ Result<Image> DirectRenderer::render(const Camera& camera, int width, int height
   Result<PeelStatistics> peel = peeler_->peel(camera, width, height, *consumer);
   if (!peel) return Error{"direct mode: " + peel.error()};
 
+  if (const int64_t cut = consumer->total(gpu::kCounterWalksCutShort); cut > 0)
+    return Error{walksCutShortMessage("direct", cut)};
   Image image = frame->readImage(width, height, options.background);
   if (statistics) {
     statistics->peel = *peel;

@@ -253,6 +253,8 @@ Result<Image> ProxyRenderer::render(const Camera& camera, int width, int height,
   Result<PeelStatistics> peel = peeler_->peel(camera, width, height, *consumer);
   if (!peel) return Error{"proxy mode: " + peel.error()};
 
+  if (const int64_t cut = consumer->total(gpu::kCounterWalksCutShort); cut > 0)
+    return Error{walksCutShortMessage("proxy", cut)};
   Image image = frame->readImage(width, height, options.background);
   if (statistics) {
     statistics->peel = *peel;

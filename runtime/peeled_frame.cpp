@@ -7,6 +7,14 @@
 
 namespace xiray {
 
+std::string walksCutShortMessage(const std::string& mode, int64_t count) {
+  return mode + " mode: " + std::to_string(count) +
+         " Newton walks along ray segments were cut short by the Vulkan driver's loop limit "
+         "(lavapipe ends every loop of a kernel after 65,535 iterations per row of lanes), so "
+         "the image would miss samples; expected every walk to reach its segment's end. Use a "
+         "coarser --step, or a GPU device (--device)";
+}
+
 PeeledLayerConsumer::PeeledLayerConsumer(const ComputeKernel& kernel, const void* push,
                                          int width, int height, GpuBuffer& counters,
                                          size_t counterCount)

@@ -27,6 +27,11 @@ namespace xiray {
 /// shaders/transfer_function.glsl; shared by the direct, proxy and resample modes.
 Result<GpuBuffer> uploadTransferFunction(const VulkanContext& ctx, const TransferFunction& tf);
 
+/// The error of a frame in which `count` Newton walks were cut short by the driver's loop
+/// limit (shaders/shared/direct.h kCounterWalksCutShort; docs/design.md "Limits of the GPU
+/// runtime"): the peeled modes fail such a frame rather than return an incomplete picture.
+std::string walksCutShortMessage(const std::string& mode, int64_t count);
+
 /// What the peeled modes (direct, proxy) set up per frame, the same for both: the transfer
 /// function (validated, and stretched onto the field's range when it asks for rescale), the
 /// resolved steps, and the per-pixel state, counter and transfer-function buffers, bound to the

@@ -152,6 +152,7 @@ void main() {
     outputs[out0 + 9] = REAL(walk.k);
     writeVec(out0, 10, walk.xi);
     outputs[out0 + 13] = walk.sPrev;
+    outputs[out0 + 14] = walk.cutShort ? REAL(1) : REAL(0);
   }
 #endif
 }

@@ -73,6 +73,7 @@ bool walkSegment(uint e, VEC3 o, VEC3 d, inout NewtonWalk walk, REAL sOut, bool 
   atomicAdd(counters[kCounterFailures], failures);
   atomicAdd(counters[kDirectCounterOutside], outside);
   atomicAdd(counters[kCounterNewtonIterations], iterations);
+  if (walk.cutShort) atomicAdd(counters[kCounterWalksCutShort], 1u);
   return done;
 }
 
@@ -95,6 +96,7 @@ void main() {
   walk.k = floatBitsToInt(item.xiSOut.x);
   walk.xi = VEC3(item.xiSIn.xyz);
   walk.sPrev = REAL(item.xiSIn.w);
+  walk.cutShort = false;
   vec4 accumulated = states[p].accumulated;
   walkSegment(e, VEC3(of), VEC3(df), walk, REAL(item.xiSOut.w), true, accumulated);
   finishSegment(p, pixel, accumulated);

@@ -11,10 +11,13 @@
 // Where a segment's walk stands: the next sample s_k = k·Δ, and ξ at the last point placed,
 // at s = sPrev (the entry, then the last sample Newton placed inside the element). Newton at
 // the next sample starts from ξ plus the predictor for the step from o + sPrev·d.
+// cutShort: the walk's loop was left by none of its exits (lavapipe's loop limit,
+// docs/design.md "Limits of the GPU runtime"): its later samples are missing.
 struct NewtonWalk {
   int k;
   VEC3 xi;
   REAL sPrev;
+  bool cutShort;
 };
 
 // The walk of a segment entered at (ξ_in, s_in).
@@ -23,6 +26,7 @@ NewtonWalk startNewtonWalk(VEC3 xiIn, REAL sIn, REAL step) {
   walk.k = firstSampleIndex(sIn, step);
   walk.xi = xiIn;
   walk.sPrev = sIn;
+  walk.cutShort = false;
   return walk;
 }
 
@@ -43,9 +47,11 @@ bool walkSegmentNewton(uint e, VEC3 o, VEC3 d, inout NewtonWalk walk, REAL sOut,
   GpuNewtonOptions seeded = given;
   seeded.initialGuess = kGuessBestOfGrid;
   GpuElement el = elements[e];
+  bool exited = false;
   for (;; ++walk.k) {
     REAL s = REAL(walk.k) * step;
-    if (s >= sOut) break;
+    exited = s >= sOut;
+    if (exited) break;
     VEC3 x = o + s * d;
     InverseResult r = inverseMap(e, x, given, predictXi(e, walk.xi, x - (o + walk.sPrev * d)));
     iterations += uint(r.iterations);
@@ -67,14 +73,17 @@ bool walkSegmentNewton(uint e, VEC3 o, VEC3 d, inout NewtonWalk walk, REAL sOut,
     if (!fieldValueOf(e, el, walk.xi, value)) continue;
     compositeSample(accumulated, transferLookup(float(value), transferPointCount), stepRatio);
     ++samples;
-    if (rayTerminated(accumulated)) break;
+    exited = rayTerminated(accumulated);
+    if (exited) break;
   }
+  walk.cutShort = walk.cutShort || !exited;
   return true;
 }
 
 // The whole segment [sIn, sOut) entered at ξ_in, with retries (walkSegmentNewton), counting
-// every skipped sample in `failures`.
-void integrateSegmentNewton(uint e, VEC3 o, VEC3 d, VEC3 xiIn, REAL sIn, REAL sOut,
+// every skipped sample in `failures`; returns whether the walk was cut short
+// (NewtonWalk::cutShort).
+bool integrateSegmentNewton(uint e, VEC3 o, VEC3 d, VEC3 xiIn, REAL sIn, REAL sOut,
                             REAL step, float stepRatio, uint transferPointCount,
                             GpuNewtonOptions given, inout vec4 accumulated,
                             inout uint samples, inout uint failures, inout uint iterations) {
@@ -83,6 +92,7 @@ void integrateSegmentNewton(uint e, VEC3 o, VEC3 d, VEC3 xiIn, REAL sIn, REAL sO
   walkSegmentNewton(e, o, d, walk, sOut, step, stepRatio, transferPointCount, given, true,
                     accumulated, samples, failures, outside, iterations);
   failures += outside;
+  return walk.cutShort;
 }
 
 #endif

@@ -105,13 +105,14 @@ void integrateFallback(uint e, vec3 o, vec3 d, vec3 xiIn, float sIn, float sOut,
   given.polishIterations = 0u;
   given.residualTolerance = push.residualTolerance;
   given.xiSlack = push.xiSlack;
-  integrateSegmentNewton(e, o, d, xiIn, sIn, sOut, push.step, push.stepRatio,
-                         push.transferPointCount, given, accumulated, samples, failures,
-                         iterations);
+  bool cutShort = integrateSegmentNewton(e, o, d, xiIn, sIn, sOut, push.step, push.stepRatio,
+                                         push.transferPointCount, given, accumulated, samples,
+                                         failures, iterations);
   atomicAdd(counters[kCounterFallbackSegments], 1u);
   atomicAdd(counters[kCounterNewtonIterations], iterations);
   atomicAdd(counters[kCounterSamples], samples);
   atomicAdd(counters[kCounterFailures], failures);
+  if (cutShort) atomicAdd(counters[kCounterWalksCutShort], 1u);
 }
 #endif
 

@@ -40,7 +40,8 @@
 ///                                               out[5] = failures, out[6] = outside,
 ///                                               out[7] = iterations, out[8] = 1 if done,
 ///                                               out[9] = the walk's sample index,
-///                                               out[10..12] = its ξ, out[13] = its s
+///                                               out[10..12] = its ξ, out[13] = its s,
+///                                               out[14] = 1 if it was cut short
 
 #include "common.h"
 #include "newton_options.h"

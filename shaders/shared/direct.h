@@ -31,7 +31,12 @@ XIRAY_CONST(uint, kDirectCounterOutside, 4u);
 /// The sixth: segments the work list's kernel sent to the retry pass (shaders/direct.comp
 /// XIRAY_DIRECT_RETRY) at a sample whose Newton from the predicted guess failed.
 XIRAY_CONST(uint, kDirectCounterRetrySegments, 5u);
-XIRAY_CONST(uint, kDirectCounterCount, 6u);
+/// The seventh, shared with the proxy mode (its fallback segments): Newton walks that left
+/// their loop by none of its exits, cut short by the driver's loop limit (docs/design.md
+/// "Limits of the GPU runtime"; shaders/newton_segment.glsl NewtonWalk::cutShort). The
+/// renderers fail such a frame rather than return an incomplete picture.
+XIRAY_CONST(uint, kCounterWalksCutShort, 6u);
+XIRAY_CONST(uint, kDirectCounterCount, 7u);
 
 /// One pixel's ray state.
 struct DirectPixelState {

@@ -69,7 +69,7 @@ XIRAY_CONST(uint, kProxyFallback, 2u);
 
 /// Counters (uint each). Indices 0..3 are direct's (kCounterActive, kCounterSamples,
 /// kCounterFailures = fallback samples whose Newton failed, kCounterNewtonIterations = the
-/// fallbacks' Newton iterations).
+/// fallbacks' Newton iterations), and so is 6 (kCounterWalksCutShort, the fallbacks' walks).
 XIRAY_CONST(uint, kCounterSegments, 4u);
 XIRAY_CONST(uint, kCounterFallbackSegments, 5u);
 XIRAY_CONST(uint, kProxyCounterCount, 8u);

@@ -163,6 +163,10 @@ TEST_CASE("GPU differential: the Newton segment walk against the reference's seg
         for (int k = 0; k < 4; ++k) t[k] = o[k];
         t[4] += o[4];
       }
+      // No walk of the specialised kernels is cut short by the loop limit.
+      for (const std::vector<double>* o : {&out, &out1, &out2})
+        for (size_t i = 0; i < o->size() / gpu::kDiffOutputStride; ++i)
+          REQUIRE((*o)[i * gpu::kDiffOutputStride + 14] == 0.0);
       size_t sameCount = 0;
       const size_t stopped = second.size();
       double worst = 0.0, worstTwoPass = 0.0;
@@ -203,3 +207,53 @@ TEST_CASE("GPU differential: the Newton segment walk against the reference's seg
   }
   test::requireNoValidationErrors(ctx);
 }
+
+TEST_CASE("GPU differential: a Newton walk cut short by lavapipe's loop limit says so", "[gpu]") {
+  // The generic (unspecialised) kernel does not unroll the element sums, and lavapipe's loop
+  // limit (docs/design.md "Limits of the GPU runtime") ends its walks through the long
+  // segments of one tricubic element well before their end. Every walk that comes back with
+  // samples missing must say it was cut short (NewtonWalk::cutShort), so that the renderers
+  // fail the frame (kCounterWalksCutShort) rather than show it; one that does not say so must
+  // have all its samples. On a device without such a limit no walk is cut short.
+  VulkanContext& ctx = test::gpuTestContext();
+  Result<Model> model = makeBuiltinModel("tongue:1");
+  REQUIRE(model.ok());
+  Result<ScalarFieldRef> field = resolveScalarField(*model, "fibre_longitudinal.z");
+  REQUIRE(field.ok());
+  Result<TransferFunction> coolWarm = transferFunctionPreset("cool-warm");
+  REQUIRE(coolWarm.ok());
+  Result<std::pair<double, double>> range = scalarFieldRange(*model, *field);
+  REQUIRE(range.ok());
+  TransferFunction tf = coolWarm->rescaledTo(range->first, range->second);
+  for (TransferFunctionPoint& point : tf.points) point.a *= 0.05;
+  IntegralOptions integral;
+  integral.step = model->bounds().diagonal() / (4 * kDefaultStepDivisor);
+  integral.referenceStep = defaultStep(model->bounds());
+  Result<ResolvedSteps> steps = resolveSteps(model->bounds(), integral, tf);
+  REQUIRE(steps.ok());
+  const SegmentItems s = segmentItems(*model, *field, tf, 32, *steps);
+  REQUIRE(s.items.size() >= 100);
+  gpu::GpuNewtonOptions options{};
+  options.maxIterations = gpu::kFloatMaxIterations;
+  options.residualTolerance = gpu::kFloatResidualTolerance;
+  options.xiSlack = 1e-6f;
+  test::DiffRunner runner(ctx, *model, false, &*field, /*specialised=*/false, /*walk=*/true);
+  runner.setTransferFunction(tf);
+  const std::vector<double> out = runner.run(gpu::kDiffNewtonWalk, s.items, options);
+  size_t cut = 0, short_ = 0;
+  for (size_t i = 0; i < s.items.size(); ++i) {
+    const double* o = &out[i * gpu::kDiffOutputStride];
+    const bool cutShort = o[14] == 1.0;
+    const bool missing = int64_t(o[4]) < s.samples[i] - 1;
+    CAPTURE(i, o[4], s.samples[i], cutShort);
+    if (missing) REQUIRE(cutShort);
+    cut += cutShort ? 1 : 0;
+    short_ += missing ? 1 : 0;
+  }
+  CAPTURE(s.items.size(), cut, short_);
+  // Measured on lavapipe: 190 of the 194 walks cut short, the 190 with samples missing.
+  if (ctx.deviceName().find("llvmpipe") != std::string::npos) REQUIRE(cut > 0);
+  REQUIRE(cut >= short_);
+  test::requireNoValidationErrors(ctx);
+}
+
