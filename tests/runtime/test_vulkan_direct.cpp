@@ -5,6 +5,7 @@
 #include <cmath>
 #include <cstdio>
 #include <span>
+#include <string>
 #include <utility>
 #include <vector>
 
@@ -331,5 +332,43 @@ TEST_CASE("Direct mode in double precision matches the reference", "[gpu]") {
   CHECK(ds.samples > 10000);
   CHECK(std::abs(double(ds.samples - fs.samples)) <= 1e-4 * double(fs.samples));
   CHECK(ds.newtonFailures <= ds.samples / 10000);
+  test::requireNoValidationErrors(ctx);
+}
+
+TEST_CASE("direct mode fails a frame whose walks the driver's loop limit cut short", "[gpu]") {
+  // The heart's bicubic-linear prolate elements beside one tricubic cartesian element: mixed
+  // degrees and coordinate systems, so the generic kernel, whose element sums do not unroll.
+  // At a fine step lavapipe's loop limit (docs/design.md "Limits of the GPU runtime") ends
+  // its walks early; the frame must fail and say so, not come back with samples missing. A
+  // device without such a limit renders it.
+  VulkanContext& ctx = test::gpuTestContext();
+  Result<Model> heart = makeBuiltinModel("heart");
+  Result<Model> block = makeBuiltinModel("tongue:1");
+  REQUIRE(heart.ok());
+  REQUIRE(block.ok());
+  Model mixed;
+  mixed.name = "heart and a tricubic block";
+  mixed.elements = heart->elements;
+  mixed.elements.push_back(block->elements[0]);
+  Result<ScalarFieldRef> field = resolveScalarField(mixed, "xi1");
+  REQUIRE(field.ok());
+  Result<TransferFunction> tf = transferFunctionPreset("cool-warm");
+  REQUIRE(tf.ok());
+  for (TransferFunctionPoint& point : tf->points) point.a *= 0.05;
+  Result<std::unique_ptr<DirectRenderer>> direct = DirectRenderer::create(ctx, mixed, *field);
+  if (!direct) FAIL(direct.error());
+  DirectOptions options;
+  options.integral.step = mixed.bounds().diagonal() / 4096.0;
+  const Camera camera = orbitCamera(mixed.bounds(), OrbitParameters{});
+  Result<Image> image = (*direct)->render(camera, 48, 48, *tf, options);
+  const bool lavapipe = ctx.deviceName().find("llvmpipe") != std::string::npos;
+  CAPTURE(ctx.deviceName(), image.ok() ? std::string("rendered") : image.error());
+  if (lavapipe) {
+    REQUIRE_FALSE(image.ok());
+    CHECK(image.error().find("cut short by the Vulkan driver's loop limit") != std::string::npos);
+    CHECK(image.error().find("--step") != std::string::npos);
+  } else {
+    REQUIRE(image.ok());
+  }
   test::requireNoValidationErrors(ctx);
 }
