@@ -8,7 +8,9 @@
 
 #include <catch2/catch.hpp>
 
+#include "core/camera.h"
 #include "core/model.h"
+#include "core/segments.h"
 #include "core/transfer_function.h"
 #include "runtime/gpu_model.h"
 #include "runtime/peeled_frame.h"
@@ -50,6 +52,20 @@ inline std::vector<Precision> precisions(const VulkanContext& ctx) {
 inline Eigen::Vector3d vec(const double* p) { return {p[0], p[1], p[2]}; }
 inline Eigen::Matrix3d rowMajor(const double* p) {
   return Eigen::Map<const Eigen::Matrix<double, 3, 3, Eigen::RowMajor>>(p);
+}
+
+/// Calls f(ray, segment) for every exact segment (core/segments.h) of the n × n pixel rays of
+/// `camera`, pixel by pixel, front to back.
+template <typename F>
+void forEachPixelSegment(const RaySegmenter& segmenter, const Camera& camera, int n, F&& f) {
+  SegmentWorkspace ws;
+  std::vector<RaySegment> segments;
+  for (int y = 0; y < n; ++y)
+    for (int x = 0; x < n; ++x) {
+      const Ray ray = camera.rayAt(x + 0.5, y + 0.5, n, n);
+      segmenter.trace(ray.origin, ray.direction, ws, segments);
+      for (const RaySegment& seg : segments) f(ray, seg);
+    }
 }
 
 /// One input item of the differential kernel, in double on the host.

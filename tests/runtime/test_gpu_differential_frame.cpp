@@ -230,35 +230,29 @@ TEST_CASE("GPU differential: refinePeeledHit finds the exact face crossings of t
   std::vector<double> exactS, diameters;
   std::vector<Eigen::Vector3d> exactXi;
   int boundaryItems = 0;
-  SegmentWorkspace ws;
-  std::vector<RaySegment> segments;
-  for (int y = 0; y < n; ++y)
-    for (int x = 0; x < n; ++x) {
-      const Ray ray = camera.rayAt(x + 0.5, y + 0.5, n, n);
-      segmenter.trace(ray.origin, ray.direction, ws, segments);
-      for (const RaySegment& seg : segments)
-        for (bool entry : {true, false}) {
-          const int face = entry ? seg.faceIn : seg.faceOut;
-          if (face < 0) continue;
-          const Element& el = heart->elements[seg.element];
-          const bool boundary = !segmenter.adjacency().neighbour[seg.element][face].valid();
-          const Eigen::Vector3d xi = entry ? seg.xiIn : seg.xiOut;
-          const double s = entry ? seg.sIn : seg.sOut;
-          int ua, va;
-          faceParameterAxes(face, ua, va);
-          Eigen::Vector3d guess = xi;
-          guess[ua] += 2e-3 * u(rng);
-          guess[va] += 2e-3 * u(rng);
-          test::DiffItem item{double(seg.element), guess, ray.origin, ray.direction};
-          item.r[0] = s + 2e-3 * el.diameter() * u(rng);
-          item.r[1] = face + (boundary ? 8 : 0) + (entry ? 16 : 0);
-          items.push_back(item);
-          exactS.push_back(s);
-          exactXi.push_back(xi);
-          diameters.push_back(el.diameter());
-          boundaryItems += boundary ? 1 : 0;
-        }
+  test::forEachPixelSegment(segmenter, camera, n, [&](const Ray& ray, const RaySegment& seg) {
+    for (bool entry : {true, false}) {
+      const int face = entry ? seg.faceIn : seg.faceOut;
+      if (face < 0) continue;
+      const Element& el = heart->elements[seg.element];
+      const bool boundary = !segmenter.adjacency().neighbour[seg.element][face].valid();
+      const Eigen::Vector3d xi = entry ? seg.xiIn : seg.xiOut;
+      const double s = entry ? seg.sIn : seg.sOut;
+      int ua, va;
+      faceParameterAxes(face, ua, va);
+      Eigen::Vector3d guess = xi;
+      guess[ua] += 2e-3 * u(rng);
+      guess[va] += 2e-3 * u(rng);
+      test::DiffItem item{double(seg.element), guess, ray.origin, ray.direction};
+      item.r[0] = s + 2e-3 * el.diameter() * u(rng);
+      item.r[1] = face + (boundary ? 8 : 0) + (entry ? 16 : 0);
+      items.push_back(item);
+      exactS.push_back(s);
+      exactXi.push_back(xi);
+      diameters.push_back(el.diameter());
+      boundaryItems += boundary ? 1 : 0;
     }
+  });
   REQUIRE(items.size() > 800);
   REQUIRE(boundaryItems > 300);
   REQUIRE(items.size() - boundaryItems > 250);

@@ -51,35 +51,28 @@ SegmentItems segmentItems(const Model& model, const ScalarFieldRef& field,
   SegmentItems out;
   const RaySegmenter segmenter(model);
   const Camera camera = orbitCamera(model.bounds(), OrbitParameters{});
-  SegmentWorkspace ws;
-  std::vector<RaySegment> segments;
-  for (int y = 0; y < n; ++y)
-    for (int x = 0; x < n; ++x) {
-      const Ray ray = camera.rayAt(x + 0.5, y + 0.5, n, n);
-      segmenter.trace(ray.origin, ray.direction, ws, segments);
-      for (RaySegment seg : segments) {
-        // Every third segment widened beyond the element's faces, as a segment between the
-        // inflated raster hull's fragments is (runtime/depth_peeling.h): its first and last
-        // samples lie outside, Newton from the predictor fails there and the retry finds them
-        // outside.
-        if (out.items.size() % 3 == 1) {
-          const double margin = 0.03 * model.elements[seg.element].diameter();
-          seg.sIn -= margin;
-          seg.sOut += margin;
-        }
-        Eigen::Vector4d acc = Eigen::Vector4d::Zero();
-        RenderStatistics stats;
-        integrateSegmentReference(model, field, tf, ray, seg, steps,
-                                  ReferenceOptions::noPolish(), acc, stats);
-        test::DiffItem item{double(seg.element), ray.origin, ray.direction, seg.xiIn};
-        item.r = {seg.sIn, seg.sOut, steps.step, steps.stepRatio, -1, 1, 0, 0, 0, 0};
-        out.items.push_back(item);
-        out.expected.push_back(acc);
-        out.samples.push_back(stats.samples);
-        out.retries += stats.newtonRetries;
-        out.failures += stats.newtonFailures;
-      }
+  test::forEachPixelSegment(segmenter, camera, n, [&](const Ray& ray, RaySegment seg) {
+    // Every third segment widened beyond the element's faces, as a segment between the
+    // inflated raster hull's fragments is (runtime/depth_peeling.h): its first and last
+    // samples lie outside, Newton from the predictor fails there and the retry finds them
+    // outside.
+    if (out.items.size() % 3 == 1) {
+      const double margin = 0.03 * model.elements[seg.element].diameter();
+      seg.sIn -= margin;
+      seg.sOut += margin;
     }
+    Eigen::Vector4d acc = Eigen::Vector4d::Zero();
+    RenderStatistics stats;
+    integrateSegmentReference(model, field, tf, ray, seg, steps,
+                              ReferenceOptions::noPolish(), acc, stats);
+    test::DiffItem item{double(seg.element), ray.origin, ray.direction, seg.xiIn};
+    item.r = {seg.sIn, seg.sOut, steps.step, steps.stepRatio, -1, 1, 0, 0, 0, 0};
+    out.items.push_back(item);
+    out.expected.push_back(acc);
+    out.samples.push_back(stats.samples);
+    out.retries += stats.newtonRetries;
+    out.failures += stats.newtonFailures;
+  });
   return out;
 }
 

@@ -336,20 +336,13 @@ TEST_CASE("Direct mode in double precision matches the reference", "[gpu]") {
 }
 
 TEST_CASE("direct mode fails a frame whose walks the driver's loop limit cut short", "[gpu]") {
-  // The heart's bicubic-linear prolate elements beside one tricubic cartesian element: mixed
-  // degrees and coordinate systems, so the generic kernel, whose element sums do not unroll.
-  // At a fine step lavapipe's loop limit (docs/design.md "Limits of the GPU runtime") ends
-  // its walks early; the frame must fail and say so, not come back with samples missing. A
-  // device without such a limit renders it.
+  // The heart's bicubic-linear prolate elements beside tricubic cartesian ones
+  // (mixedCoordinateModel): mixed degrees and coordinate systems, so the generic kernel, whose
+  // element sums do not unroll. At a fine step lavapipe's loop limit (docs/design.md "Limits
+  // of the GPU runtime") ends its walks early; the frame must fail and say so, not come back
+  // with samples missing. A device without such a limit renders it.
   VulkanContext& ctx = test::gpuTestContext();
-  Result<Model> heart = makeBuiltinModel("heart");
-  Result<Model> block = makeBuiltinModel("tongue:1");
-  REQUIRE(heart.ok());
-  REQUIRE(block.ok());
-  Model mixed;
-  mixed.name = "heart and a tricubic block";
-  mixed.elements = heart->elements;
-  mixed.elements.push_back(block->elements[0]);
+  const Model mixed = mixedCoordinateModel();
   Result<ScalarFieldRef> field = resolveScalarField(mixed, "xi1");
   REQUIRE(field.ok());
   Result<TransferFunction> tf = transferFunctionPreset("cool-warm");
