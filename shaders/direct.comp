@@ -46,17 +46,6 @@ layout(push_constant) uniform Push {
 #include "transfer_function.glsl"
 #include "newton_segment.glsl"
 
-// The direct mode's Newton options (options `given`, shaders/newton_segment.glsl).
-GpuNewtonOptions directNewtonOptions() {
-  GpuNewtonOptions given;
-  given.initialGuess = kGuessGiven;
-  given.maxIterations = push.maxIterations;
-  given.polishIterations = 0u;
-  given.residualTolerance = push.residualTolerance;
-  given.xiSlack = push.xiSlack;
-  return given;
-}
-
 // Walks element e's segment of the ray o + s·d from `walk` to sOut
 // (shaders/newton_segment.glsl, shared with the proxy mode's fallback), with or without
 // `retry`; returns whether it is done (walkSegmentNewton).
@@ -66,9 +55,11 @@ GpuNewtonOptions directNewtonOptions() {
 bool walkSegment(uint e, VEC3 o, VEC3 d, inout NewtonWalk walk, REAL sOut, bool retry,
                  inout vec4 accumulated) {
   uint samples = 0u, failures = 0u, outside = 0u, iterations = 0u;
+  GpuNewtonOptions given =
+      walkNewtonOptions(push.maxIterations, push.residualTolerance, push.xiSlack);
   bool done = walkSegmentNewton(e, o, d, walk, sOut, REAL(push.step), push.stepRatio,
-                                push.transferPointCount, directNewtonOptions(), retry,
-                                accumulated, samples, failures, outside, iterations);
+                                push.transferPointCount, given, retry, accumulated, samples,
+                                failures, outside, iterations);
   atomicAdd(counters[kCounterSamples], samples);
   atomicAdd(counters[kCounterFailures], failures);
   atomicAdd(counters[kDirectCounterOutside], outside);

@@ -20,6 +20,18 @@ struct NewtonWalk {
   bool cutShort;
 };
 
+// The options `given` of a walk (kGuessGiven, no polishing): the direct mode's and the proxy
+// mode's fallback, from their push constants.
+GpuNewtonOptions walkNewtonOptions(uint maxIterations, float residualTolerance, float xiSlack) {
+  GpuNewtonOptions given;
+  given.initialGuess = kGuessGiven;
+  given.maxIterations = maxIterations;
+  given.polishIterations = 0u;
+  given.residualTolerance = residualTolerance;
+  given.xiSlack = xiSlack;
+  return given;
+}
+
 // The walk of a segment entered at (ξ_in, s_in).
 NewtonWalk startNewtonWalk(VEC3 xiIn, REAL sIn, REAL step) {
   NewtonWalk walk;

@@ -99,12 +99,8 @@ layout(push_constant) uniform Push {
 void integrateFallback(uint e, vec3 o, vec3 d, vec3 xiIn, float sIn, float sOut,
                        inout vec4 accumulated) {
   uint samples = 0u, failures = 0u, iterations = 0u;
-  GpuNewtonOptions given;
-  given.initialGuess = kGuessGiven;
-  given.maxIterations = push.maxIterations;
-  given.polishIterations = 0u;
-  given.residualTolerance = push.residualTolerance;
-  given.xiSlack = push.xiSlack;
+  GpuNewtonOptions given =
+      walkNewtonOptions(push.maxIterations, push.residualTolerance, push.xiSlack);
   bool cutShort = integrateSegmentNewton(e, o, d, xiIn, sIn, sOut, push.step, push.stepRatio,
                                          push.transferPointCount, given, accumulated, samples,
                                          failures, iterations);
