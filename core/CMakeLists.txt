@@ -12,6 +12,7 @@ add_library(xiray_core STATIC
   image.cpp
   transfer_function.cpp
   integral.cpp
+  preintegration.cpp
   model_hash.cpp
   proxy.cpp
   bvh.cpp

@@ -4,6 +4,17 @@
 
 namespace xiray {
 
+const char* integrationMethodName(IntegrationMethod method) {
+  return method == IntegrationMethod::Sampled ? "sampled" : "preintegrated";
+}
+
+Result<IntegrationMethod> parseIntegrationMethod(const std::string& name) {
+  for (IntegrationMethod m : {IntegrationMethod::Preintegrated, IntegrationMethod::Sampled})
+    if (name == integrationMethodName(m)) return m;
+  return Error{"unknown integration method '" + name +
+               "'; expected one of: preintegrated, sampled"};
+}
+
 Result<ResolvedSteps> resolveSteps(const Box3& bounds, const IntegralOptions& options,
                                    const TransferFunction& transferFunction) {
   if (bounds.empty() || !(bounds.diagonal() > 0.0))
@@ -29,6 +40,7 @@ Result<ResolvedSteps> resolveSteps(const Box3& bounds, const IntegralOptions& op
     return Error{m.str()};
   }
   r.stepRatio = r.step / r.referenceStep;
+  r.method = options.method;
   return r;
 }
 

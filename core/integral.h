@@ -19,6 +19,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdint>
+#include <string>
 
 #include <Eigen/Core>
 
@@ -81,12 +82,23 @@ inline int64_t firstSampleIndex(double sIn, double step) {
 /// Sample position s_k = k·Δ (computed as one product, never by accumulation).
 inline double samplePosition(int64_t k, double step) { return static_cast<double>(k) * step; }
 
+/// How samples are classified (docs/design.md §6): pre-integrated over the intervals between
+/// consecutive points (core/preintegration.h, the default), or the transfer function at each
+/// sample (compositeSample). kIntegration* of shaders/shared/integral.h, in that order.
+enum class IntegrationMethod { Preintegrated = 0, Sampled = 1 };
+
+/// "preintegrated", "sampled".
+const char* integrationMethodName(IntegrationMethod method);
+/// The method of a name integrationMethodName gives; the error lists the names.
+Result<IntegrationMethod> parseIntegrationMethod(const std::string& name);
+
 /// Step settings of a render.
 struct IntegralOptions {
   /// World step Δ; 0 = defaultStep(model bounds).
   double step = 0.0;
   /// Δref for the opacity correction when the transfer function gives none; 0 = defaultStep.
   double referenceStep = 0.0;
+  IntegrationMethod method = IntegrationMethod::Preintegrated;
 };
 
 /// The steps a render uses, resolved from the options, the transfer function and the bounds.
@@ -94,6 +106,7 @@ struct ResolvedSteps {
   double step = 0.0;           ///< Δ (world units)
   double referenceStep = 0.0;  ///< Δref (world units)
   double stepRatio = 1.0;      ///< Δ/Δref, the exponent of the opacity correction
+  IntegrationMethod method = IntegrationMethod::Preintegrated;
 };
 
 /// Δ = options.step or defaultStep(bounds); Δref = the transfer function's referenceStep,

@@ -1,6 +1,8 @@
 #include "runtime/gpu_direct.h"
 
 #include <algorithm>
+#include <string>
+#include <tuple>
 
 #include "runtime/reference_renderer.h"
 #include "shaders/shared/direct.h"
@@ -16,9 +18,35 @@ Result<std::unique_ptr<DirectRenderer>> DirectRenderer::create(const VulkanConte
   Result<std::unique_ptr<DepthPeeler>> peeler = DepthPeeler::create(ctx, model, peeling, &field);
   if (!peeler) return Error{"direct mode: " + peeler.error()};
   r->peeler_ = std::move(*peeler);
+  Result<SegmentWorkList> list = SegmentWorkList::create(ctx);
+  if (!list) return Error{"direct mode: " + list.error()};
+  r->workList_ = std::move(*list);
+  if (ctx.hasShaderFloat64()) {
+    // The double variant reads the element buffers in double (shaders/real.glsl).
+    Result<GpuModelData> data = packModel(model, &field);
+    if (!data) return Error{"direct mode: " + data.error()};
+    Result<GpuModelBuffers> buffers = GpuModelBuffers::upload(ctx, *data, true);
+    if (!buffers) return Error{"direct mode (double): " + buffers.error()};
+    r->doubleBuffers_ = std::move(*buffers);
+    r->hasDouble_ = true;
+  }
+  const IntegrationMethod defaultMethod = IntegralOptions{}.method;
+  for (bool doublePrecision : {false, true}) {
+    if (doublePrecision && !r->hasDouble_) continue;
+    Result<Kernels*> k = r->kernels(doublePrecision, defaultMethod);
+    if (!k) return Error{k.error()};
+  }
+  return r;
+}
+
+Result<DirectRenderer::Kernels*> DirectRenderer::kernels(bool doublePrecision,
+                                                         IntegrationMethod method) {
+  std::optional<Kernels>& slot = kernels_[doublePrecision ? 1 : 0][static_cast<int>(method)];
+  if (slot) return &*slot;
+  const std::string mode = doublePrecision ? "direct mode (double): " : "direct mode: ";
   // The element buffers (float or double), the layer images, the pixel state, the transfer
   // function and the counters, + the lists for the work list's kernel (runtime/segment_list.h).
-  const auto modeBindings = [](bool doublePrecision, bool list) {
+  const auto modeBindings = [doublePrecision](bool list) {
     std::vector<ResourceBinding> b = elementBindings(doublePrecision);
     b.push_back({gpu::kBindingLayerIds, VK_DESCRIPTOR_TYPE_STORAGE_IMAGE});
     b.push_back({gpu::kBindingLayerXiS, VK_DESCRIPTOR_TYPE_STORAGE_IMAGE});
@@ -29,48 +57,24 @@ Result<std::unique_ptr<DirectRenderer>> DirectRenderer::create(const VulkanConte
     return b;
   };
   // Specialised to the model's coordinate system and field kind where all elements share them
-  // (shaders/shared/specialization.h); the double variant's elements are the same.
-  const std::vector<Specialisation>& specialisations = r->peeler_->modelBuffers().specialisations;
-  Result<ComputeKernel> k = ComputeKernel::create(ctx, "direct", modeBindings(false, false),
-                                                  sizeof(gpu::DirectPush), specialisations);
-  if (!k) return Error{"direct mode: " + k.error()};
-  r->kernel_ = std::move(*k);
-  r->peeler_->modelBuffers().bindTo(r->kernel_.resources());
-  for (auto [name, kernel] : {std::pair{"direct_list", &r->listKernel_},
-                              std::pair{"direct_retry", &r->retryKernel_}}) {
-    Result<ComputeKernel> kl = ComputeKernel::create(ctx, name, modeBindings(false, true),
-                                                     sizeof(gpu::DirectPush), specialisations);
-    if (!kl) return Error{"direct mode: " + kl.error()};
-    *kernel = std::move(*kl);
-    r->peeler_->modelBuffers().bindTo(kernel->resources());
+  // (shaders/shared/specialization.h), and to the classification; the double variant's
+  // elements are the same.
+  std::vector<Specialisation> specialisations = peeler_->modelBuffers().specialisations;
+  specialisations.push_back({gpu::kSpecIntegration, static_cast<uint32_t>(method)});
+  const GpuModelBuffers& buffers = doublePrecision ? doubleBuffers_ : peeler_->modelBuffers();
+  const std::string suffix = doublePrecision ? "_d" : "";
+  Kernels made;
+  for (auto [name, kernel, list] : {std::tuple{"direct", &made.pixel, false},
+                                    std::tuple{"direct_list", &made.list, true},
+                                    std::tuple{"direct_retry", &made.retry, true}}) {
+    Result<ComputeKernel> k = ComputeKernel::create(ctx_, name + suffix, modeBindings(list),
+                                                    sizeof(gpu::DirectPush), specialisations);
+    if (!k) return Error{mode + k.error()};
+    *kernel = std::move(*k);
+    buffers.bindTo(kernel->resources());
   }
-  Result<SegmentWorkList> list = SegmentWorkList::create(ctx);
-  if (!list) return Error{"direct mode: " + list.error()};
-  r->workList_ = std::move(*list);
-  if (ctx.hasShaderFloat64()) {
-    // The double variant reads the element buffers in double (shaders/real.glsl).
-    Result<GpuModelData> data = packModel(model, &field);
-    if (!data) return Error{"direct mode: " + data.error()};
-    Result<GpuModelBuffers> buffers = GpuModelBuffers::upload(ctx, *data, true);
-    if (!buffers) return Error{"direct mode (double): " + buffers.error()};
-    Result<ComputeKernel> kd =
-        ComputeKernel::create(ctx, "direct_d", modeBindings(true, false), sizeof(gpu::DirectPush),
-                              specialisations);
-    if (!kd) return Error{"direct mode (double): " + kd.error()};
-    r->doubleBuffers_ = std::move(*buffers);
-    r->kernelDouble_ = std::move(*kd);
-    r->doubleBuffers_.bindTo(r->kernelDouble_.resources());
-    for (auto [name, kernel] : {std::pair{"direct_list_d", &r->listKernelDouble_},
-                                std::pair{"direct_retry_d", &r->retryKernelDouble_}}) {
-      Result<ComputeKernel> kld = ComputeKernel::create(ctx, name, modeBindings(true, true),
-                                                        sizeof(gpu::DirectPush), specialisations);
-      if (!kld) return Error{"direct mode (double): " + kld.error()};
-      *kernel = std::move(*kld);
-      r->doubleBuffers_.bindTo(kernel->resources());
-    }
-    r->hasDouble_ = true;
-  }
-  return r;
+  slot = std::move(made);
+  return &*slot;
 }
 
 Result<Image> DirectRenderer::render(const Camera& camera, int width, int height,
@@ -79,9 +83,9 @@ Result<Image> DirectRenderer::render(const Camera& camera, int width, int height
   if (options.doublePrecision && !hasDouble_)
     return Error{"direct mode: double precision needs shaderFloat64, which the device '" +
                  ctx_.deviceName() + "' does not have (use float, or --mode reference)"};
-  const ComputeKernel& kernel = options.workList
-                                    ? (options.doublePrecision ? listKernelDouble_ : listKernel_)
-                                    : (options.doublePrecision ? kernelDouble_ : kernel_);
+  Result<Kernels*> kernels = this->kernels(options.doublePrecision, options.integral.method);
+  if (!kernels) return Error{kernels.error()};
+  const ComputeKernel& kernel = options.workList ? (*kernels)->list : (*kernels)->pixel;
   Result<PeeledFrame> frame = preparePeeledFrame(ctx_, model_, field_, transferFunction,
                                                  options.integral, width, height,
                                                  gpu::kDirectCounterCount, kernel, "direct mode");
@@ -99,7 +103,7 @@ Result<Image> DirectRenderer::render(const Camera& camera, int width, int height
   push.xiSlack = float(options.xiSlack);
   std::unique_ptr<PeeledLayerConsumer> consumer;
   if (options.workList) {
-    ComputeKernel& retry = options.doublePrecision ? retryKernelDouble_ : retryKernel_;
+    ComputeKernel& retry = (*kernels)->retry;
     frame->bindTo(retry);
     const std::vector<SegmentListPass> passes = {{&kernel, &push, SegmentListKind::Segments},
                                                  {&retry, &push, SegmentListKind::Fallbacks}};

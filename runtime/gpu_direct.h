@@ -16,6 +16,7 @@
 
 #include <cstdint>
 #include <memory>
+#include <optional>
 #include <vector>
 
 #include <Eigen/Core>
@@ -89,14 +90,20 @@ class DirectRenderer {
   DirectRenderer(const VulkanContext& ctx, const Model& model) : ctx_(ctx), model_(model) {}
   const VulkanContext& ctx_;
   const Model& model_;
+  /// The per-pixel kernel (shaders/direct.comp), the list kernel (XIRAY_SEGMENT_LIST) and its
+  /// retry pass (XIRAY_DIRECT_RETRY) of one precision and classification.
+  struct Kernels {
+    ComputeKernel pixel, list, retry;
+  };
+  /// The kernels of `doublePrecision` and `method`, created on first use (create() makes the
+  /// default method's, so that its compilation is part of the setup).
+  Result<Kernels*> kernels(bool doublePrecision, IntegrationMethod method);
+
   ScalarFieldRef field_;
   std::unique_ptr<DepthPeeler> peeler_;
-  ComputeKernel kernel_;
   GpuModelBuffers doubleBuffers_;  ///< the element buffers in double (hasDouble_)
-  ComputeKernel kernelDouble_;
-  /// The list kernels (shaders/direct.comp with XIRAY_SEGMENT_LIST) and their retry passes
-  /// (XIRAY_DIRECT_RETRY), float and double.
-  ComputeKernel listKernel_, listKernelDouble_, retryKernel_, retryKernelDouble_;
+  /// [double][IntegrationMethod]
+  std::optional<Kernels> kernels_[2][2];
   SegmentWorkList workList_;
   bool hasDouble_ = false;
 };

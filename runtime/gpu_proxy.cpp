@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <bit>
 #include <string>
+#include <tuple>
 #include <vector>
 
 #include "core/model_hash.h"
@@ -176,36 +177,34 @@ Result<std::unique_ptr<ProxyRenderer>> ProxyRenderer::create(const VulkanContext
       {gpu::kSpecProxyXiSlack,
        std::bit_cast<uint32_t>(static_cast<float>(std::max(proxyTable.tolerance, 1e-5)))});
   // The blend kernels now (the default lookup); the nearest ones when a frame asks for them.
-  if (Result<const Kernels*> k = r->kernelsFor(gpu::kProxyLookupBlend); !k)
+  if (Result<const Kernels*> k = r->kernelsFor(gpu::kProxyLookupBlend, IntegralOptions{}.method);
+      !k)
     return Error{k.error()};
-  Result<ComputeKernel> fallback = ComputeKernel::create(
-      ctx, "proxy_fallback", proxyBindings(true), sizeof(gpu::ProxyPush), r->specialisations_);
-  if (!fallback) return Error{"proxy mode: " + fallback.error()};
-  r->fallbackKernel_ = std::move(*fallback);
-  r->peeler_->modelBuffers().bindTo(r->fallbackKernel_.resources());
-  r->table_.bindTo(r->fallbackKernel_.resources());
   Result<SegmentWorkList> list = SegmentWorkList::create(ctx);
   if (!list) return Error{"proxy mode: " + list.error()};
   r->workList_ = std::move(*list);
   return r;
 }
 
-Result<const ProxyRenderer::Kernels*> ProxyRenderer::kernelsFor(uint32_t lookup) {
-  Kernels& kernels = kernels_[lookup];
-  if (hasKernel_[lookup]) return &kernels;
+Result<const ProxyRenderer::Kernels*> ProxyRenderer::kernelsFor(uint32_t lookup,
+                                                                IntegrationMethod method) {
+  const int m = static_cast<int>(method);
+  Kernels& kernels = kernels_[lookup][m];
+  if (hasKernel_[lookup][m]) return &kernels;
   std::vector<Specialisation> specialisations = specialisations_;
+  specialisations.push_back({gpu::kSpecIntegration, static_cast<uint32_t>(method)});
   specialisations.push_back({gpu::kSpecProxyLookup, lookup});
-  for (bool list : {false, true}) {
-    Result<ComputeKernel> k =
-        ComputeKernel::create(ctx_, list ? "proxy_list" : "proxy", proxyBindings(list),
-                              sizeof(gpu::ProxyPush), specialisations);
+  for (auto [name, kernel, list] : {std::tuple{"proxy", &kernels.perPixel, false},
+                                    std::tuple{"proxy_list", &kernels.list, true},
+                                    std::tuple{"proxy_fallback", &kernels.fallback, true}}) {
+    Result<ComputeKernel> k = ComputeKernel::create(ctx_, name, proxyBindings(list),
+                                                    sizeof(gpu::ProxyPush), specialisations);
     if (!k) return Error{"proxy mode: " + k.error()};
-    ComputeKernel& kernel = list ? kernels.list : kernels.perPixel;
-    kernel = std::move(*k);
-    peeler_->modelBuffers().bindTo(kernel.resources());
-    table_.bindTo(kernel.resources());
+    *kernel = std::move(*k);
+    peeler_->modelBuffers().bindTo(kernel->resources());
+    table_.bindTo(kernel->resources());
   }
-  hasKernel_[lookup] = true;
+  hasKernel_[lookup][m] = true;
   return &kernels;
 }
 
@@ -214,7 +213,7 @@ Result<Image> ProxyRenderer::render(const Camera& camera, int width, int height,
                                     const ProxyOptions& options, ProxyStatistics* statistics) {
   const uint32_t lookup = options.lookup == ProxyLookupMode::Nearest ? gpu::kProxyLookupNearest
                                                                       : gpu::kProxyLookupBlend;
-  Result<const Kernels*> kernels = kernelsFor(lookup);
+  Result<const Kernels*> kernels = kernelsFor(lookup, options.integral.method);
   if (!kernels) return Error{kernels.error()};
   const ComputeKernel& kernel = options.workList ? (*kernels)->list : (*kernels)->perPixel;
   Result<PeeledFrame> frame = preparePeeledFrame(ctx_, model_, field_, transferFunction,
@@ -238,10 +237,11 @@ Result<Image> ProxyRenderer::render(const Camera& camera, int width, int height,
   push.baselineSpline = gpu::uint(table_.baselineSpline);
   std::unique_ptr<PeeledLayerConsumer> consumer;
   if (options.workList) {
-    frame->bindTo(fallbackKernel_);
+    const ComputeKernel& fallback = (*kernels)->fallback;
+    frame->bindTo(fallback);
     const std::vector<SegmentListPass> passes = {
         {&kernel, &push, SegmentListKind::Segments},
-        {&fallbackKernel_, &push, SegmentListKind::Fallbacks}};
+        {&fallback, &push, SegmentListKind::Fallbacks}};
     if (Status s = workList_.prepare(ctx_, width, height, *frame, passes); !s)
       return Error{"proxy mode: " + s.error()};
     consumer = std::make_unique<SegmentListConsumer>(workList_, passes, push.camera,

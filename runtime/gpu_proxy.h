@@ -145,8 +145,11 @@ class ProxyRenderer {
   struct Kernels {
     ComputeKernel perPixel;  ///< shaders/proxy.comp
     ComputeKernel list;      ///< its XIRAY_SEGMENT_LIST variant
+    ComputeKernel fallback;  ///< the work list's Newton pass over the fallback segments
   };
-  Result<const Kernels*> kernelsFor(uint32_t lookup);
+  /// The kernels of a lookup mode and a classification (kSpecIntegration), created on first
+  /// use (create() makes the default ones, so that their compilation is part of the setup).
+  Result<const Kernels*> kernelsFor(uint32_t lookup, IntegrationMethod method);
   const VulkanContext& ctx_;
   const Model& model_;
   ScalarFieldRef field_;
@@ -154,11 +157,10 @@ class ProxyRenderer {
   GpuProxyTable table_;
   /// The model's and the table's specialisations (shaders/shared/specialization.h).
   std::vector<Specialisation> specialisations_;
-  /// Per lookup mode (kProxyLookupBlend, kProxyLookupNearest): its kernels, once created.
-  Kernels kernels_[2];
-  bool hasKernel_[2] = {false, false};
-  /// The work list's Newton pass over the fallback segments (XIRAY_PROXY_FALLBACK).
-  ComputeKernel fallbackKernel_;
+  /// Per lookup mode (kProxyLookupBlend, kProxyLookupNearest) and IntegrationMethod: its
+  /// kernels, once created.
+  Kernels kernels_[2][2];
+  bool hasKernel_[2][2] = {{false, false}, {false, false}};
   SegmentWorkList workList_;
 };
 

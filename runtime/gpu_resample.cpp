@@ -159,18 +159,24 @@ Result<std::unique_ptr<ResampleRenderer>> ResampleRenderer::create(const VulkanC
       {gpu::kBindingResampleOutput, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER},
       {gpu::kBindingResampleTransfer, VK_DESCRIPTOR_TYPE_UNIFORM_TEXEL_BUFFER},
       {gpu::kBindingResampleCounters, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER}};
-  Result<ComputeKernel> k =
-      ComputeKernel::create(ctx, "resample", bindings, sizeof(gpu::ResamplePush));
-  if (!k) return Error{"resample mode: " + k.error()};
-  r->kernel_ = std::move(*k);
-  VkDescriptorImageInfo imageInfo{r->sampler_, r->view_, VK_IMAGE_LAYOUT_SHADER_READ_ONLY_OPTIMAL};
-  auto w = vkStruct<VkWriteDescriptorSet>(VK_STRUCTURE_TYPE_WRITE_DESCRIPTOR_SET);
-  w.dstSet = r->kernel_.resources().set();
-  w.dstBinding = gpu::kBindingResampleVolume;
-  w.descriptorCount = 1;
-  w.descriptorType = VK_DESCRIPTOR_TYPE_COMBINED_IMAGE_SAMPLER;
-  w.pImageInfo = &imageInfo;
-  vkUpdateDescriptorSets(device, 1, &w, 0, nullptr);
+  // One kernel per classification (kSpecIntegration; small kernels, both made now).
+  for (IntegrationMethod method : {IntegrationMethod::Preintegrated, IntegrationMethod::Sampled}) {
+    const Specialisation integration{gpu::kSpecIntegration, static_cast<uint32_t>(method)};
+    Result<ComputeKernel> k = ComputeKernel::create(ctx, "resample", bindings,
+                                                    sizeof(gpu::ResamplePush), {&integration, 1});
+    if (!k) return Error{"resample mode: " + k.error()};
+    ComputeKernel& kernel = r->kernels_[static_cast<int>(method)];
+    kernel = std::move(*k);
+    VkDescriptorImageInfo imageInfo{r->sampler_, r->view_,
+                                    VK_IMAGE_LAYOUT_SHADER_READ_ONLY_OPTIMAL};
+    auto w = vkStruct<VkWriteDescriptorSet>(VK_STRUCTURE_TYPE_WRITE_DESCRIPTOR_SET);
+    w.dstSet = kernel.resources().set();
+    w.dstBinding = gpu::kBindingResampleVolume;
+    w.descriptorCount = 1;
+    w.descriptorType = VK_DESCRIPTOR_TYPE_COMBINED_IMAGE_SAMPLER;
+    w.pImageInfo = &imageInfo;
+    vkUpdateDescriptorSets(device, 1, &w, 0, nullptr);
+  }
   if (ctx.timestampValidBits() > 0) {
     Result<GpuTimestamps> t = GpuTimestamps::create(ctx, 1);
     if (!t) return Error{"resample mode: " + t.error()};
@@ -208,9 +214,10 @@ Result<Image> ResampleRenderer::render(const Camera& camera, int width, int heig
       ctx_, gpu::kResampleCounterCount * sizeof(uint32_t), VK_BUFFER_USAGE_STORAGE_BUFFER_BIT);
   for (const Result<GpuBuffer>* b : {&tfBuffer, &output, &counters})
     if (!*b) return Error{"resample mode: " + b->error()};
-  kernel_.resources().setTexelBuffer(gpu::kBindingResampleTransfer, *tfBuffer);
-  kernel_.resources().setBuffer(gpu::kBindingResampleOutput, *output);
-  kernel_.resources().setBuffer(gpu::kBindingResampleCounters, *counters);
+  const ComputeKernel& kernel = kernels_[static_cast<int>(steps->method)];
+  kernel.resources().setTexelBuffer(gpu::kBindingResampleTransfer, *tfBuffer);
+  kernel.resources().setBuffer(gpu::kBindingResampleOutput, *output);
+  kernel.resources().setBuffer(gpu::kBindingResampleCounters, *counters);
 
   gpu::ResamplePush push{};
   push.camera = toGpuCamera(camera, width, height);
@@ -227,7 +234,7 @@ Result<Image> ResampleRenderer::render(const Camera& camera, int width, int heig
       timestamps_.reset(cmd);
       timestamps_.begin(cmd, "integrate");
     }
-    kernel_.record(cmd, &push, (uint32_t(width) + g - 1) / g, (uint32_t(height) + g - 1) / g);
+    kernel.record(cmd, &push, (uint32_t(width) + g - 1) / g, (uint32_t(height) + g - 1) / g);
     if (timed) timestamps_.end(cmd);
     memoryBarrier(cmd, VK_PIPELINE_STAGE_COMPUTE_SHADER_BIT, VK_ACCESS_SHADER_WRITE_BIT,
                   VK_PIPELINE_STAGE_HOST_BIT, VK_ACCESS_HOST_READ_BIT);

@@ -77,7 +77,8 @@ class ResampleRenderer {
   VkDeviceMemory memory_ = VK_NULL_HANDLE;
   VkImageView view_ = VK_NULL_HANDLE;
   VkSampler sampler_ = VK_NULL_HANDLE;
-  ComputeKernel kernel_;
+  /// Per IntegrationMethod (kSpecIntegration).
+  ComputeKernel kernels_[2];
   GpuTimestamps timestamps_;
 };
 

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 
+#include "core/preintegration.h"
 #include "runtime/reference_renderer.h"
 #include "shaders/shared/direct.h"
 
@@ -90,11 +91,20 @@ Image PeeledFrame::readImage(int width, int height, const Eigen::Vector3d& backg
 }
 
 Result<GpuBuffer> uploadTransferFunction(const VulkanContext& ctx, const TransferFunction& tf) {
-  std::vector<gpu::GpuTransferPoint> points;
-  points.reserve(tf.points.size());
-  for (const TransferFunctionPoint& p : tf.points)
-    points.push_back({{float(p.r), float(p.g), float(p.b), float(p.a)}, {float(p.x), 0, 0, 0}});
-  return GpuBuffer::texelsFromSpan(ctx, std::span<const gpu::GpuTransferPoint>(points),
+  const PreintegrationTable table = buildPreintegrationTable(tf);
+  std::vector<gpu::vec4> texels;
+  texels.reserve(2 * tf.points.size() + 2 + table.cellMean.size() + table.prefix.size());
+  const auto texel = [](const Eigen::Vector4d& v) {
+    return gpu::vec4{float(v[0]), float(v[1]), float(v[2]), float(v[3])};
+  };
+  for (const TransferFunctionPoint& p : tf.points) {
+    texels.push_back({float(p.r), float(p.g), float(p.b), float(p.a)});
+    texels.push_back({float(p.x), 0, 0, 0});
+  }
+  texels.push_back({float(table.lo), float(table.cellsPerUnit), 0, 0});
+  for (const Eigen::Vector4d& m : table.cellMean) texels.push_back(texel(m));
+  for (const Eigen::Vector4d& p : table.prefix) texels.push_back(texel(p));
+  return GpuBuffer::texelsFromSpan(ctx, std::span<const gpu::vec4>(texels),
                                    VK_FORMAT_R32G32B32A32_SFLOAT);
 }
 

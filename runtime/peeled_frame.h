@@ -24,7 +24,9 @@ namespace xiray {
 
 /// The transfer function's points in the GPU layout (shaders/shared/direct.h GpuTransferPoint)
 /// as a uniform texel buffer (two RGBA32F texels a point), read by
-/// shaders/transfer_function.glsl; shared by the direct, proxy and resample modes.
+/// shaders/transfer_function.glsl, followed by its pre-integration table
+/// (core/preintegration.h, in the layout of shaders/preintegration.glsl); shared by the
+/// direct, proxy and resample modes.
 Result<GpuBuffer> uploadTransferFunction(const VulkanContext& ctx, const TransferFunction& tf);
 
 /// The error of a frame in which `count` Newton walks were cut short by the driver's loop

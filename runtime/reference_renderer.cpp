@@ -180,7 +180,8 @@ Result<std::pair<double, double>> scalarFieldRange(const Model& model, const Sca
 }
 
 bool integrateSegmentReference(const Model& model, const ScalarFieldRef& field,
-                               const TransferFunction& tf, const Ray& ray,
+                               const TransferFunction& tf,
+                               const PreintegrationTable* preintegration, const Ray& ray,
                                const RaySegment& seg, const ResolvedSteps& steps,
                                const NewtonOptions& newton, Eigen::Vector4d& acc,
                                RenderStatistics& stats) {
@@ -191,6 +192,11 @@ bool integrateSegmentReference(const Model& model, const ScalarFieldRef& field,
   const Element& element = model.elements[seg.element];
   Eigen::Vector3d xiPrev = seg.xiIn;
   double sPrev = seg.sIn;
+  // Pre-integrated: the last point placed, whose interval to the next one is composited; the
+  // chain starts at the entry and breaks at a skipped sample.
+  const double perReferenceStep = 1.0 / steps.referenceStep;
+  double vPrev = 0.0;
+  bool open = preintegration && evaluateScalar(model, field, seg.element, seg.xiIn, vPrev);
   for (int64_t k = firstSampleIndex(seg.sIn, steps.step);; ++k) {
     const double s = samplePosition(k, steps.step);
     if (s >= seg.sOut) break;
@@ -204,15 +210,32 @@ bool integrateSegmentReference(const Model& model, const ScalarFieldRef& field,
       stats.newtonIterations += r.iterations;
       if (r.status != InverseStatus::Inside) {
         ++stats.newtonFailures;
+        open = false;
         continue;
       }
     }
     xiPrev = r.xi;
-    sPrev = s;
     double v;
-    if (!evaluateScalar(model, field, seg.element, r.xi, v)) continue;
+    if (!evaluateScalar(model, field, seg.element, r.xi, v)) {
+      sPrev = s;
+      open = false;
+      continue;
+    }
     ++stats.samples;
-    compositeSample(acc, tf.lookup(v), steps.stepRatio);
+    if (!preintegration) {
+      sPrev = s;
+      compositeSample(acc, tf.lookup(v), steps.stepRatio);
+    } else {
+      if (open) compositeInterval(acc, *preintegration, vPrev, v, (s - sPrev) * perReferenceStep);
+      sPrev = s;
+      vPrev = v;
+      open = true;
+    }
+    if (rayTerminated(acc)) return true;
+  }
+  double vOut;
+  if (open && evaluateScalar(model, field, seg.element, seg.xiOut, vOut)) {
+    compositeInterval(acc, *preintegration, vPrev, vOut, (seg.sOut - sPrev) * perReferenceStep);
     if (rayTerminated(acc)) return true;
   }
   return false;
@@ -223,6 +246,7 @@ ReferenceRenderer::ReferenceRenderer(const Model& model, const SegmentOptions& s
 
 Eigen::Vector4d ReferenceRenderer::renderRay(const Ray& ray, const ScalarFieldRef& field,
                                              const TransferFunction& tf,
+                                             const PreintegrationTable* preintegration,
                                              const ResolvedSteps& steps,
                                              const ReferenceOptions& options,
                                              SegmentWorkspace& workspace,
@@ -234,8 +258,8 @@ Eigen::Vector4d ReferenceRenderer::renderRay(const Ray& ray, const ScalarFieldRe
   if (!segments.empty()) ++stats.raysHit;
   stats.segments += static_cast<int64_t>(segments.size());
   for (const RaySegment& seg : segments)
-    if (integrateSegmentReference(model_, field, tf, ray, seg, steps, options.newton, acc,
-                                  stats)) {
+    if (integrateSegmentReference(model_, field, tf, preintegration, ray, seg, steps,
+                                  options.newton, acc, stats)) {
       ++stats.terminatedEarly;
       break;
     }
@@ -266,6 +290,10 @@ Result<Image> ReferenceRenderer::render(const Camera& camera, int width, int hei
   }
   auto steps = resolveSteps(model_.bounds(), options.integral, tf);
   if (!steps) return Error{steps.error()};
+  PreintegrationTable table;
+  if (steps->method == IntegrationMethod::Preintegrated) table = buildPreintegrationTable(tf);
+  const PreintegrationTable* preintegration =
+      steps->method == IntegrationMethod::Preintegrated ? &table : nullptr;
 
   const uint64_t imageBytes = static_cast<uint64_t>(width) * height * sizeof(Rgba);
   {
@@ -300,7 +328,7 @@ Result<Image> ReferenceRenderer::render(const Camera& camera, int width, int hei
     const int y1 = std::min(height, y0 + options.tileSize);
     for (int y = y0; y < y1; ++y)
       for (int x = x0; x < x1; ++x) {
-        const Eigen::Vector4d c = renderRay(camera.ray(x, y, width, height), field, tf, *steps,
+        const Eigen::Vector4d c = renderRay(camera.ray(x, y, width, height), field, tf, preintegration, *steps,
                                             options, workspace, segments, local);
         image.at(x, y) = {static_cast<float>(c[0]), static_cast<float>(c[1]),
                           static_cast<float>(c[2]), static_cast<float>(c[3])};
@@ -318,6 +346,55 @@ Result<Image> ReferenceRenderer::render(const Camera& camera, int width, int hei
       std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   if (statistics) *statistics = total;
   return image;
+}
+
+Result<Image> ReferenceRenderer::renderConverged(const Camera& camera, int width, int height,
+                                                const ScalarFieldRef& field,
+                                                const TransferFunction& transferFunction,
+                                                const ReferenceOptions& options,
+                                                double tolerance, int maxHalvings,
+                                                Convergence* converged,
+                                                RenderStatistics* statistics) const {
+  if (!(tolerance > 0.0) || maxHalvings < 1 || maxHalvings > 20)
+    return Error{"converged reference: expected a tolerance > 0 and 1..20 halvings"};
+  ReferenceOptions o = options;
+  TransferFunction tf = transferFunction;
+  if (auto v = tf.validate(); !v) return Error{v.error()};
+  auto steps = resolveSteps(model_.bounds(), options.integral, tf);
+  if (!steps) return Error{steps.error()};
+  // Δref stays the first step's, so that every image has the same opacity scale.
+  o.integral.step = steps->step;
+  o.integral.referenceStep = steps->referenceStep;
+  Convergence c;
+  RenderStatistics last;
+  Result<Image> previous = render(camera, width, height, field, tf, o, &last);
+  if (!previous) return previous;
+  c.seconds = last.seconds;
+  c.step = o.integral.step;
+  std::ostringstream tried;
+  for (int h = 1; h <= maxHalvings; ++h) {
+    o.integral.step *= 0.5;
+    Result<Image> next = render(camera, width, height, field, tf, o, &last);
+    if (!next) return next;
+    c.seconds += last.seconds;
+    const double change = compareImages(*previous, *next, 1.0).rmse;
+    c.history.push_back({o.integral.step, change});
+    tried << (h > 1 ? ", " : "") << "step " << o.integral.step << ": " << change;
+    c.step = o.integral.step;
+    c.change = change;
+    c.halvings = h;
+    previous = std::move(next);
+    if (change < tolerance) {
+      if (converged) *converged = c;
+      if (statistics) *statistics = last;
+      return previous;
+    }
+  }
+  std::ostringstream m;
+  m << "converged reference: the image still changed by more than " << tolerance
+    << " (RMSE) after " << maxHalvings << " halvings of the step (" << tried.str()
+    << "); expected convergence (raise the halvings, or a coarser tolerance)";
+  return Error{m.str()};
 }
 
 }  // namespace xiray

@@ -15,6 +15,8 @@
 
 #include <cstdint>
 #include <string>
+#include <utility>
+#include <vector>
 
 #include <Eigen/Core>
 
@@ -24,6 +26,7 @@
 #include "core/integral.h"
 #include "core/model.h"
 #include "core/newton.h"
+#include "core/preintegration.h"
 #include "core/result.h"
 #include "core/segments.h"
 #include "core/transfer_function.h"
@@ -99,13 +102,18 @@ Result<std::pair<double, double>> scalarFieldRange(const Model& model, const Sca
 /// One segment of a ray (the per-segment loop of ReferenceRenderer::renderRay): every sample
 /// s_k = k·Δ in [sIn, sOut) by Newton from the previous sample's ξ plus the predictor
 /// (`newton` with InitialGuess::Given; the first from the entry ξ), retried from the seed
-/// grid where that does not report Inside, composited front to back into `acc`. Returns true
+/// grid where that does not report Inside, composited front to back into `acc`: with
+/// `preintegration` (IntegrationMethod::Preintegrated) every interval between consecutive
+/// points placed, from the entry ξ at sIn to the exit ξ at sOut (compositeInterval; a skipped
+/// sample breaks the chain, the next placed one starts it again), else each sample's transfer
+/// function (compositeSample). Returns true
 /// when the ray terminated (rayTerminated). Counts samples, iterations, retries and failures
 /// in `stats`. Its float twin is shaders/newton_segment.glsl (integrateSegmentNewton,
 /// walkSegmentNewton), which the direct mode and the proxy mode's fallback run; the two are
 /// compared in tests/runtime/test_gpu_differential_segment.cpp.
 bool integrateSegmentReference(const Model& model, const ScalarFieldRef& field,
-                               const TransferFunction& tf, const Ray& ray,
+                               const TransferFunction& tf,
+                               const PreintegrationTable* preintegration, const Ray& ray,
                                const RaySegment& seg, const ResolvedSteps& steps,
                                const NewtonOptions& newton, Eigen::Vector4d& acc,
                                RenderStatistics& stats);
@@ -123,13 +131,33 @@ class ReferenceRenderer {
                        RenderStatistics* statistics = nullptr) const;
 
   /// One ray through the volume (the per-pixel work of render()): the final RGBA (colour over
-  /// the background, alpha A). `tf` must be ready to use (rescale = false, validated) and
-  /// `steps` resolved; `segments` and `workspace` are caller scratch. Each segment is
+  /// the background, alpha A). `tf` must be ready to use (rescale = false, validated),
+  /// `preintegration` its table where steps.method is Preintegrated (else null) and `steps`
+  /// resolved; `segments` and `workspace` are caller scratch. Each segment is
   /// integrateSegmentReference.
   Eigen::Vector4d renderRay(const Ray& ray, const ScalarFieldRef& field,
-                            const TransferFunction& tf, const ResolvedSteps& steps,
+                            const TransferFunction& tf,
+                            const PreintegrationTable* preintegration, const ResolvedSteps& steps,
                             const ReferenceOptions& options, SegmentWorkspace& workspace,
                             std::vector<RaySegment>& segments, RenderStatistics& stats) const;
+
+  /// The converged reference (issue #16): renders at the options' step Δ, then at Δ/2, Δ/4, …
+  /// until two successive images differ by an RMSE below `tolerance`, and returns the last
+  /// (the finest). Fails where that takes more than `maxHalvings` halvings, saying how far it
+  /// got. `converged` (optional) receives the steps and differences.
+  struct Convergence {
+    double step = 0.0;        ///< the step of the image returned
+    double change = 0.0;      ///< RMSE between it and the image at twice its step
+    int halvings = 0;
+    double seconds = 0.0;     ///< all the renders together
+    std::vector<std::pair<double, double>> history;  ///< (step, RMSE to the previous image)
+  };
+  Result<Image> renderConverged(const Camera& camera, int width, int height,
+                                const ScalarFieldRef& field,
+                                const TransferFunction& transferFunction,
+                                const ReferenceOptions& options, double tolerance = 1e-4,
+                                int maxHalvings = 6, Convergence* converged = nullptr,
+                                RenderStatistics* statistics = nullptr) const;
 
   const Model& model() const { return model_; }
   const RaySegmenter& segmenter() const { return segmenter_; }

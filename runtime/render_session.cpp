@@ -200,7 +200,8 @@ Result<FrameOutcome> RenderSession::render(RenderMode mode, const FrameSettings&
     }
     return Error{"unreachable"};
   };
-  const auto key = std::make_tuple(mode, settings.doublePrecision, settings.lookup);
+  const auto key =
+      std::make_tuple(mode, settings.doublePrecision, settings.lookup, settings.integration);
   if (mode != RenderMode::Reference && !warmed_.count(key)) {
     FrameSettings small = settings;
     small.width = small.height = 16;
@@ -219,17 +220,25 @@ Result<FrameOutcome> RenderSession::render(RenderMode mode, const FrameSettings&
 Result<FrameOutcome> RenderSession::renderReference(const FrameSettings& s) {
   ReferenceOptions options;
   options.integral.step = s.step;
+  options.integral.method = s.integration;
   options.background = s.background;
   options.threads = options_.threads;
   options.progress = options_.progress;
   RenderStatistics st;
-  auto image = renderers_->reference->render(s.camera, s.width, s.height, field_,
-                                             s.transferFunction, options, &st);
+  ReferenceRenderer::Convergence convergence;
+  auto image = s.converged
+                   ? renderers_->reference->renderConverged(s.camera, s.width, s.height, field_,
+                                                            s.transferFunction, options,
+                                                            s.convergedTolerance, 6,
+                                                            &convergence, &st)
+                   : renderers_->reference->render(s.camera, s.width, s.height, field_,
+                                                   s.transferFunction, options, &st);
   if (!image) return Error{image.error()};
   FrameOutcome out;
   out.image = std::move(*image);
-  out.seconds = st.seconds;
-  out.counters = {{"rays", st.rays},
+  out.seconds = s.converged ? convergence.seconds : st.seconds;
+  out.counters = {{"integration", integrationMethodName(s.integration)},
+                  {"rays", st.rays},
                   {"raysHit", st.raysHit},
                   {"segments", st.segments},
                   {"samples", st.samples},
@@ -241,12 +250,17 @@ Result<FrameOutcome> RenderSession::renderReference(const FrameSettings& s) {
                   {"step", st.step},
                   {"referenceStep", st.referenceStep},
                   {"threads", resolveThreadCount(options_.threads)}};
+  if (s.converged) {
+    out.counters.push_back({"convergedHalvings", convergence.halvings});
+    out.counters.push_back({"convergedChange", convergence.change});
+  }
   return out;
 }
 
 Result<FrameOutcome> RenderSession::renderDirect(const FrameSettings& s) {
   DirectOptions options;
   options.integral.step = s.step;
+  options.integral.method = s.integration;
   options.background = s.background;
   options.doublePrecision = s.doublePrecision;
   DirectStatistics st;
@@ -257,7 +271,8 @@ Result<FrameOutcome> RenderSession::renderDirect(const FrameSettings& s) {
   if (!frame) return frame;
   FrameOutcome& out = *frame;
   out.passes = {{"peel", st.peel.peelMs()}, {"integrate", st.peel.consumerMs()}};
-  out.counters = {{"precision", s.doublePrecision ? "double" : "float"},
+  out.counters = {{"integration", integrationMethodName(s.integration)},
+                  {"precision", s.doublePrecision ? "double" : "float"},
                   {"layers", st.peel.layers},
                   {"samples", st.samples},
                   {"newtonIterations", st.newtonIterations},
@@ -272,6 +287,7 @@ Result<FrameOutcome> RenderSession::renderDirect(const FrameSettings& s) {
 Result<FrameOutcome> RenderSession::renderProxy(const FrameSettings& s) {
   ProxyOptions options;
   options.integral.step = s.step;
+  options.integral.method = s.integration;
   options.background = s.background;
   options.lookup = s.lookup;
   ProxyStatistics st;
@@ -282,7 +298,8 @@ Result<FrameOutcome> RenderSession::renderProxy(const FrameSettings& s) {
   if (!frame) return frame;
   FrameOutcome& out = *frame;
   out.passes = {{"peel", st.peelMs}, {"integrate", st.integrateMs}};
-  out.counters = {{"lookup", toString(options.lookup)},
+  out.counters = {{"integration", integrationMethodName(s.integration)},
+                  {"lookup", toString(options.lookup)},
                   {"layers", st.peel.layers},
                   {"segments", st.segments},
                   {"samples", st.samples},
@@ -304,6 +321,7 @@ Result<FrameOutcome> RenderSession::renderResample(const FrameSettings& s) {
   }
   ResampleRenderOptions options;
   options.integral.step = s.step;
+  options.integral.method = s.integration;
   options.background = s.background;
   ResampleStatistics st;
   auto frame = timedGpuFrame(*context_, [&] {
@@ -312,7 +330,8 @@ Result<FrameOutcome> RenderSession::renderResample(const FrameSettings& s) {
   if (!frame) return frame;
   FrameOutcome& out = *frame;
   out.passes = st.passes;
-  out.counters = {{"grid", renderers_->resampleGrid},
+  out.counters = {{"integration", integrationMethodName(s.integration)},
+                  {"grid", renderers_->resampleGrid},
                   {"texture", renderers_->resampleHalf ? "RG16F" : "RG32F"},
                   {"samples", st.samples},
                   {"tested", st.tested},

@@ -22,6 +22,7 @@
 #include "core/camera.h"
 #include "core/field.h"
 #include "core/image.h"
+#include "core/integral.h"
 #include "core/model.h"
 #include "core/proxy.h"
 #include "core/result.h"
@@ -59,6 +60,12 @@ struct FrameSettings {
   int width = 512, height = 512;
   TransferFunction transferFunction;
   double step = 0.0;  ///< world step Δ; 0 = bounding-box diagonal / 512
+  /// Pre-integrated (the default) or sampled classification (core/integral.h), every mode.
+  IntegrationMethod integration = IntegrationMethod::Preintegrated;
+  /// Reference mode: refine the step from `step` by halving until the image changes by an
+  /// RMSE below convergedTolerance (ReferenceRenderer::renderConverged).
+  bool converged = false;
+  double convergedTolerance = 1e-4;
   Eigen::Vector3d background{0.0, 0.0, 0.0};
   ProxyLookupMode lookup = ProxyLookupMode::Blend;
   bool doublePrecision = false;  ///< direct: double shaders (needs shaderFloat64)
@@ -127,7 +134,7 @@ class RenderSession {
   std::unique_ptr<Renderers> renderers_;
   std::map<RenderMode, double> setupSeconds_;
   std::map<RenderMode, double> warmupSeconds_;
-  std::set<std::tuple<RenderMode, bool, ProxyLookupMode>> warmed_;
+  std::set<std::tuple<RenderMode, bool, ProxyLookupMode, IntegrationMethod>> warmed_;
   double gridBuildSeconds_ = 0.0;
 };
 

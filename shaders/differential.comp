@@ -26,6 +26,7 @@ layout(push_constant) uniform Push {
 };
 layout(set = 0, binding = kBindingDiffTransferFunction) uniform samplerBuffer transferTexels;
 #include "transfer_function.glsl"
+#include "preintegration.glsl"
 #ifdef XIRAY_DIFF_WALK
 #include "newton_segment.glsl"
 #endif
@@ -118,6 +119,14 @@ void main() {
   } else if (push.function == kDiffTransferLookup) {
     vec4 rgba = transferLookup(float(a.x), uint(inputs[in0]));
     for (uint i = 0; i < 4; ++i) outputs[out0 + i] = REAL(rgba[i]);
+  } else if (push.function == kDiffCompositeInterval) {
+    vec4 accumulated = vec4(vec3(b), float(c.x));
+    compositeInterval(accumulated, float(a.x), float(a.y), float(a.z), push.transferPointCount);
+    vec4 m = preintegrationMean(float(a.x), float(a.y), push.transferPointCount);
+    for (uint i = 0; i < 4; ++i) {
+      outputs[out0 + i] = REAL(accumulated[i]);
+      outputs[out0 + 4 + i] = REAL(m[i]);
+    }
   } else if (push.function == kDiffRefineHit) {
     uint flags = uint(inputs[in0 + 11]);
     VEC3 xi = a;
@@ -133,8 +142,16 @@ void main() {
     REAL sOut = inputs[in0 + 11], step = inputs[in0 + 12];
     float stepRatio = float(inputs[in0 + 13]);
     int k = int(inputs[in0 + 14]);
-    NewtonWalk walk = startNewtonWalk(c, inputs[in0 + 10], step);
-    if (k >= 0) walk.k = k;
+    uint flags = uint(inputs[in0 + 23]);
+    float vIn, vOut;
+    bool entryDefined = segmentEndValue(e, c, (flags & 1u) != 0u, vIn);
+    bool exitDefined = segmentEndValue(e, inputVec(in0, 20), (flags & 2u) != 0u, vOut);
+    NewtonWalk walk = startNewtonWalk(c, inputs[in0 + 10], step, entryDefined, vIn);
+    if (k >= 0) {
+      walk.k = k;
+      walk.open = (flags & 4u) != 0u;
+      walk.vPrev = float(inputs[in0 + 24]);
+    }
     GpuNewtonOptions given = push.newton;
     given.initialGuess = kGuessGiven;
     vec4 accumulated = vec4(inputs[in0 + 16], inputs[in0 + 17], inputs[in0 + 18],
@@ -142,7 +159,8 @@ void main() {
     uint samples = 0u, failures = 0u, outside = 0u, iterations = 0u;
     bool done = walkSegmentNewton(e, a, b, walk, sOut, step, stepRatio,
                                   push.transferPointCount, given, inputs[in0 + 15] != REAL(0),
-                                  accumulated, samples, failures, outside, iterations);
+                                  exitDefined, vOut, accumulated, samples, failures, outside,
+                                  iterations);
     for (uint i = 0; i < 4; ++i) outputs[out0 + i] = REAL(accumulated[i]);
     outputs[out0 + 4] = REAL(samples);
     outputs[out0 + 5] = REAL(failures);
@@ -153,6 +171,8 @@ void main() {
     writeVec(out0, 10, walk.xi);
     outputs[out0 + 13] = walk.sPrev;
     outputs[out0 + 14] = walk.cutShort ? REAL(1) : REAL(0);
+    outputs[out0 + 15] = REAL(walk.vPrev);
+    outputs[out0 + 16] = walk.open ? REAL(1) : REAL(0);
   }
 #endif
 }

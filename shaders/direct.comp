@@ -44,6 +44,7 @@ layout(push_constant) uniform Push {
 #endif
 
 #include "transfer_function.glsl"
+#include "preintegration.glsl"
 #include "newton_segment.glsl"
 
 // Walks element e's segment of the ray o + s·d from `walk` to sOut
@@ -53,13 +54,13 @@ layout(push_constant) uniform Push {
 // failures: with the inflated exterior surface (runtime/depth_peeling.h) a segment may begin
 // before the element, end after it or run through a gap outside it.
 bool walkSegment(uint e, VEC3 o, VEC3 d, inout NewtonWalk walk, REAL sOut, bool retry,
-                 inout vec4 accumulated) {
+                 bool exitDefined, float vOut, inout vec4 accumulated) {
   uint samples = 0u, failures = 0u, outside = 0u, iterations = 0u;
   GpuNewtonOptions given =
       walkNewtonOptions(push.maxIterations, push.residualTolerance, push.xiSlack);
   bool done = walkSegmentNewton(e, o, d, walk, sOut, REAL(push.step), push.stepRatio,
-                                push.transferPointCount, given, retry, accumulated, samples,
-                                failures, outside, iterations);
+                                push.transferPointCount, given, retry, exitDefined, vOut,
+                                accumulated, samples, failures, outside, iterations);
   atomicAdd(counters[kCounterSamples], samples);
   atomicAdd(counters[kCounterFailures], failures);
   atomicAdd(counters[kDirectCounterOutside], outside);
@@ -87,9 +88,12 @@ void main() {
   walk.k = floatBitsToInt(item.xiSOut.x);
   walk.xi = VEC3(item.xiSIn.xyz);
   walk.sPrev = REAL(item.xiSIn.w);
+  walk.vPrev = item.xiSOut.y;
+  walk.open = (item.ids.w & kSegmentChainOpen) != 0u;
   walk.cutShort = false;
   vec4 accumulated = states[p].accumulated;
-  walkSegment(e, VEC3(of), VEC3(df), walk, REAL(item.xiSOut.w), true, accumulated);
+  walkSegment(e, VEC3(of), VEC3(df), walk, REAL(item.xiSOut.w), true,
+              (item.ids.w & kSegmentExitValue) != 0u, item.xiSOut.z, accumulated);
   finishSegment(p, pixel, accumulated);
 }
 
@@ -129,12 +133,19 @@ void main() {
   // retry: at a sample whose Newton from the predicted guess fails, the item takes the walk
   // (ξ, s of the last point placed; the sample's index; s_out) to the retry list, whose pass
   // (XIRAY_DIRECT_RETRY) goes on from there.
+  // Pre-integrated, the walk's chain (its open flag and the value at sPrev) and the exit's value
+  // go along in the item's free slots and flags.
   vec4 accumulated = states[p].accumulated;
-  NewtonWalk walk = startNewtonWalk(VEC3(vec3(xiIn)), REAL(float(sIn)), REAL(push.step));
-  bool done = walkSegment(e, o, d, walk, sOut, false, accumulated);
+  VEC3 xiEntry = VEC3(vec3(xiIn));
+  float vIn, vOut;
+  bool entryDefined = segmentEndValue(e, xiEntry, confirmedIn, vIn);
+  bool exitDefined = segmentEndValue(e, xiOut, confirmedOut, vOut);
+  NewtonWalk walk = startNewtonWalk(xiEntry, REAL(float(sIn)), REAL(push.step), entryDefined, vIn);
+  bool done = walkSegment(e, o, d, walk, sOut, false, exitDefined, vOut, accumulated);
   if (!done) {
     items[n].xiSIn = vec4(vec3(walk.xi), float(walk.sPrev));
-    items[n].xiSOut = vec4(intBitsToFloat(walk.k), 0.0, 0.0, float(sOut));
+    items[n].xiSOut = vec4(intBitsToFloat(walk.k), walk.vPrev, vOut, float(sOut));
+    items[n].ids.w = (walk.open ? kSegmentChainOpen : 0u) | (exitDefined ? kSegmentExitValue : 0u);
     uint f = atomicAdd(lists.fallbackCount, 1u);
     atomicMax(lists.fallbackDispatch.x, f / kSegmentWorkgroupSize + 1u);
     fallbacks[f] = n;
@@ -180,9 +191,13 @@ void main() {
       state.entryXiS = vec4(vec3(xi), float(s));
     }
   } else if (state.entry.x == e + 1u) {
-    NewtonWalk walk = startNewtonWalk(VEC3(state.entryXiS.xyz), REAL(state.entryXiS.w),
-                                      REAL(push.step));
-    walkSegment(e, o, d, walk, s, true, state.accumulated);
+    VEC3 xiEntry = VEC3(state.entryXiS.xyz);
+    float vIn, vOut;
+    bool entryDefined = segmentEndValue(e, xiEntry, state.entry.z != 0u, vIn);
+    bool exitDefined = segmentEndValue(e, xi, confirmed, vOut);
+    NewtonWalk walk = startNewtonWalk(xiEntry, REAL(state.entryXiS.w), REAL(push.step),
+                                      entryDefined, vIn);
+    walkSegment(e, o, d, walk, s, true, exitDefined, vOut, state.accumulated);
     state.entry.x = 0u;
     if (rayTerminated(state.accumulated)) {
       state.entry.y = 1u;

@@ -3,20 +3,26 @@
 // (shaders/direct.comp) and of the `proxy` mode's fallback segments (shaders/proxy.comp). The
 // float twin of integrateSegmentReference (runtime/reference_renderer.h), compared with it in
 // tests/runtime/test_gpu_differential_segment.cpp; lavapipe's loop limit bounds its walks
-// (docs/design.md "Limits of the GPU runtime"). Needs newton.glsl, grid_field.glsl, integral.glsl and
-// transfer_function.glsl (with the including shader's `transferTexels`).
+// (docs/design.md "Limits of the GPU runtime"). Needs newton.glsl, grid_field.glsl,
+// integral.glsl, transfer_function.glsl and preintegration.glsl (with the including shader's
+// `transferTexels`).
 #ifndef XIRAY_NEWTON_SEGMENT_GLSL
 #define XIRAY_NEWTON_SEGMENT_GLSL
 
 // Where a segment's walk stands: the next sample s_k = k·Δ, and ξ at the last point placed,
 // at s = sPrev (the entry, then the last sample Newton placed inside the element). Newton at
 // the next sample starts from ξ plus the predictor for the step from o + sPrev·d.
+// Pre-integrated (kPreintegrated, shaders/preintegration.glsl): `open` when the field at sPrev
+// is vPrev and the interval from there to the next point placed is composited; a skipped
+// sample closes the chain, the next one placed opens it again (integrateSegmentReference).
 // cutShort: the walk's loop was left by none of its exits (lavapipe's loop limit,
 // docs/design.md "Limits of the GPU runtime"): its later samples are missing.
 struct NewtonWalk {
   int k;
   VEC3 xi;
   REAL sPrev;
+  float vPrev;
+  bool open;
   bool cutShort;
 };
 
@@ -32,12 +38,28 @@ GpuNewtonOptions walkNewtonOptions(uint maxIterations, float residualTolerance, 
   return given;
 }
 
-// The walk of a segment entered at (ξ_in, s_in).
-NewtonWalk startNewtonWalk(VEC3 xiIn, REAL sIn, REAL step) {
+// The field at a segment's end ξ of element e for pre-integration: false where the end is not
+// `confirmed` on the element (refinePeeledHit), the field is undefined there, or the kernel
+// samples (kIntegrationSampled, where nothing is evaluated).
+bool segmentEndValue(uint e, VEC3 xi, bool confirmed, out float value) {
+  value = 0.0;
+  if (!kPreintegrated || !confirmed) return false;
+  REAL v;
+  GpuElement el = elements[e];
+  bool defined = fieldValueOf(e, el, xi, v);
+  value = float(v);
+  return defined;
+}
+
+// The walk of a segment entered at (ξ_in, s_in), the field there vIn where `entryDefined`
+// (segmentEndValue).
+NewtonWalk startNewtonWalk(VEC3 xiIn, REAL sIn, REAL step, bool entryDefined, float vIn) {
   NewtonWalk walk;
   walk.k = firstSampleIndex(sIn, step);
   walk.xi = xiIn;
   walk.sPrev = sIn;
+  walk.vPrev = vIn;
+  walk.open = entryDefined;
   walk.cutShort = false;
   return walk;
 }
@@ -52,17 +74,22 @@ NewtonWalk startNewtonWalk(VEC3 xiIn, REAL sIn, REAL step) {
 // at that sample and returns false, `walk` standing at it, for a second pass to go on with
 // `retry` (shaders/direct.comp XIRAY_DIRECT_RETRY); true once sOut or opacity is reached.
 // Composited samples count in `samples`, Newton iterations in `iterations`.
+// Pre-integrated, the walk composites the interval from each point placed to the next and, at
+// sOut, the last one to the exit, of value vOut where `exitDefined` (segmentEndValue).
 bool walkSegmentNewton(uint e, VEC3 o, VEC3 d, inout NewtonWalk walk, REAL sOut, REAL step,
                        float stepRatio, uint transferPointCount, GpuNewtonOptions given,
-                       bool retry, inout vec4 accumulated, inout uint samples,
-                       inout uint failures, inout uint outside, inout uint iterations) {
+                       bool retry, bool exitDefined, float vOut, inout vec4 accumulated,
+                       inout uint samples, inout uint failures, inout uint outside,
+                       inout uint iterations) {
   GpuNewtonOptions seeded = given;
   seeded.initialGuess = kGuessBestOfGrid;
   GpuElement el = elements[e];
-  bool exited = false;
+  float perReferenceStep = stepRatio / float(step);
+  bool exited = false, atExit = false;
   for (;; ++walk.k) {
     REAL s = REAL(walk.k) * step;
-    exited = s >= sOut;
+    atExit = s >= sOut;
+    exited = atExit;
     if (exited) break;
     VEC3 x = o + s * d;
     InverseResult r = inverseMap(e, x, given, predictXi(e, walk.xi, x - (o + walk.sPrev * d)));
@@ -77,32 +104,50 @@ bool walkSegmentNewton(uint e, VEC3 o, VEC3 d, inout NewtonWalk walk, REAL sOut,
         ++outside;
       else
         ++failures;
+      walk.open = false;
       continue;
     }
     walk.xi = r.xi;
-    walk.sPrev = s;
     REAL value;
-    if (!fieldValueOf(e, el, walk.xi, value)) continue;
-    compositeSample(accumulated, transferLookup(float(value), transferPointCount), stepRatio);
+    bool defined = fieldValueOf(e, el, walk.xi, value);
+    if (kPreintegrated) {
+      if (defined && walk.open)
+        compositeInterval(accumulated, walk.vPrev, float(value),
+                          float(s - walk.sPrev) * perReferenceStep, transferPointCount);
+      walk.open = defined;
+      walk.vPrev = float(value);
+    }
+    walk.sPrev = s;
+    if (!defined) continue;
+    if (!kPreintegrated)
+      compositeSample(accumulated, transferLookup(float(value), transferPointCount), stepRatio);
     ++samples;
     exited = rayTerminated(accumulated);
     if (exited) break;
   }
+  if (kPreintegrated && atExit && walk.open && exitDefined)
+    compositeInterval(accumulated, walk.vPrev, vOut, float(sOut - walk.sPrev) * perReferenceStep,
+                      transferPointCount);
   walk.cutShort = walk.cutShort || !exited;
   return true;
 }
 
-// The whole segment [sIn, sOut) entered at ξ_in, with retries (walkSegmentNewton), counting
-// every skipped sample in `failures`; returns whether the walk was cut short
-// (NewtonWalk::cutShort).
-bool integrateSegmentNewton(uint e, VEC3 o, VEC3 d, VEC3 xiIn, REAL sIn, REAL sOut,
-                            REAL step, float stepRatio, uint transferPointCount,
-                            GpuNewtonOptions given, inout vec4 accumulated,
-                            inout uint samples, inout uint failures, inout uint iterations) {
+// The whole segment [sIn, sOut) entered at ξ_in and left at ξ_out, with retries
+// (walkSegmentNewton), its ends' field values where they are confirmed on the element
+// (segmentEndValue), counting every skipped sample in `failures`; returns whether the walk was
+// cut short (NewtonWalk::cutShort).
+bool integrateSegmentNewton(uint e, VEC3 o, VEC3 d, VEC3 xiIn, REAL sIn, bool confirmedIn,
+                            VEC3 xiOut, REAL sOut, bool confirmedOut, REAL step,
+                            float stepRatio, uint transferPointCount, GpuNewtonOptions given,
+                            inout vec4 accumulated, inout uint samples, inout uint failures,
+                            inout uint iterations) {
   uint outside = 0u;
-  NewtonWalk walk = startNewtonWalk(xiIn, sIn, step);
+  float vIn, vOut;
+  bool entryDefined = segmentEndValue(e, xiIn, confirmedIn, vIn);
+  bool exitDefined = segmentEndValue(e, xiOut, confirmedOut, vOut);
+  NewtonWalk walk = startNewtonWalk(xiIn, sIn, step, entryDefined, vIn);
   walkSegmentNewton(e, o, d, walk, sOut, step, stepRatio, transferPointCount, given, true,
-                    accumulated, samples, failures, outside, iterations);
+                    exitDefined, vOut, accumulated, samples, failures, outside, iterations);
   failures += outside;
   return walk.cutShort;
 }

@@ -91,17 +91,20 @@ layout(push_constant) uniform Push {
 #endif
 
 #include "transfer_function.glsl"
+#include "preintegration.glsl"
 
 #if !defined(XIRAY_SEGMENT_LIST) || defined(XIRAY_PROXY_FALLBACK)
 #include "newton_segment.glsl"
 
 // A fallback segment: the direct mode's float Newton per sample (shaders/newton_segment.glsl).
-void integrateFallback(uint e, vec3 o, vec3 d, vec3 xiIn, float sIn, float sOut,
-                       inout vec4 accumulated) {
+// Its ends' field values count where they are confirmed on the element (segmentEndValue).
+void integrateFallback(uint e, vec3 o, vec3 d, vec3 xiIn, float sIn, bool confirmedIn,
+                       vec3 xiOut, float sOut, bool confirmedOut, inout vec4 accumulated) {
   uint samples = 0u, failures = 0u, iterations = 0u;
   GpuNewtonOptions given =
       walkNewtonOptions(push.maxIterations, push.residualTolerance, push.xiSlack);
-  bool cutShort = integrateSegmentNewton(e, o, d, xiIn, sIn, sOut, push.step, push.stepRatio,
+  bool cutShort = integrateSegmentNewton(e, o, d, xiIn, sIn, confirmedIn, xiOut, sOut,
+                                         confirmedOut, push.step, push.stepRatio,
                                          push.transferPointCount, given, accumulated, samples,
                                          failures, iterations);
   atomicAdd(counters[kCounterFallbackSegments], 1u);
@@ -126,12 +129,35 @@ vec2 faceUv(uint face, vec3 xi) {
 // enclose a stretch outside the element: a ray that dips out of it through a concave part of
 // the surface by less than the inflation, as a chord across the edge of the heart's cavity,
 // gets no fragments there. True when the ray is terminated.
-bool integrateSample(uint e, GpuElement el, vec3 xi, inout vec4 accumulated, inout uint samples) {
-  if (any(lessThan(xi, vec3(-kTableXiSlack))) || any(greaterThan(xi, vec3(1.0 + kTableXiSlack))))
-    return false;
+// Pre-integrated (shaders/preintegration.glsl), `chain` holds the last point placed (its s and
+// value, while open): the interval from it to this sample is composited, and a skipped sample
+// closes the chain (as shaders/newton_segment.glsl's walk).
+struct IntervalChain {
+  float s;
   float value;
-  if (!fieldValueOf(e, el, xi, value)) return false;
-  compositeSample(accumulated, transferLookup(value, push.transferPointCount), push.stepRatio);
+  bool open;
+};
+
+bool integrateSample(uint e, GpuElement el, vec3 xi, float s, inout IntervalChain chain,
+                     inout vec4 accumulated, inout uint samples) {
+  if (any(lessThan(xi, vec3(-kTableXiSlack))) ||
+      any(greaterThan(xi, vec3(1.0 + kTableXiSlack)))) {
+    chain.open = false;
+    return false;
+  }
+  float value;
+  bool defined = fieldValueOf(e, el, xi, value);
+  if (kPreintegrated) {
+    if (defined && chain.open)
+      compositeInterval(accumulated, chain.value, value,
+                        (s - chain.s) * (push.stepRatio / push.step), push.transferPointCount);
+    chain.s = s;
+    chain.value = value;
+    chain.open = defined;
+  }
+  if (!defined) return false;
+  if (!kPreintegrated)
+    compositeSample(accumulated, transferLookup(value, push.transferPointCount), push.stepRatio);
   ++samples;
   return rayTerminated(accumulated);
 }
@@ -142,7 +168,7 @@ bool integrateSample(uint e, GpuElement el, vec3 xi, inout vec4 accumulated, ino
 // over every station. A sample takes the interval catmullRomSegment gives it, as
 // proxyStationXi does, and the same weights (proxyHermiteWeights, as proxyHermiteStencil).
 void integrateStations(ProxyStations st, uint e, GpuElement el, float sIn, float sOut,
-                       inout vec4 accumulated, inout uint samples) {
+                       inout IntervalChain chain, inout vec4 accumulated, inout uint samples) {
   float span = sOut - sIn, intervals = float(st.count - 1), h = 1.0 / intervals;
   int k = firstSampleIndex(sIn, push.step);
   bool done = false;
@@ -169,7 +195,7 @@ void integrateStations(ProxyStations st, uint e, GpuElement el, float sIn, float
       float w0, w1, w2, w3;
       proxyHermiteWeights(g - float(j), h, w0, w1, w2, w3);
       vec3 xi = w0 * p0 + w1 * m0 + w2 * p1 + w3 * m1;
-      if (integrateSample(e, el, xi, accumulated, samples)) {
+      if (integrateSample(e, el, xi, s, chain, accumulated, samples)) {
         done = true;
         break;
       }
@@ -189,6 +215,10 @@ void integrateCurve(ProxyCurve curve, uint e, vec3 o, vec3 d, vec3 xiIn, float s
                            int(push.baselineDegree), int(push.baselineSpline), xiIn, xiOut,
                            o + sIn * d, o + sOut * d);
   GpuElement el = elements[e];
+  // Pre-integrated, the chain starts at the entry and ends at the exit (both confirmed).
+  IntervalChain chain;
+  chain.s = sIn;
+  chain.open = kPreintegrated && fieldValueOf(e, el, xiIn, chain.value);
   // The element's stations (ProxyTable::stations): 0 = ξ(t) = b(t) + δ(t) at every sample, else
   // once per station and the Hermite interpolant through them per sample (shaders/proxy.glsl
   // proxyStations). Only the forms the table holds are compiled (kTableStationForms).
@@ -197,16 +227,22 @@ void integrateCurve(ProxyCurve curve, uint e, vec3 o, vec3 d, vec3 xiIn, float s
   if (useStations) {
     ProxyStations stations =
         proxyStations(curve, baseline, stationCount, o + sIn * d, o + sOut * d);
-    integrateStations(stations, e, el, sIn, sOut, accumulated, samples);
+    integrateStations(stations, e, el, sIn, sOut, chain, accumulated, samples);
   } else if (kTableHasExact) {
     for (int k = firstSampleIndex(sIn, push.step);; ++k) {
       float s = float(k) * push.step;
       if (s >= sOut) break;
       float t = span > 0.0 ? (s - sIn) / span : 0.0;
-      if (integrateSample(e, el, proxyXi(curve, baseline, t, o + s * d), accumulated, samples))
+      if (integrateSample(e, el, proxyXi(curve, baseline, t, o + s * d), s, chain, accumulated,
+                          samples))
         break;
     }
   }
+  float vOut;
+  if (kPreintegrated && chain.open && !rayTerminated(accumulated) &&
+      fieldValueOf(e, el, xiOut, vOut))
+    compositeInterval(accumulated, chain.value, vOut,
+                      (sOut - chain.s) * (push.stepRatio / push.step), push.transferPointCount);
   atomicAdd(counters[kCounterSamples], samples);
 }
 
@@ -232,7 +268,9 @@ void main() {
   vec3 o, d;
   cameraRayAt(push.camera, float(pixel.x) + 0.5, float(pixel.y) + 0.5, o, d);
   vec4 accumulated = states[p].accumulated;
-  integrateFallback(e, o, d, item.xiSIn.xyz, item.xiSIn.w, item.xiSOut.w, accumulated);
+  integrateFallback(e, o, d, item.xiSIn.xyz, item.xiSIn.w, (item.ids.w & kSegmentChainOpen) != 0u,
+                    item.xiSOut.xyz, item.xiSOut.w, (item.ids.w & kSegmentExitValue) != 0u,
+                    accumulated);
   finishSegment(p, pixel, accumulated);
 }
 
@@ -274,6 +312,9 @@ void main() {
   if (curve.kind == kProxyFallback || !confirmedIn || !confirmedOut) {
     items[n].xiSIn = vec4(xiIn, sIn);
     items[n].xiSOut = vec4(xiOut, sOut);
+    // The fallback pass evaluates the confirmed ends (kSegmentChainOpen: the entry,
+    // kSegmentExitValue: the exit).
+    items[n].ids.w = (confirmedIn ? kSegmentChainOpen : 0u) | (confirmedOut ? kSegmentExitValue : 0u);
     uint f = atomicAdd(lists.fallbackCount, 1u);
     atomicMax(lists.fallbackDispatch.x, f / kSegmentWorkgroupSize + 1u);
     fallbacks[f] = n;
@@ -319,7 +360,8 @@ void main() {
     float sIn = state.entryXiS.w;
     ProxyCurve curve = segmentCurve(e, state.entry.z, xiIn, face, xi);
     if (curve.kind == kProxyFallback || state.entry.w != 0u || !confirmed)
-      integrateFallback(e, o, d, xiIn, sIn, s, state.accumulated);
+      integrateFallback(e, o, d, xiIn, sIn, state.entry.w == 0u, xi, s, confirmed,
+                        state.accumulated);
     else
       integrateCurve(curve, e, o, d, xiIn, sIn, xi, s, state.accumulated);
     atomicAdd(counters[kCounterSegments], 1u);

@@ -1,6 +1,8 @@
 #version 450
 // The `resample` mode (shaders/shared/resample.h): one invocation per pixel ray, samples
-// s_k = k·Δ inside the grid's box, hardware trilinear filtering of (value, mask).
+// s_k = k·Δ inside the grid's box, hardware trilinear filtering of (value, mask), each sample
+// classified (kIntegrationSampled) or each interval between two samples inside the model
+// pre-integrated (kIntegrationPreintegrated).
 #extension GL_GOOGLE_include_directive : require
 #include "shared/direct.h"
 #include "shared/resample.h"
@@ -22,6 +24,7 @@ layout(push_constant) uniform Push {
 };
 
 #include "transfer_function.glsl"
+#include "preintegration.glsl"
 
 // [sIn, sOut] of the ray o + s·d in the box (slab test; a zero direction component tests the
 // origin), false when it misses or lies behind s = 0.
@@ -51,6 +54,10 @@ void main() {
   vec4 accumulated = vec4(0.0);
   float sIn, sOut;
   uint samples = 0u, tested = 0u;
+  // Pre-integrated (shaders/preintegration.glsl): the interval between consecutive samples
+  // inside the model (the mask), none across a sample outside it.
+  bool open = false;
+  float vPrev = 0.0;
   if (rayBox(o, d, push.boxLo.xyz, push.boxHi.xyz, sIn, sOut)) {
     for (int k = firstSampleIndex(sIn, push.step);; ++k) {
       float s = float(k) * push.step;
@@ -58,8 +65,17 @@ void main() {
       vec3 x = o + s * d;
       vec2 vm = texture(volume, x * texScale + texOffset).rg;
       ++tested;
-      if (vm.g < kResampleMaskThreshold) continue;
-      compositeSample(accumulated, transferLookup(vm.r, push.transferPointCount), push.stepRatio);
+      bool inside = vm.g >= kResampleMaskThreshold;
+      if (kPreintegrated) {
+        if (inside && open)
+          compositeInterval(accumulated, vPrev, vm.r, push.stepRatio, push.transferPointCount);
+        open = inside;
+        vPrev = vm.r;
+      }
+      if (!inside) continue;
+      if (!kPreintegrated)
+        compositeSample(accumulated, transferLookup(vm.r, push.transferPointCount),
+                        push.stepRatio);
       ++samples;
       if (rayTerminated(accumulated)) break;
     }

@@ -32,6 +32,7 @@ xiray_test_executable(xiray_tests_builtin
 xiray_test_executable(xiray_tests_render
   SOURCES
     core/test_render_core.cpp
+    core/test_preintegration.cpp
     runtime/test_reference.cpp
   LIBS xiray_runtime xiray_formats xiray_core)
 

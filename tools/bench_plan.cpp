@@ -86,6 +86,9 @@ std::optional<Failure> plan(const BenchRequest& r, BenchPlan& p) {
     return Failure{kExitUsage, "--heatmap-scale: expected an error in (0, 1]"};
   if (r.threads < 0) return Failure{kExitUsage, "--threads: expected >= 0 (0 = all cores)"};
   if (r.step < 0.0) return Failure{kExitUsage, "--step: expected a world step >= 0 (0 = default)"};
+  Result<IntegrationMethod> integration = parseIntegrationMethod(r.integration);
+  if (!integration) return Failure{kExitUsage, "--integration: " + integration.error()};
+  p.integration = *integration;
   if (!(r.fovDegrees > 0.0 && r.fovDegrees < 180.0))
     return Failure{kExitUsage, "--fov: expected degrees in (0, 180)"};
   if (r.panelSize != 0) {

@@ -23,6 +23,7 @@ struct BenchRequest {
   std::string up = "0,0,1";
   double fovDegrees = 30.0;
   double step = 0.0;
+  std::string integration = "preintegrated";
   std::string cache;
   std::string gridDir;
   std::string sizes = "128,256,512,1024";
@@ -81,6 +82,7 @@ struct BenchPlan {
   std::vector<int> sizes;
   std::vector<Column> columns;  ///< reference first (it is what the others are compared with)
   ProxyLookupMode lookup = ProxyLookupMode::Blend;
+  IntegrationMethod integration = IntegrationMethod::Preintegrated;
   ProxyPrecomputeOptions precompute;
   int panelSize = 0;
 };

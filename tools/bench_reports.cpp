@@ -78,7 +78,7 @@ void reportSettings(std::ostringstream& md, const BenchRun& run) {
      << (r.step > 0 ? general(r.step)
          : run.referenceStep > 0 ? general(run.referenceStep) + " (bounding-box diagonal / 512)"
                                  : std::string("default"))
-     << ".\n";
+     << ", " << r.integration << " classification.\n";
   md << "Measured " << run.date << " on " << run.cpu << " (" << run.threads << " threads)"
      << (run.device.empty() ? std::string() : "; Vulkan device " + run.device) << ".\n";
   md << "Each cell: " << r.warmup << " warm-up frame" << (r.warmup == 1 ? "" : "s")

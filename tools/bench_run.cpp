@@ -272,6 +272,7 @@ class BenchRunner {
     frame_.camera = orbitCamera(model_.bounds(), orbit_, r_.fovDegrees, false);
     frame_.transferFunction = tf_;
     frame_.step = r_.step;
+    frame_.integration = run_.plan.integration;
     frame_.lookup = run_.plan.lookup;
   }
 

@@ -52,6 +52,9 @@ int main(int argc, char** argv) {
   app.add_option("--fov", r.fovDegrees, "vertical field of view (degrees)")->capture_default_str();
   app.add_option("--step", r.step, "world sampling step (0 = bounding-box diagonal / 512)")
       ->capture_default_str();
+  app.add_option("--integration", r.integration,
+                 "classification in every mode: preintegrated or sampled")
+      ->capture_default_str();
   app.add_option("--cache", r.cache, "proxy cache to read; when the file does not exist it is "
                                      "precomputed and written there (default: precompute into "
                                      "DIR/proxy_cache.h5)");

@@ -17,6 +17,7 @@
 #include <nlohmann/json.hpp>
 
 #include "core/camera.h"
+#include "core/integral.h"
 #include "core/transfer_function.h"
 #include "formats/image_io.h"
 #include "formats/json_io.h"
@@ -44,6 +45,9 @@ struct RenderRequest {
   double fovDegrees = 30.0;
   bool orthographic = false;
   double step = 0.0;
+  std::string integration = "preintegrated";
+  bool converged = false;
+  double convergedTolerance = 1e-4;
   std::string out;
   std::string floatOut;
   std::string saveCamera;
@@ -68,6 +72,7 @@ struct RenderJob {
   Camera camera;
   int width = 0, height = 0;
   double step = 0.0;
+  IntegrationMethod integration = IntegrationMethod::Preintegrated;
   int threads = 0;
   Eigen::Vector3d background{0, 0, 0};
   bool progress = true;
@@ -143,6 +148,15 @@ std::optional<Failure> prepare(const RenderRequest& r, Model& model, RenderJob& 
   if (!(std::isfinite(r.step) && r.step >= 0.0))
     return Failure{kExitUsage, "--step: expected a finite world step >= 0 (0 = default), found " +
                                    formatNumber(r.step)};
+  Result<IntegrationMethod> integration = parseIntegrationMethod(r.integration);
+  if (!integration) return Failure{kExitUsage, "--integration: " + integration.error()};
+  job.integration = *integration;
+  if (r.converged && r.mode != "reference")
+    return Failure{kExitUsage, "--converged: only the reference mode refines its step (found "
+                               "--mode " + r.mode + ")"};
+  if (!(r.convergedTolerance > 0.0 && r.convergedTolerance < 1.0))
+    return Failure{kExitUsage, "--converged-tolerance: expected an RMSE in (0, 1), found " +
+                                   formatNumber(r.convergedTolerance)};
 
   // Before any work: every output can be written, and the frame fits into memory.
   for (const auto& [option, path] : {std::pair{"--out", r.out}, std::pair{"--float", r.floatOut},
@@ -220,6 +234,9 @@ int runRender(const RenderRequest& r) {
   fs.height = job.height;
   fs.transferFunction = job.tf;
   fs.step = job.step;
+  fs.integration = job.integration;
+  fs.converged = r.converged;
+  fs.convergedTolerance = r.convergedTolerance;
   fs.background = job.background;
   fs.lookup = r.proxyLookup == "nearest" ? ProxyLookupMode::Nearest : ProxyLookupMode::Blend;
   fs.doublePrecision = r.mode == "direct" && r.precision == "double";
@@ -407,6 +424,17 @@ int main(int argc, char** argv) {
   app.add_option("--save-camera", r.saveCamera, "write the camera used to this JSON file");
   app.add_option("--step", r.step, "world sampling step Δ (0 = bounding-box diagonal / 512)")
       ->check(cli::NonNegative)
+      ->capture_default_str();
+  app.add_option("--integration", r.integration,
+                 "classification: preintegrated (the transfer function integrated exactly "
+                 "between samples, for a field linear between them: no rings on narrow bands) "
+                 "or sampled (the transfer function at each sample)")
+      ->capture_default_str();
+  app.add_flag("--converged", r.converged,
+               "reference mode: halve the step from --step until the image changes by an RMSE "
+               "below --converged-tolerance (at most 6 halvings; the step reached is printed)");
+  app.add_option("--converged-tolerance", r.convergedTolerance,
+                 "--converged: the RMSE between successive images that ends the refinement")
       ->capture_default_str();
   app.add_option("--out", r.out, "output PNG (8-bit RGBA); with --compare: the heatmap PNG");
   app.add_option("--float", r.floatOut, "output float image (PFM, RGB float32)");

@@ -5,7 +5,7 @@
 /// double, as the shader variant) with fixed strides, so both precisions share one layout.
 ///
 /// Input item (kDiffInputStride reals): [0] = element index or Bernstein degree p,
-/// [1..3] = a, [4..6] = b, [7..9] = c, [10..19] = ten more scalars. Output item (kDiffOutputStride reals), per function:
+/// [1..3] = a, [4..6] = b, [7..9] = c, [10..25] = sixteen more scalars. Output item (kDiffOutputStride reals), per function:
 /// - kDiffBernstein:      a.x = t;              out[0..3] = B_i^p(t), out[4..7] = dB_i^p/dt
 /// - kDiffComponents:     a = ξ;                out[0..2] = q(ξ), out[3 + 3c + a] = ∂q_c/∂ξ_a
 /// - kDiffConversion:     a = q (system and focus of the element);
@@ -41,7 +41,19 @@
 ///                                               out[7] = iterations, out[8] = 1 if done,
 ///                                               out[9] = the walk's sample index,
 ///                                               out[10..12] = its ξ, out[13] = its s,
-///                                               out[14] = 1 if it was cut short
+///                                               out[14] = 1 if it was cut short;
+///                        pre-integrated (the variant created with kSpecIntegration =
+///                        kIntegrationPreintegrated): ξ_out = [20..22], flags [23] = 1 entry
+///                        confirmed (a new walk evaluates the field at ξ = c), 2 exit
+///                        confirmed, 4 chain open (a walk going on, the value at its s
+///                        [24]);                 out[15] = the walk's value, out[16] = 1 if
+///                                               its chain is open
+/// - kDiffCompositeInterval: a = (v_front, v_back, length / Δref), b = accumulated rgb,
+///                        c.x = accumulated A; the table after the transfer function at
+///                        kBindingDiffTransferFunction (DiffPush::transferPointCount points);
+///                                               out[0..3] = accumulated after
+///                                               compositeInterval, out[4..7] =
+///                                               preintegrationMean(v_front, v_back)
 
 #include "common.h"
 #include "newton_options.h"
@@ -52,8 +64,8 @@ XIRAY_GPU_BEGIN
 XIRAY_CONST(uint, kBindingDiffInputs, 4u);
 XIRAY_CONST(uint, kBindingDiffOutputs, 5u);
 XIRAY_CONST(uint, kBindingDiffTransferFunction, 6u);
-XIRAY_CONST(uint, kDiffInputStride, 20u);
-XIRAY_CONST(uint, kDiffOutputStride, 16u);
+XIRAY_CONST(uint, kDiffInputStride, 26u);
+XIRAY_CONST(uint, kDiffOutputStride, 18u);
 XIRAY_CONST(uint, kDiffWorkgroupSize, 64u);
 
 XIRAY_CONST(uint, kDiffBernstein, 0u);
@@ -69,11 +81,12 @@ XIRAY_CONST(uint, kDiffCameraRay, 9u);
 XIRAY_CONST(uint, kDiffTransferLookup, 10u);
 XIRAY_CONST(uint, kDiffRefineHit, 11u);
 XIRAY_CONST(uint, kDiffNewtonWalk, 12u);
+XIRAY_CONST(uint, kDiffCompositeInterval, 13u);
 
 struct DiffPush {
   uint function;  ///< kDiff*
   uint count;     ///< number of items
-  uint transferPointCount;  ///< kDiffNewtonWalk's
+  uint transferPointCount;  ///< kDiffNewtonWalk's and kDiffCompositeInterval's
   uint pad1;
   GpuNewtonOptions newton;
   GpuCamera camera;  ///< kDiffCameraRay's

@@ -52,6 +52,11 @@ XIRAY_CONST(uint, kSegmentExitBoundary, 2u);
 /// pending entry at the next entry means a lost exit or such a sliver (6 entries on the 512²
 /// heart at orbit 30,20, whose rays cover 57,000 pixels).
 XIRAY_CONST(uint, kSegmentConflict, 4u);
+/// Flags of an item on the retry or fallback list (its other flags are spent by then): the
+/// entry's or walk's pre-integration chain is open (shaders/newton_segment.glsl NewtonWalk), and
+/// the exit has a field value (the direct mode's retry list: in xiSOut.z).
+XIRAY_CONST(uint, kSegmentChainOpen, 8u);
+XIRAY_CONST(uint, kSegmentExitValue, 16u);
 
 /// One segment: element e's entry and exit at one pixel, as rasterised (the list kernel
 /// refines them) or, in the fallback list, refined. A conflict (kSegmentConflict): "in" is

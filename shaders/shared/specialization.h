@@ -62,6 +62,10 @@ XIRAY_CONST(uint, kSpecStationsExact, 2u);
 /// generic: the shader's default is the default tolerance, 1e-3): a sample whose curve ξ lies
 /// beyond the unit cube by more than it is outside the element (shaders/proxy.comp).
 XIRAY_CONST(uint, kSpecProxyXiSlack, 6u);
+/// constant_id of the classification (kIntegration*, shaders/shared/integral.h; not generic:
+/// the shader's default is kIntegrationPreintegrated), chosen per render
+/// (IntegralOptions::method): the kernels of the method not used are not compiled.
+XIRAY_CONST(uint, kSpecIntegration, 9u);
 
 XIRAY_GPU_END
 

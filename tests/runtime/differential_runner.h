@@ -17,6 +17,7 @@
 #include "runtime/gpu_pipeline.h"
 #include "runtime/gpu_timestamps.h"
 #include "shaders/shared/differential.h"
+#include "shaders/shared/integral.h"
 #include "tests/runtime/gpu_test_context.h"
 
 namespace xiray::test {
@@ -72,7 +73,7 @@ void forEachPixelSegment(const RaySegmenter& segmenter, const Camera& camera, in
 struct DiffItem {
   double id = 0;  ///< element index or Bernstein degree
   Eigen::Vector3d a{0, 0, 0}, b{0, 0, 0}, c{0, 0, 0};
-  std::array<double, 10> r{};  ///< input reals [10] to [19]
+  std::array<double, 16> r{};  ///< input reals [10] to [25]
 };
 
 class DiffRunner {
@@ -80,9 +81,11 @@ class DiffRunner {
   /// With `specialised`, the kernel gets the model's specialisation constants
   /// (GpuModelBuffers::specialisations), as the rendering modes' kernels do, and runs their
   /// code path for this model; without, the generic path (every element kind at run time).
-  /// With `walk`, the kernel variant that runs kDiffNewtonWalk (and only that).
+  /// With `walk`, the kernel variant that runs kDiffNewtonWalk (and only that), pre-integrated
+  /// with `preintegrated`, else sampled (kSpecIntegration).
   DiffRunner(VulkanContext& ctx, const Model& model, bool doublePrecision,
-             const ScalarFieldRef* field = nullptr, bool specialised = false, bool walk = false)
+             const ScalarFieldRef* field = nullptr, bool specialised = false, bool walk = false,
+             bool preintegrated = false)
       : ctx_(ctx), double_(doublePrecision) {
     Result<GpuModelData> data = packModel(model, field);
     if (!data) FAIL(data.error());
@@ -94,14 +97,16 @@ class DiffRunner {
     bindings.push_back({gpu::kBindingDiffOutputs, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER});
     bindings.push_back(
         {gpu::kBindingDiffTransferFunction, VK_DESCRIPTOR_TYPE_UNIFORM_TEXEL_BUFFER});
-    Result<ComputeKernel> k =
-        ComputeKernel::create(ctx,
-                              walk ? (doublePrecision ? "differential_walk_d" : "differential_walk_f")
-                                   : (doublePrecision ? "differential_d" : "differential_f"),
-                              bindings,
-                              sizeof(gpu::DiffPush),
-                              specialised ? std::span<const Specialisation>(model_.specialisations)
-                                          : std::span<const Specialisation>());
+    std::vector<Specialisation> specialisations;
+    if (specialised) specialisations = model_.specialisations;
+    specialisations.push_back({gpu::kSpecIntegration, preintegrated
+                                                          ? gpu::kIntegrationPreintegrated
+                                                          : gpu::kIntegrationSampled});
+    Result<ComputeKernel> k = ComputeKernel::create(
+        ctx,
+        walk ? (doublePrecision ? "differential_walk_d" : "differential_walk_f")
+             : (doublePrecision ? "differential_d" : "differential_f"),
+        bindings, sizeof(gpu::DiffPush), specialisations);
     if (!k) FAIL(k.error());
     kernel_ = std::move(*k);
     model_.bindTo(kernel_.resources());

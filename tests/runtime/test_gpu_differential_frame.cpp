@@ -2,7 +2,8 @@
 // (docs/conventions.md "C++ and GLSL"), dispatched through shaders/differential.comp on the
 // Vulkan device (lavapipe here) in float and double kernels: compositing, opacity correction,
 // termination and the first sample index (core/integral.h), pixel rays (core/camera.h), the
-// transfer-function lookup (core/transfer_function.h), and the refinement of peeled hits
+// transfer-function lookup (core/transfer_function.h), the pre-integrated interval
+// (core/preintegration.h), and the refinement of peeled hits
 // (shaders/face_hit.glsl) against the exact face crossings of core/segments.h. The element
 // twins are in test_gpu_differential.cpp.
 #include <algorithm>
@@ -18,6 +19,7 @@
 #include "core/camera.h"
 #include "core/faces.h"
 #include "core/integral.h"
+#include "core/preintegration.h"
 #include "core/segments.h"
 #include "core/transfer_function.h"
 #include "runtime/depth_peeling.h"
@@ -207,6 +209,66 @@ TEST_CASE("GPU differential: transfer-function lookup", "[gpu]") {
       }
       CAPTURE(err);
       REQUIRE(err <= 1e-6);
+    }
+  }
+  test::requireNoValidationErrors(ctx);
+}
+
+TEST_CASE("GPU differential: pre-integrated interval compositing", "[gpu]") {
+  // compositeInterval and preintegrationMean (shaders/preintegration.glsl) on the table that
+  // uploadTransferFunction packs, against the C++ on the table in double: intervals across
+  // many cells, within one, of one value, beyond the table's ends, across the three-band
+  // preset's steps, and with a NaN end.
+  VulkanContext& ctx = test::gpuTestContext();
+  Model empty;
+  std::mt19937 rng(16);
+  std::uniform_real_distribution<double> u(0.0, 1.0);
+  for (const std::string& name : transferFunctionPresetNames()) {
+    Result<TransferFunction> preset = transferFunctionPreset(name);
+    REQUIRE(preset.ok());
+    const TransferFunction tf = preset->rescale ? preset->rescaledTo(-3.0, 7.0) : *preset;
+    const PreintegrationTable table = buildPreintegrationTable(tf);
+    const double lo = tf.domainLo(), w = tf.domainHi() - lo, cell = 1.0 / table.cellsPerUnit;
+    std::vector<test::DiffItem> items;
+    for (int n = 0; n < 400; ++n) {
+      const double vf = lo - 0.2 * w + 1.4 * w * u(rng);
+      const double spans[] = {1.4 * w * (u(rng) - 0.5), 3.0 * cell * (u(rng) - 0.5),
+                              0.3 * cell * u(rng), 0.0};
+      test::DiffItem item{0, {vf, vf + spans[n % 4], 0.1 + 3.0 * u(rng)}};
+      item.b = {0.3 * u(rng), 0.3 * u(rng), 0.3 * u(rng)};
+      item.c = {0.9 * u(rng), 0, 0};
+      items.push_back(item);
+    }
+    items.push_back({0, {std::numeric_limits<double>::quiet_NaN(), lo + 0.5 * w, 1.0}});
+    for (const Precision& prec : precisions(ctx)) {
+      CAPTURE(name, prec.isDouble);
+      test::DiffRunner runner(ctx, empty, prec.isDouble);
+      runner.setTransferFunction(tf);
+      const std::vector<double> out = runner.run(gpu::kDiffCompositeInterval, items);
+      double accErr = 0.0, meanErr = 0.0;
+      for (size_t i = 0; i < items.size(); ++i) {
+        // The values as the kernel reads them (float).
+        const double vf = double(float(items[i].a[0])), vb = double(float(items[i].a[1]));
+        Eigen::Vector4d acc(float(items[i].b[0]), float(items[i].b[1]), float(items[i].b[2]),
+                            float(items[i].c[0]));
+        compositeInterval(acc, table, vf, vb, double(float(items[i].a[2])));
+        const Eigen::Vector4d mean = table.mean(vf, vb);
+        const double* o = &out[i * gpu::kDiffOutputStride];
+        CAPTURE(i, vf, vb, acc.transpose(), mean.transpose(), o[0], o[3], o[4]);
+        if (std::isnan(vf)) {
+          REQUIRE(o[3] == float(items[i].c[0]));  // nothing composited
+          continue;
+        }
+        for (int k = 0; k < 4; ++k) {
+          accErr = std::max(accErr, std::abs(o[k] - acc[k]));
+          meanErr = std::max(meanErr, std::abs(o[4 + k] - mean[k]));
+        }
+      }
+      CAPTURE(accErr, meanErr);
+      // Float: the cell coordinate (up to ~1e3) is rounded by ~6e-5 of a cell, which moves the
+      // weights of partial cells (measured: 4.3e-6 and 2.6e-6 at most).
+      REQUIRE(accErr <= 2e-5);
+      REQUIRE(meanErr <= 2e-5);
     }
   }
   test::requireNoValidationErrors(ctx);

@@ -36,6 +36,7 @@ struct SegmentCase {
   double stepDivisor;  // Δ = bounding-box diagonal / stepDivisor
   double alphaScale;   // the transfer function's opacities × alphaScale
   size_t minItems;     // segments expected at least
+  bool preintegrated;  // IntegrationMethod::Preintegrated, else Sampled
 };
 
 // The C++ side of every segment of the pixel rays, as items and expected results.
@@ -46,8 +47,11 @@ struct SegmentItems {
   int64_t retries = 0, failures = 0;
 };
 
+// Pre-integrated with `table`: every segment's entry and exit count as confirmed (flags 1 | 2,
+// the exit's ξ in r[10..12]), as the reference's exact segments are.
 SegmentItems segmentItems(const Model& model, const ScalarFieldRef& field,
-                          const TransferFunction& tf, int n, const ResolvedSteps& steps) {
+                          const TransferFunction& tf, int n, const ResolvedSteps& steps,
+                          const PreintegrationTable* table = nullptr) {
   SegmentItems out;
   const RaySegmenter segmenter(model);
   const Camera camera = orbitCamera(model.bounds(), OrbitParameters{});
@@ -63,10 +67,11 @@ SegmentItems segmentItems(const Model& model, const ScalarFieldRef& field,
     }
     Eigen::Vector4d acc = Eigen::Vector4d::Zero();
     RenderStatistics stats;
-    integrateSegmentReference(model, field, tf, ray, seg, steps,
+    integrateSegmentReference(model, field, tf, table, ray, seg, steps,
                               ReferenceOptions::noPolish(), acc, stats);
     test::DiffItem item{double(seg.element), ray.origin, ray.direction, seg.xiIn};
-    item.r = {seg.sIn, seg.sOut, steps.step, steps.stepRatio, -1, 1, 0, 0, 0, 0};
+    item.r = {seg.sIn, seg.sOut, steps.step, steps.stepRatio, -1, 1, 0, 0, 0, 0,
+              seg.xiOut[0], seg.xiOut[1], seg.xiOut[2], 3, 0, 0};
     out.items.push_back(item);
     out.expected.push_back(acc);
     out.samples.push_back(stats.samples);
@@ -89,12 +94,15 @@ TEST_CASE("GPU differential: the Newton segment walk against the reference's seg
   // iterations than lavapipe's loop limit allows a row of lanes in kernels whose element
   // sums do not unroll (docs/design.md "Limits of the GPU runtime"). Both kernels specialised
   // to the model, as the rendering modes' are.
+  // The heart also pre-integrated (the walk's chain of intervals, shaders/newton_segment.glsl).
   const std::vector<SegmentCase> cases = {
-      {"heart", "radial_strain", *coolWarm, 48, kDefaultStepDivisor, 1.0, 1000},
-      {"tongue:1", "fibre_longitudinal.z", *coolWarm, 32, 4 * kDefaultStepDivisor, 0.05, 100},
+      {"heart", "radial_strain", *coolWarm, 48, kDefaultStepDivisor, 1.0, 1000, false},
+      {"heart", "radial_strain", *coolWarm, 48, kDefaultStepDivisor, 1.0, 1000, true},
+      {"tongue:1", "fibre_longitudinal.z", *coolWarm, 32, 4 * kDefaultStepDivisor, 0.05, 100,
+       false},
   };
   for (const SegmentCase& c : cases) {
-    CAPTURE(c.model);
+    CAPTURE(c.model, c.preintegrated);
     Result<Model> model = makeBuiltinModel(c.model);
     REQUIRE(model.ok());
     Result<ScalarFieldRef> field = resolveScalarField(*model, c.field);
@@ -111,7 +119,9 @@ TEST_CASE("GPU differential: the Newton segment walk against the reference's seg
     integral.referenceStep = defaultStep(model->bounds());
     Result<ResolvedSteps> steps = resolveSteps(model->bounds(), integral, tf);
     REQUIRE(steps.ok());
-    const SegmentItems s = segmentItems(*model, *field, tf, c.rays, *steps);
+    const PreintegrationTable table = buildPreintegrationTable(tf);
+    const SegmentItems s =
+        segmentItems(*model, *field, tf, c.rays, *steps, c.preintegrated ? &table : nullptr);
     REQUIRE(s.items.size() >= c.minItems);
     int64_t totalSamples = 0;
     for (int64_t k : s.samples) totalSamples += k;
@@ -126,7 +136,7 @@ TEST_CASE("GPU differential: the Newton segment walk against the reference's seg
       options.residualTolerance = prec.isDouble ? 1e-10f : gpu::kFloatResidualTolerance;
       options.xiSlack = 1e-6f;
       test::DiffRunner runner(ctx, *model, prec.isDouble, &*field, /*specialised=*/true,
-                              /*walk=*/true);
+                              /*walk=*/true, c.preintegrated);
       runner.setTransferFunction(tf);
       const std::vector<double> out = runner.run(gpu::kDiffNewtonWalk, s.items, options);
       // The direct mode's two passes: without retry, then the walks that stopped go on from
@@ -145,6 +155,8 @@ TEST_CASE("GPU differential: the Newton segment walk against the reference's seg
         item.r[4] = o[9];   // its sample index
         item.r[5] = 1;
         for (int k = 0; k < 4; ++k) item.r[6 + k] = o[k];
+        item.r[13] = 2 + (o[16] == 1.0 ? 4 : 0);  // the chain as the walk left it
+        item.r[14] = o[15];
         second.push_back(item);
         stoppedAt.push_back(i);
       }

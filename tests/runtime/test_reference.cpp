@@ -1,6 +1,7 @@
 // The reference renderer against a brute-force renderer and against closed-form integrals.
 #include <catch2/catch.hpp>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdlib>
 #include <string>
@@ -94,6 +95,7 @@ TEST_CASE("reference renderer equals a brute-force renderer on the built-in hear
   const int w = 64, h = 64;
   ReferenceOptions options;  // default step: diagonal / 512
   options.background = {0.1, 0.2, 0.3};
+  options.integral.method = IntegrationMethod::Sampled;  // as the brute force composites
   const ReferenceRenderer renderer(model);
   RenderStatistics stats;
   auto image = renderer.render(camera, w, h, *field, tf, options, &stats);
@@ -183,7 +185,8 @@ TEST_CASE("reference renderer matches the closed-form integral on a trilinear un
     std::vector<RaySegment> segments;
     RenderStatistics stats;
     const Eigen::Vector4d got =
-        renderer.renderRay({c.origin, c.direction}, *field, tf, *steps, options, ws, segments, stats);
+        renderer.renderRay({c.origin, c.direction}, *field, tf, nullptr, *steps, options, ws,
+                           segments, stats);
     CAPTURE(got.transpose(), expected.transpose());
     REQUIRE(stats.samples == n);
     REQUIRE((got - expected).cwiseAbs().maxCoeff() <= 1e-12);
@@ -211,11 +214,79 @@ TEST_CASE("reference renderer matches the closed-form integral on a trilinear un
     SegmentWorkspace ws;
     std::vector<RaySegment> segments;
     RenderStatistics stats;
-    const Eigen::Vector4d got = renderer.renderRay({o, d}, *field, tf, *steps, options, ws,
+    const Eigen::Vector4d got = renderer.renderRay({o, d}, *field, tf, nullptr, *steps, options, ws,
                                                    segments, stats);
     CAPTURE(got.transpose(), expected.transpose(), tau);
     REQUIRE((got - expected).cwiseAbs().maxCoeff() <= step * tau * 1.0);
+
+    // Pre-integrated, a step a thousand times as long gets the opacity exactly (the field is
+    // linear along the ray and the opacity constant) and the colour within 1e-4, where the
+    // sampled sum at that step is off by about Δ·τ.
+    options.integral.step = 0.01;
+    auto coarse = resolveSteps(model.bounds(), options.integral, tf);
+    REQUIRE(coarse.ok());
+    const PreintegrationTable table = buildPreintegrationTable(tf);
+    RenderStatistics preStats, sampledStats;
+    const Eigen::Vector4d pre = renderer.renderRay({o, d}, *field, tf, &table, *coarse, options,
+                                                   ws, segments, preStats);
+    const Eigen::Vector4d sampled = renderer.renderRay({o, d}, *field, tf, nullptr, *coarse,
+                                                       options, ws, segments, sampledStats);
+    CAPTURE(pre.transpose(), sampled.transpose());
+    REQUIRE(std::abs(pre[3] - expected[3]) <= 1e-9);
+    REQUIRE((pre - expected).cwiseAbs().maxCoeff() <= 1e-4);
+    REQUIRE((sampled - expected).cwiseAbs().maxCoeff() > 10 * (pre - expected).cwiseAbs().maxCoeff());
+    REQUIRE(preStats.samples == sampledStats.samples);
   }
+}
+
+TEST_CASE("reference renderer: narrow bands pre-integrated agree across steps, sampled do not",
+          "[runtime]") {
+  // The seed's three bands (each 6 % of the radial strain's range) at the default step Δ and
+  // at Δ/4: sampled, where a band surface lies between samples decides whether it is seen (the
+  // rings of "wood grain"); pre-integrated, the images agree.
+  auto heart = makeBuiltinModel("heart");
+  REQUIRE(heart.ok());
+  auto field = resolveScalarField(*heart, "radial_strain");
+  REQUIRE(field.ok());
+  const Camera camera = orbitCamera(heart->bounds(), OrbitParameters{}, 30.0);
+  const ReferenceRenderer renderer(*heart);
+  const int n = 64;
+  const double step = defaultStep(heart->bounds());
+  // Over the pixels the model covers: the RMSE, and the share off by more than 1/255.
+  struct Agreement {
+    double rmse = 0.0, above = 0.0;
+  };
+  auto agreement = [&](IntegrationMethod method) {
+    Image images[2];
+    for (int i = 0; i < 2; ++i) {
+      ReferenceOptions options;
+      options.integral.method = method;
+      options.integral.step = i == 0 ? step : step / 4.0;
+      auto image = renderer.render(camera, n, n, *field, threeBandPreset(), options);
+      REQUIRE(image.ok());
+      images[i] = std::move(*image);
+    }
+    double sum = 0.0;
+    int covered = 0, above = 0;
+    for (int y = 0; y < n; ++y)
+      for (int x = 0; x < n; ++x) {
+        const Rgba &a = images[0].at(x, y), &b = images[1].at(x, y);
+        if (a.a == 0.0f && b.a == 0.0f) continue;
+        ++covered;
+        const double d[3] = {a.r - b.r, a.g - b.g, a.b - b.b};
+        sum += (d[0] * d[0] + d[1] * d[1] + d[2] * d[2]) / 3.0;
+        if (std::max({std::abs(d[0]), std::abs(d[1]), std::abs(d[2])}) > 1.0 / 255.0) ++above;
+      }
+    REQUIRE(covered > n * n / 8);
+    return Agreement{std::sqrt(sum / covered), double(above) / covered};
+  };
+  const Agreement pre = agreement(IntegrationMethod::Preintegrated);
+  const Agreement sampled = agreement(IntegrationMethod::Sampled);
+  CAPTURE(pre.rmse, pre.above, sampled.rmse, sampled.above);
+  CHECK(pre.rmse <= 1.0 / 255.0);
+  CHECK(pre.above <= 0.01);
+  CHECK(sampled.rmse > 1.0 / 255.0);
+  CHECK(sampled.above > 0.1);
 }
 
 TEST_CASE("reference renderer: background, statistics and rejected inputs", "[runtime]") {
@@ -234,6 +305,7 @@ TEST_CASE("reference renderer: background, statistics and rejected inputs", "[ru
   options.background = {0.25, 0.5, 0.75};
   options.threads = 2;
   options.tileSize = 5;
+  options.integral.method = IntegrationMethod::Sampled;  // eight samples reach 0.995
   RenderStatistics stats;
   auto image = renderer.render(camera, 16, 16, *field, tf, options, &stats);
   REQUIRE(image.ok());

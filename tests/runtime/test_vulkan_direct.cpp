@@ -252,7 +252,12 @@ TEST_CASE("Direct mode: rays that graze the exterior surface match the reference
                   (long long)stats.newtonFailures, (long long)stats.samplesOutside);
       CHECK(above == 0);
       CHECK(diff.maxAbsError <= 0.1);
-      CHECK(diff.rmse <= 2e-4);
+      // Pre-integrated, the reference integrates every segment up to its exact ends; the GPU
+      // modes start and end the chain of intervals only at ends confirmed on the element, so
+      // a segment between the inflated hull's fragments loses the part before its first and
+      // after its last sample (RMSE 2.5e-5 at the default tessellation, 4.3e-4 at 17, whose
+      // inflation is larger; sampled, both about 3e-5).
+      CHECK(diff.rmse <= (tessellation == 17 ? 6e-4 : 1e-4));
       // Some samples lie between the inflated hull and the elements, a small part (at the
       // coarse tessellation, whose inflation is larger, on both models).
       if (tessellation == 17) CHECK(stats.samplesOutside > 0);
@@ -273,12 +278,17 @@ TEST_CASE("Direct mode in double precision matches the reference", "[gpu]") {
   Result<TransferFunction> tf = transferFunctionPreset("three-band");
   REQUIRE(tf.ok());
   const int size = 96;
+  // Sampled: the pre-integration table is read in float in both precisions (~1e-6), which
+  // would hide what double Newton gains.
+  ReferenceOptions referenceOptions;
+  referenceOptions.integral.method = IntegrationMethod::Sampled;
   ReferenceRenderer reference(*heart);
-  Result<Image> expected = reference.render(camera, size, size, *field, *tf, ReferenceOptions{});
+  Result<Image> expected = reference.render(camera, size, size, *field, *tf, referenceOptions);
   REQUIRE(expected.ok());
   Result<std::unique_ptr<DirectRenderer>> direct = DirectRenderer::create(ctx, *heart, *field);
   if (!direct) FAIL(direct.error());
   DirectOptions options;
+  options.integral.method = IntegrationMethod::Sampled;
   if (!ctx.hasShaderFloat64()) {
     REQUIRE_FALSE((*direct)->hasDoublePrecision());
     options.doublePrecision = true;

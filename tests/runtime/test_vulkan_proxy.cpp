@@ -1,7 +1,8 @@
 // The `proxy` mode on the Vulkan device (lavapipe here): (a) images against the CPU reference
 // renderer (runtime/reference_renderer.h) on builtin:heart and a tongue; (b) the 16-proxy blend
 // closer to the reference than the seed's nearest proxy; (c) the segment work list against
-// per-layer integration, and frame times. The GLSL lookup against core/proxy.cpp is in
+// per-layer integration, and frame times; (d) every GPU mode follows the classification
+// (pre-integrated or sampled). The GLSL lookup against core/proxy.cpp is in
 // test_vulkan_proxy_lookup.cpp; the proxy tables (tests/runtime/proxy_test_tables.h) are built
 // once per executable.
 #include <chrono>
@@ -372,6 +373,78 @@ TEST_CASE("Segment work list: the same images as per-layer integration, heart an
   // The heart's direct mode takes the retry pass (shaders/direct.comp XIRAY_DIRECT_RETRY).
   REQUIRE(requireWorkListEqualsPerLayer(heartModel(), "radial_strain", "three-band", 96) > 0);
   requireWorkListEqualsPerLayer(tongueModel("tongue:2"), "fibre_grid", "cool-warm", 64);
+}
+
+TEST_CASE("Every GPU mode follows the classification: pre-integrated and sampled",
+          "[gpu]") {
+  // The seed's narrow bands, where the two classifications differ most: each GPU mode's image
+  // of one classification matches the reference's of the same one, and not the other's (the
+  // kernels are specialised to it, kSpecIntegration).
+  VulkanContext& ctx = test::gpuTestContext();
+  const Model& model = heartModel();
+  const TestScene scene = sceneFor(model, "radial_strain", "three-band");
+  const int size = 96;
+  const ReferenceRenderer reference(model);
+  Result<std::unique_ptr<DirectRenderer>> direct =
+      DirectRenderer::create(ctx, model, scene.field);
+  if (!direct) FAIL(direct.error());
+  Result<std::unique_ptr<ProxyRenderer>> proxy =
+      ProxyRenderer::create(ctx, model, scene.field, tableFor(model));
+  if (!proxy) FAIL(proxy.error());
+  ResampleOptions gridOptions;
+  gridOptions.samples = 128;
+  Result<ResampleGrid> grid = buildResampleGrid(model, scene.field, gridOptions);
+  if (!grid) FAIL(grid.error());
+  Result<std::unique_ptr<ResampleRenderer>> resample =
+      ResampleRenderer::create(ctx, *grid, model.bounds());
+  if (!resample) FAIL(resample.error());
+  const IntegrationMethod methods[] = {IntegrationMethod::Preintegrated,
+                                       IntegrationMethod::Sampled};
+  Image references[2], directs[2], proxies[2], resampled[2];
+  for (int m = 0; m < 2; ++m) {
+    ReferenceOptions ro;
+    ro.integral.method = methods[m];
+    Result<Image> r = reference.render(scene.camera, size, size, scene.field, scene.tf, ro);
+    DirectOptions dOptions;
+    dOptions.integral.method = methods[m];
+    Result<Image> d = (*direct)->render(scene.camera, size, size, scene.tf, dOptions);
+    ProxyOptions pOptions;
+    pOptions.integral.method = methods[m];
+    Result<Image> p = (*proxy)->render(scene.camera, size, size, scene.tf, pOptions);
+    ResampleRenderOptions sOptions;
+    sOptions.integral.method = methods[m];
+    Result<Image> g = (*resample)->render(scene.camera, size, size, scene.tf, sOptions);
+    for (const Result<Image>* image : {&r, &d, &p, &g})
+      if (!*image) FAIL(image->error());
+    references[m] = std::move(*r);
+    directs[m] = std::move(*d);
+    proxies[m] = std::move(*p);
+    resampled[m] = std::move(*g);
+  }
+  const double between = compareImages(references[0], references[1], 1.0).rmse;
+  for (int m = 0; m < 2; ++m) {
+    const double directSame = compareImages(directs[m], references[m], 1.0).rmse;
+    const double directOther = compareImages(directs[m], references[1 - m], 1.0).rmse;
+    const double proxySame = compareImages(proxies[m], references[m], 1.0).rmse;
+    const double proxyOther = compareImages(proxies[m], references[1 - m], 1.0).rmse;
+    const double resampleSame = compareImages(resampled[m], references[m], 1.0).rmse;
+    CAPTURE(integrationMethodName(methods[m]), between, directSame, directOther, proxySame,
+            proxyOther, resampleSame);
+    std::printf("%s: reference vs the other classification RMSE %.2g; direct %.2g (other "
+                "%.2g), proxy %.2g (other %.2g), resample 128³ %.2g\n",
+                integrationMethodName(methods[m]), between, directSame, directOther, proxySame,
+                proxyOther, resampleSame);
+    // Direct is the reference's mapping in float (RMSE ~4e-6); the proxy's own mapping error
+    // (~1.5e-3 with the test table) is of the order of the classifications' difference, so it
+    // is compared with its distance to the other one (measured 1.5e-3 against 4.1e-3).
+    CHECK(directSame <= 0.05 * between);
+    CHECK(directOther >= 0.5 * between);
+    CHECK(proxySame <= 0.6 * proxyOther);
+    CHECK(resampleSame <= 0.03);
+  }
+  // The resample kernels differ as the reference's classifications do.
+  CHECK(compareImages(resampled[0], resampled[1], 1.0).rmse >= 0.3 * between);
+  test::requireNoValidationErrors(ctx);
 }
 
 TEST_CASE("Proxy mode: 64² full builtin:tongue matches the CPU reference", "[gpu][slow]") {

@@ -67,9 +67,14 @@ void BackgroundReference::run(ReferenceJob job) {
   }
   ReferenceOptions options;
   options.integral.step = job.step;
+  options.integral.method = job.integration;
   options.background = job.background;
   auto steps = resolveSteps(model_.bounds(), options.integral, tf);
   if (!steps) return finish(Error{steps.error()});
+  PreintegrationTable table;
+  if (steps->method == IntegrationMethod::Preintegrated) table = buildPreintegrationTable(tf);
+  const PreintegrationTable* preintegration =
+      steps->method == IntegrationMethod::Preintegrated ? &table : nullptr;
 
   Image image(job.width, job.height);
   parallelFor(static_cast<size_t>(job.height), job.threads, [&](size_t row) {
@@ -80,8 +85,8 @@ void BackgroundReference::run(ReferenceJob job) {
     const int y = static_cast<int>(row);
     for (int x = 0; x < job.width; ++x) {
       const Eigen::Vector4d c =
-          renderer_->renderRay(job.camera.ray(x, y, job.width, job.height), job.field, tf, *steps,
-                               options, workspace, segments, stats);
+          renderer_->renderRay(job.camera.ray(x, y, job.width, job.height), job.field, tf,
+                               preintegration, *steps, options, workspace, segments, stats);
       image.at(x, y) = {static_cast<float>(c[0]), static_cast<float>(c[1]),
                         static_cast<float>(c[2]), static_cast<float>(c[3])};
     }

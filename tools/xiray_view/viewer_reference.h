@@ -14,6 +14,7 @@
 #include "core/camera.h"
 #include "core/field.h"
 #include "core/image.h"
+#include "core/integral.h"
 #include "core/model.h"
 #include "core/result.h"
 #include "core/transfer_function.h"
@@ -27,6 +28,7 @@ struct ReferenceJob {
   ScalarFieldRef field;
   TransferFunction transferFunction;
   double step = 0.0;  ///< 0 = default
+  IntegrationMethod integration = IntegrationMethod::Preintegrated;
   Eigen::Vector3d background{0.0, 0.0, 0.0};
   int threads = 0;  ///< 0 = all cores
 };
