@@ -80,6 +80,35 @@ Eigen::Vector4d PreintegrationTable::mean(double vFront, double vBack) const {
          ((1.0 - f0) + (i1 - i0 - 1) + f1);
 }
 
+bool chainStep(IntervalChain& chain, double s, bool placed, double v, double halfStep,
+               double& front, double& back, double& length) {
+  bool has;
+  if (placed) {
+    front = chain.open ? chain.value : v;
+    back = v;
+    length = chain.open ? s - chain.s : std::min(halfStep, s - chain.s);
+    has = true;
+    chain.value = v;
+    chain.open = true;
+  } else {
+    front = chain.value;
+    back = chain.value;
+    length = std::min(halfStep, s - chain.s);
+    has = chain.open;
+    chain.open = false;
+  }
+  chain.s = s;
+  return has;
+}
+
+bool chainEnd(const IntervalChain& chain, double sOut, bool exitKnown, double vOut,
+              double halfStep, double& front, double& back, double& length) {
+  front = chain.value;
+  back = exitKnown ? vOut : chain.value;
+  length = exitKnown ? sOut - chain.s : std::min(halfStep, sOut - chain.s);
+  return chain.open;
+}
+
 void compositeInterval(Eigen::Vector4d& accumulated, const PreintegrationTable& table,
                        double vFront, double vBack, double lengthRatio) {
   const Eigen::Vector4d m = table.mean(vFront, vBack);

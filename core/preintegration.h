@@ -51,6 +51,31 @@ struct PreintegrationTable {
 /// The table of a validated transfer function with rescale = false.
 PreintegrationTable buildPreintegrationTable(const TransferFunction& tf);
 
+/// The chain of intervals along one segment: consecutive points placed (samples inside the
+/// element with a field value, and the segment's ends where they are known) are joined by
+/// intervals. A skipped sample (Newton fails or places it outside, the field is undefined, a
+/// proxy curve leaves the element, the resample mask is off) breaks the chain; as a sampled
+/// step stands for the half steps on both sides of its sample, the interval up to it is
+/// replaced by half a step (at most) at the last value, and the one after it by half a step at
+/// the next value. An end not known on the element (the GPU modes' unconfirmed ends) counts as
+/// a skipped point. `s` is the last point placed while open, else where the gap began.
+/// GLSL twin: shaders/preintegration.glsl IntervalChain, chainStep, chainEnd.
+struct IntervalChain {
+  double s = 0.0;
+  double value = 0.0;
+  bool open = false;
+};
+
+/// The interval the next point at s contributes (placed with value v, or skipped): returns
+/// whether there is one, and its values and length; advances the chain.
+bool chainStep(IntervalChain& chain, double s, bool placed, double v, double halfStep,
+               double& front, double& back, double& length);
+
+/// The last interval, to the segment's exit at sOut: to the exit's value vOut where
+/// `exitKnown`, else half a step (at most) at the last value. False where the chain is not open.
+bool chainEnd(const IntervalChain& chain, double sOut, bool exitKnown, double vOut,
+              double halfStep, double& front, double& back, double& length);
+
 /// Composites the interval from a point of value vFront to one of value vBack, lengthRatio =
 /// its world length / Δref, into `accumulated` (premultiplied (C, A), as compositeSample).
 /// Nothing where either value is NaN. GLSL twin: compositeInterval.

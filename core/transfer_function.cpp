@@ -29,6 +29,14 @@ double TransferFunction::domainHi() const { return points.empty() ? 0.0 : points
 TransferFunction TransferFunction::rescaledTo(double lo, double hi) const {
   TransferFunction out = *this;
   out.rescale = false;
+  // A constant field (det J of an affine element, say) has no width to stretch onto: centre
+  // the function on its value instead of stacking every point on it, where the colour would
+  // depend on the last bit of each mode's arithmetic.
+  if (!(hi - lo > 1e-12 * std::max({1.0, std::abs(lo), std::abs(hi)}))) {
+    const double centre = 0.5 * (lo + hi), half = 1e-3 * std::max(1.0, std::abs(centre));
+    lo = centre - half;
+    hi = centre + half;
+  }
   const double d0 = domainLo(), width = domainHi() - d0;
   for (auto& p : out.points) p.x = width > 0.0 ? lo + (p.x - d0) / width * (hi - lo) : lo;
   return out;

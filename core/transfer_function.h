@@ -43,7 +43,9 @@ class TransferFunction {
   double domainLo() const;
   double domainHi() const;
   /// A copy with x mapped affinely from [domainLo, domainHi] onto [lo, hi] (rescale = false
-  /// afterwards). A one-point or zero-width function maps every point to lo.
+  /// afterwards). A one-point or zero-width function maps every point to lo. A zero-width
+  /// range (a constant field) is widened to its centre ± 1e-3·max(1, |centre|), so that the
+  /// value gets the function's middle, not whichever side of a stack of steps rounding picks.
   TransferFunction rescaledTo(double lo, double hi) const;
   /// Checks that there is at least one point, x are finite and sorted, channels in [0, 1],
   /// and referenceStep >= 0. The message names the offending point.

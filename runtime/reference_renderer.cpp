@@ -192,11 +192,14 @@ bool integrateSegmentReference(const Model& model, const ScalarFieldRef& field,
   const Element& element = model.elements[seg.element];
   Eigen::Vector3d xiPrev = seg.xiIn;
   double sPrev = seg.sIn;
-  // Pre-integrated: the last point placed, whose interval to the next one is composited; the
-  // chain starts at the entry and breaks at a skipped sample.
-  const double perReferenceStep = 1.0 / steps.referenceStep;
-  double vPrev = 0.0;
-  bool open = preintegration && evaluateScalar(model, field, seg.element, seg.xiIn, vPrev);
+  // Pre-integrated: the chain of intervals (core/preintegration.h) from the entry, whose ξ is
+  // exact.
+  const double perReferenceStep = 1.0 / steps.referenceStep, halfStep = 0.5 * steps.step;
+  IntervalChain chain;
+  chain.s = seg.sIn;
+  chain.open =
+      preintegration && evaluateScalar(model, field, seg.element, seg.xiIn, chain.value);
+  double front, back, length;
   for (int64_t k = firstSampleIndex(seg.sIn, steps.step);; ++k) {
     const double s = samplePosition(k, steps.step);
     if (s >= seg.sOut) break;
@@ -208,34 +211,29 @@ bool integrateSegmentReference(const Model& model, const ScalarFieldRef& field,
       ++stats.newtonRetries;
       r = inverseMap(element, x, grid);
       stats.newtonIterations += r.iterations;
-      if (r.status != InverseStatus::Inside) {
-        ++stats.newtonFailures;
-        open = false;
-        continue;
-      }
+      if (r.status != InverseStatus::Inside) ++stats.newtonFailures;
     }
-    xiPrev = r.xi;
-    double v;
-    if (!evaluateScalar(model, field, seg.element, r.xi, v)) {
+    const bool inside = r.status == InverseStatus::Inside;
+    if (inside) {
+      xiPrev = r.xi;
       sPrev = s;
-      open = false;
-      continue;
     }
-    ++stats.samples;
-    if (!preintegration) {
-      sPrev = s;
+    double v = 0.0;
+    const bool defined = inside && evaluateScalar(model, field, seg.element, r.xi, v);
+    if (preintegration) {
+      if (chainStep(chain, s, defined, v, halfStep, front, back, length))
+        compositeInterval(acc, *preintegration, front, back, length * perReferenceStep);
+    } else if (defined) {
       compositeSample(acc, tf.lookup(v), steps.stepRatio);
-    } else {
-      if (open) compositeInterval(acc, *preintegration, vPrev, v, (s - sPrev) * perReferenceStep);
-      sPrev = s;
-      vPrev = v;
-      open = true;
     }
+    if (defined) ++stats.samples;
     if (rayTerminated(acc)) return true;
   }
-  double vOut;
-  if (open && evaluateScalar(model, field, seg.element, seg.xiOut, vOut)) {
-    compositeInterval(acc, *preintegration, vPrev, vOut, (seg.sOut - sPrev) * perReferenceStep);
+  double vOut = 0.0;
+  const bool exitKnown =
+      preintegration && evaluateScalar(model, field, seg.element, seg.xiOut, vOut);
+  if (preintegration && chainEnd(chain, seg.sOut, exitKnown, vOut, halfStep, front, back, length)) {
+    compositeInterval(acc, *preintegration, front, back, length * perReferenceStep);
     if (rayTerminated(acc)) return true;
   }
   return false;

@@ -104,9 +104,9 @@ Result<std::pair<double, double>> scalarFieldRange(const Model& model, const Sca
 /// (`newton` with InitialGuess::Given; the first from the entry ξ), retried from the seed
 /// grid where that does not report Inside, composited front to back into `acc`: with
 /// `preintegration` (IntegrationMethod::Preintegrated) every interval between consecutive
-/// points placed, from the entry ξ at sIn to the exit ξ at sOut (compositeInterval; a skipped
-/// sample breaks the chain, the next placed one starts it again), else each sample's transfer
-/// function (compositeSample). Returns true
+/// points placed, from the entry ξ at sIn to the exit ξ at sOut (compositeInterval, along
+/// the chain of core/preintegration.h IntervalChain: a skipped sample breaks it), else each
+/// sample's transfer function (compositeSample). Returns true
 /// when the ray terminated (rayTerminated). Counts samples, iterations, retries and failures
 /// in `stats`. Its float twin is shaders/newton_segment.glsl (integrateSegmentNewton,
 /// walkSegmentNewton), which the direct mode and the proxy mode's fallback run; the two are

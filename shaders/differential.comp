@@ -149,8 +149,7 @@ void main() {
     NewtonWalk walk = startNewtonWalk(c, inputs[in0 + 10], step, entryDefined, vIn);
     if (k >= 0) {
       walk.k = k;
-      walk.open = (flags & 4u) != 0u;
-      walk.vPrev = float(inputs[in0 + 24]);
+      walk.chain = startChain(walk.sPrev, (flags & 4u) != 0u, float(inputs[in0 + 24]));
     }
     GpuNewtonOptions given = push.newton;
     given.initialGuess = kGuessGiven;
@@ -171,8 +170,8 @@ void main() {
     writeVec(out0, 10, walk.xi);
     outputs[out0 + 13] = walk.sPrev;
     outputs[out0 + 14] = walk.cutShort ? REAL(1) : REAL(0);
-    outputs[out0 + 15] = REAL(walk.vPrev);
-    outputs[out0 + 16] = walk.open ? REAL(1) : REAL(0);
+    outputs[out0 + 15] = REAL(walk.chain.value);
+    outputs[out0 + 16] = walk.chain.open ? REAL(1) : REAL(0);
   }
 #endif
 }

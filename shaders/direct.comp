@@ -45,6 +45,7 @@ layout(push_constant) uniform Push {
 
 #include "transfer_function.glsl"
 #include "preintegration.glsl"
+#include "pending_entry.glsl"
 #include "newton_segment.glsl"
 
 // Walks element e's segment of the ray o + s·d from `walk` to sOut
@@ -88,8 +89,7 @@ void main() {
   walk.k = floatBitsToInt(item.xiSOut.x);
   walk.xi = VEC3(item.xiSIn.xyz);
   walk.sPrev = REAL(item.xiSIn.w);
-  walk.vPrev = item.xiSOut.y;
-  walk.open = (item.ids.w & kSegmentChainOpen) != 0u;
+  walk.chain = startChain(walk.sPrev, (item.ids.w & kSegmentChainOpen) != 0u, item.xiSOut.y);
   walk.cutShort = false;
   vec4 accumulated = states[p].accumulated;
   walkSegment(e, VEC3(of), VEC3(df), walk, REAL(item.xiSOut.w), true,
@@ -116,7 +116,7 @@ void main() {
   // refined here to apply the per-pixel consumer's rule, and the one it keeps stays pending,
   // unrefined as the collect pass stored it.
   bool conflict = (item.ids.w & kSegmentConflict) != 0u;
-  uint eIn = conflict ? states[p].entry.x - 1u : e;
+  uint eIn = conflict ? conflictPending(p, item).x - 1u : e;
   uint faceIn = item.ids.z & 7u, faceOut = (item.ids.z >> kSegmentFaceOutShift) & 7u;
   bool confirmedIn = refinePeeledHit(eIn, faceIn, (item.ids.w & kSegmentEntryBoundary) != 0u,
                                      true, o, d, xiIn, sIn);
@@ -124,8 +124,7 @@ void main() {
                                       conflict, o, d, xiOut, sOut);
   if (conflict) {
     if (conflictReplaces(confirmedIn, confirmedOut)) {
-      states[p].entry = conflictEntry(item);
-      states[p].entryXiS = item.xiSOut;
+      keepConflictEntry(p, item);
     }
     return;
   }
@@ -144,8 +143,9 @@ void main() {
   bool done = walkSegment(e, o, d, walk, sOut, false, exitDefined, vOut, accumulated);
   if (!done) {
     items[n].xiSIn = vec4(vec3(walk.xi), float(walk.sPrev));
-    items[n].xiSOut = vec4(intBitsToFloat(walk.k), walk.vPrev, vOut, float(sOut));
-    items[n].ids.w = (walk.open ? kSegmentChainOpen : 0u) | (exitDefined ? kSegmentExitValue : 0u);
+    items[n].xiSOut = vec4(intBitsToFloat(walk.k), walk.chain.value, vOut, float(sOut));
+    items[n].ids.w =
+        (walk.chain.open ? kSegmentChainOpen : 0u) | (exitDefined ? kSegmentExitValue : 0u);
     uint f = atomicAdd(lists.fallbackCount, 1u);
     atomicMax(lists.fallbackDispatch.x, f / kSegmentWorkgroupSize + 1u);
     fallbacks[f] = n;
@@ -179,26 +179,30 @@ void main() {
   // the true surface fail point location and are skipped, and a ray that only grazes the
   // inflated hull contributes nothing. A hit is confirmed when refined onto the exact face
   // itself (an interior face's too: next to the surface the ray may cross its extension).
-  // An unconfirmed entry does not replace a confirmed pending one (entry.z = 1): where a ray
+  // An unconfirmed entry does not replace a confirmed pending one (entry.z = 1) of its slot:
+  // where a ray
   // meets the surface at the rim of an interior face, the hull of the element beside the one
   // it enters gives an entry/exit sliver whose two fragments tie (within ε) with the crossing
   // into the other element and so are peeled exit first.
   bool confirmed = refinePeeledHit(e, face, (ids.y & kPeelBoundaryBit) != 0u, entry, o, d, xi, s);
+  // Two entries may wait (shaders/pending_entry.glsl); the rule applies within a slot.
+  int exit = entry ? -1 : exitSlot(state.entry, state.entry2, e);
   if (entry) {
-    if (confirmed || state.entry.x == 0u || state.entry.z == 0u) {
-      state.entry.x = e + 1u;
-      state.entry.z = confirmed ? 1u : 0u;
-      state.entryXiS = vec4(vec3(xi), float(s));
-    }
-  } else if (state.entry.x == e + 1u) {
-    VEC3 xiEntry = VEC3(state.entryXiS.xyz);
+    uint slot = entrySlot(state.entry, state.entry2, e);
+    uvec4 pending = slotEntry(state, slot);
+    if (confirmed || pending.x == 0u || pending.z == 0u)
+      setSlot(state, slot, uvec4(e + 1u, 0u, confirmed ? 1u : 0u, 0u), vec4(vec3(xi), float(s)));
+  } else if (exit >= 0) {
+    uvec4 pending = slotEntry(state, uint(exit));
+    vec4 pendingXiS = slotXiS(state, uint(exit));
+    VEC3 xiEntry = VEC3(pendingXiS.xyz);
     float vIn, vOut;
-    bool entryDefined = segmentEndValue(e, xiEntry, state.entry.z != 0u, vIn);
+    bool entryDefined = segmentEndValue(e, xiEntry, pending.z != 0u, vIn);
     bool exitDefined = segmentEndValue(e, xi, confirmed, vOut);
-    NewtonWalk walk = startNewtonWalk(xiEntry, REAL(state.entryXiS.w), REAL(push.step),
+    NewtonWalk walk = startNewtonWalk(xiEntry, REAL(pendingXiS.w), REAL(push.step),
                                       entryDefined, vIn);
     walkSegment(e, o, d, walk, s, true, exitDefined, vOut, state.accumulated);
-    state.entry.x = 0u;
+    clearSlot(state, uint(exit));
     if (rayTerminated(state.accumulated)) {
       state.entry.y = 1u;
       imageStore(layerIds, ivec2(pixel), uvec4(0u));  // opaque: end the peeling here

@@ -12,17 +12,17 @@
 // Where a segment's walk stands: the next sample s_k = k·Δ, and ξ at the last point placed,
 // at s = sPrev (the entry, then the last sample Newton placed inside the element). Newton at
 // the next sample starts from ξ plus the predictor for the step from o + sPrev·d.
-// Pre-integrated (kPreintegrated, shaders/preintegration.glsl): `open` when the field at sPrev
-// is vPrev and the interval from there to the next point placed is composited; a skipped
-// sample closes the chain, the next one placed opens it again (integrateSegmentReference).
+// Pre-integrated (kPreintegrated, shaders/preintegration.glsl): `chain`, the chain of
+// intervals from point to point (IntervalChain, as integrateSegmentReference's). Where the walk
+// stops for the retry pass nothing was skipped since the last point placed, so that chain.s =
+// sPrev, and the pass takes the chain from (open, value) alone.
 // cutShort: the walk's loop was left by none of its exits (lavapipe's loop limit,
 // docs/design.md "Limits of the GPU runtime"): its later samples are missing.
 struct NewtonWalk {
   int k;
   VEC3 xi;
   REAL sPrev;
-  float vPrev;
-  bool open;
+  IntervalChain chain;
   bool cutShort;
 };
 
@@ -58,8 +58,7 @@ NewtonWalk startNewtonWalk(VEC3 xiIn, REAL sIn, REAL step, bool entryDefined, fl
   walk.k = firstSampleIndex(sIn, step);
   walk.xi = xiIn;
   walk.sPrev = sIn;
-  walk.vPrev = vIn;
-  walk.open = entryDefined;
+  walk.chain = startChain(sIn, entryDefined, vIn);
   walk.cutShort = false;
   return walk;
 }
@@ -74,8 +73,8 @@ NewtonWalk startNewtonWalk(VEC3 xiIn, REAL sIn, REAL step, bool entryDefined, fl
 // at that sample and returns false, `walk` standing at it, for a second pass to go on with
 // `retry` (shaders/direct.comp XIRAY_DIRECT_RETRY); true once sOut or opacity is reached.
 // Composited samples count in `samples`, Newton iterations in `iterations`.
-// Pre-integrated, the walk composites the interval from each point placed to the next and, at
-// sOut, the last one to the exit, of value vOut where `exitDefined` (segmentEndValue).
+// Pre-integrated, the walk composites the chain's intervals (chainPoint) and, at sOut, the last
+// one to the exit, of value vOut where `exitDefined` (segmentEndValue), else half a step.
 bool walkSegmentNewton(uint e, VEC3 o, VEC3 d, inout NewtonWalk walk, REAL sOut, REAL step,
                        float stepRatio, uint transferPointCount, GpuNewtonOptions given,
                        bool retry, bool exitDefined, float vOut, inout vec4 accumulated,
@@ -99,35 +98,30 @@ bool walkSegmentNewton(uint e, VEC3 o, VEC3 d, inout NewtonWalk walk, REAL sOut,
       r = inverseMap(e, x, seeded, walk.xi);
       iterations += uint(r.iterations);
     }
-    if (r.status != kStatusInside) {
+    bool inside = r.status == kStatusInside;
+    if (!inside) {
       if (r.status == kStatusOutside)
         ++outside;
       else
         ++failures;
-      walk.open = false;
-      continue;
+    } else {
+      walk.xi = r.xi;
+      walk.sPrev = s;
     }
-    walk.xi = r.xi;
     REAL value;
-    bool defined = fieldValueOf(e, el, walk.xi, value);
-    if (kPreintegrated) {
-      if (defined && walk.open)
-        compositeInterval(accumulated, walk.vPrev, float(value),
-                          float(s - walk.sPrev) * perReferenceStep, transferPointCount);
-      walk.open = defined;
-      walk.vPrev = float(value);
-    }
-    walk.sPrev = s;
-    if (!defined) continue;
-    if (!kPreintegrated)
+    bool defined = fieldValueOf(e, el, walk.xi, value) && inside;
+    if (kPreintegrated)
+      chainPoint(accumulated, walk.chain, s, defined, float(value), step, perReferenceStep,
+                 transferPointCount);
+    else if (defined)
       compositeSample(accumulated, transferLookup(float(value), transferPointCount), stepRatio);
-    ++samples;
+    if (defined) ++samples;
     exited = rayTerminated(accumulated);
     if (exited) break;
   }
-  if (kPreintegrated && atExit && walk.open && exitDefined)
-    compositeInterval(accumulated, walk.vPrev, vOut, float(sOut - walk.sPrev) * perReferenceStep,
-                      transferPointCount);
+  if (kPreintegrated && atExit)
+    chainExit(accumulated, walk.chain, sOut, exitDefined, vOut, step, perReferenceStep,
+              transferPointCount);
   walk.cutShort = walk.cutShort || !exited;
   return true;
 }

@@ -5,9 +5,11 @@
 // kPreintegrationCells cell means, then the kPreintegrationCells + 1 prefix sums. Compared
 // with the C++ in tests/runtime/test_gpu_differential.cpp. Colours and the table in float.
 // kIntegration is the kernel's classification (specialisation constant kSpecIntegration).
+// The chain of intervals (IntervalChain) holds s in REAL (float, or double with XIRAY_DOUBLE).
 #ifndef XIRAY_PREINTEGRATION_GLSL
 #define XIRAY_PREINTEGRATION_GLSL
 
+#include "real.glsl"
 #include "shared/integral.h"
 #include "shared/specialization.h"
 
@@ -46,6 +48,71 @@ void compositeInterval(inout vec4 accumulated, float vFront, float vBack, float 
   float weight = (1.0 - accumulated.a) * alpha / m.x;
   accumulated.rgb += weight * m.yzw;
   accumulated.a += (1.0 - accumulated.a) * alpha;
+}
+
+// The chain of intervals along a segment (core/preintegration.h IntervalChain): the last point
+// placed (s, value) while open, else where the gap began. Twins of chainStep and chainEnd.
+struct IntervalChain {
+  REAL s;
+  float value;
+  bool open;
+};
+
+IntervalChain startChain(REAL s, bool known, float value) {
+  IntervalChain c;
+  c.s = s;
+  c.value = value;
+  c.open = known;
+  return c;
+}
+
+bool chainStep(inout IntervalChain chain, REAL s, bool placed, float v, REAL halfStep,
+               out float front, out float back, out REAL len) {
+  bool has;
+  if (placed) {
+    front = chain.open ? chain.value : v;
+    back = v;
+    len = chain.open ? s - chain.s : min(halfStep, s - chain.s);
+    has = true;
+    chain.value = v;
+    chain.open = true;
+  } else {
+    front = chain.value;
+    back = chain.value;
+    len = min(halfStep, s - chain.s);
+    has = chain.open;
+    chain.open = false;
+  }
+  chain.s = s;
+  return has;
+}
+
+bool chainEnd(IntervalChain chain, REAL sOut, bool exitKnown, float vOut, REAL halfStep,
+              out float front, out float back, out REAL len) {
+  front = chain.value;
+  back = exitKnown ? vOut : chain.value;
+  len = exitKnown ? sOut - chain.s : min(halfStep, sOut - chain.s);
+  return chain.open;
+}
+
+// chainStep, composited: the point at s, placed with value v or skipped.
+void chainPoint(inout vec4 accumulated, inout IntervalChain chain, REAL s, bool placed, float v,
+                REAL step, float perReferenceStep, uint transferPointCount) {
+  float front, back;
+  REAL len;
+  if (chainStep(chain, s, placed, v, REAL(0.5) * step, front, back, len))
+    compositeInterval(accumulated, front, back, float(len) * perReferenceStep,
+                      transferPointCount);
+}
+
+// chainEnd, composited.
+void chainExit(inout vec4 accumulated, IntervalChain chain, REAL sOut, bool exitKnown,
+               float vOut, REAL step, float perReferenceStep, uint transferPointCount) {
+  float front, back;
+  REAL len;
+  if (chainEnd(chain, sOut, exitKnown, vOut, REAL(0.5) * step, front, back, len))
+    compositeInterval(accumulated, front, back, float(len) * perReferenceStep,
+                      transferPointCount);
 }
 
 #endif

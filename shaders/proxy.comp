@@ -92,6 +92,7 @@ layout(push_constant) uniform Push {
 
 #include "transfer_function.glsl"
 #include "preintegration.glsl"
+#include "pending_entry.glsl"
 
 #if !defined(XIRAY_SEGMENT_LIST) || defined(XIRAY_PROXY_FALLBACK)
 #include "newton_segment.glsl"
@@ -129,35 +130,20 @@ vec2 faceUv(uint face, vec3 xi) {
 // enclose a stretch outside the element: a ray that dips out of it through a concave part of
 // the surface by less than the inflation, as a chord across the edge of the heart's cavity,
 // gets no fragments there. True when the ray is terminated.
-// Pre-integrated (shaders/preintegration.glsl), `chain` holds the last point placed (its s and
-// value, while open): the interval from it to this sample is composited, and a skipped sample
-// closes the chain (as shaders/newton_segment.glsl's walk).
-struct IntervalChain {
-  float s;
-  float value;
-  bool open;
-};
-
+// Pre-integrated (shaders/preintegration.glsl), the sample is a point of the segment's chain
+// of intervals (IntervalChain; skipped outside the element or without a field).
 bool integrateSample(uint e, GpuElement el, vec3 xi, float s, inout IntervalChain chain,
                      inout vec4 accumulated, inout uint samples) {
-  if (any(lessThan(xi, vec3(-kTableXiSlack))) ||
-      any(greaterThan(xi, vec3(1.0 + kTableXiSlack)))) {
-    chain.open = false;
-    return false;
-  }
+  bool inside = !(any(lessThan(xi, vec3(-kTableXiSlack))) ||
+                  any(greaterThan(xi, vec3(1.0 + kTableXiSlack))));
   float value;
-  bool defined = fieldValueOf(e, el, xi, value);
-  if (kPreintegrated) {
-    if (defined && chain.open)
-      compositeInterval(accumulated, chain.value, value,
-                        (s - chain.s) * (push.stepRatio / push.step), push.transferPointCount);
-    chain.s = s;
-    chain.value = value;
-    chain.open = defined;
-  }
-  if (!defined) return false;
-  if (!kPreintegrated)
+  bool defined = fieldValueOf(e, el, xi, value) && inside;
+  if (kPreintegrated)
+    chainPoint(accumulated, chain, s, defined, value, push.step, push.stepRatio / push.step,
+               push.transferPointCount);
+  else if (defined)
     compositeSample(accumulated, transferLookup(value, push.transferPointCount), push.stepRatio);
+  if (!defined) return false;
   ++samples;
   return rayTerminated(accumulated);
 }
@@ -216,9 +202,8 @@ void integrateCurve(ProxyCurve curve, uint e, vec3 o, vec3 d, vec3 xiIn, float s
                            o + sIn * d, o + sOut * d);
   GpuElement el = elements[e];
   // Pre-integrated, the chain starts at the entry and ends at the exit (both confirmed).
-  IntervalChain chain;
-  chain.s = sIn;
-  chain.open = kPreintegrated && fieldValueOf(e, el, xiIn, chain.value);
+  float vIn = 0.0;
+  IntervalChain chain = startChain(sIn, kPreintegrated && fieldValueOf(e, el, xiIn, vIn), vIn);
   // The element's stations (ProxyTable::stations): 0 = ξ(t) = b(t) + δ(t) at every sample, else
   // once per station and the Hermite interpolant through them per sample (shaders/proxy.glsl
   // proxyStations). Only the forms the table holds are compiled (kTableStationForms).
@@ -238,11 +223,12 @@ void integrateCurve(ProxyCurve curve, uint e, vec3 o, vec3 d, vec3 xiIn, float s
         break;
     }
   }
-  float vOut;
-  if (kPreintegrated && chain.open && !rayTerminated(accumulated) &&
-      fieldValueOf(e, el, xiOut, vOut))
-    compositeInterval(accumulated, chain.value, vOut,
-                      (sOut - chain.s) * (push.stepRatio / push.step), push.transferPointCount);
+  float vOut = 0.0;
+  if (kPreintegrated && !rayTerminated(accumulated)) {
+    bool exitKnown = fieldValueOf(e, el, xiOut, vOut);
+    chainExit(accumulated, chain, sOut, exitKnown, vOut, push.step, push.stepRatio / push.step,
+              push.transferPointCount);
+  }
   atomicAdd(counters[kCounterSamples], samples);
 }
 
@@ -291,15 +277,14 @@ void main() {
   // a new entry of element e, refined as the ends to keep the one the per-pixel consumer keeps
   // (shaders/direct.comp), unrefined.
   bool conflict = (item.ids.w & kSegmentConflict) != 0u;
-  uint eIn = conflict ? states[p].entry.x - 1u : e;
+  uint eIn = conflict ? conflictPending(p, item).x - 1u : e;
   bool confirmedIn = refinePeeledHit(eIn, faceIn, (item.ids.w & kSegmentEntryBoundary) != 0u,
                                      true, o, d, xiIn, sIn);
   bool confirmedOut = refinePeeledHit(e, faceOut, (item.ids.w & kSegmentExitBoundary) != 0u,
                                       conflict, o, d, xiOut, sOut);
   if (conflict) {
     if (conflictReplaces(confirmedIn, confirmedOut)) {
-      states[p].entry = conflictEntry(item);
-      states[p].entryXiS = item.xiSOut;
+      keepConflictEntry(p, item);
     }
     return;
   }
@@ -348,24 +333,26 @@ void main() {
   // entry does not replace a confirmed pending one (entry.w = 0), as in shaders/direct.comp.
   bool confirmed =
       refinePeeledHit(e, face, (ids.y & kPeelBoundaryBit) != 0u, entry, o, d, xi, s);
+  // Two entries may wait (shaders/pending_entry.glsl); the rule applies within a slot.
+  int exit = entry ? -1 : exitSlot(state.entry, state.entry2, e);
   if (entry) {
-    if (confirmed || state.entry.x == 0u || state.entry.w != 0u) {
-      state.entry.x = e + 1u;
-      state.entry.z = face;
-      state.entry.w = confirmed ? 0u : 1u;
-      state.entryXiS = vec4(xi, s);
-    }
-  } else if (state.entry.x == e + 1u) {
-    vec3 xiIn = state.entryXiS.xyz;
-    float sIn = state.entryXiS.w;
-    ProxyCurve curve = segmentCurve(e, state.entry.z, xiIn, face, xi);
-    if (curve.kind == kProxyFallback || state.entry.w != 0u || !confirmed)
-      integrateFallback(e, o, d, xiIn, sIn, state.entry.w == 0u, xi, s, confirmed,
+    uint slot = entrySlot(state.entry, state.entry2, e);
+    uvec4 pending = slotEntry(state, slot);
+    if (confirmed || pending.x == 0u || pending.w != 0u)
+      setSlot(state, slot, uvec4(e + 1u, 0u, face, confirmed ? 0u : 1u), vec4(xi, s));
+  } else if (exit >= 0) {
+    uvec4 pending = slotEntry(state, uint(exit));
+    vec4 pendingXiS = slotXiS(state, uint(exit));
+    vec3 xiIn = pendingXiS.xyz;
+    float sIn = pendingXiS.w;
+    ProxyCurve curve = segmentCurve(e, pending.z, xiIn, face, xi);
+    if (curve.kind == kProxyFallback || pending.w != 0u || !confirmed)
+      integrateFallback(e, o, d, xiIn, sIn, pending.w == 0u, xi, s, confirmed,
                         state.accumulated);
     else
       integrateCurve(curve, e, o, d, xiIn, sIn, xi, s, state.accumulated);
     atomicAdd(counters[kCounterSegments], 1u);
-    state.entry.x = 0u;
+    clearSlot(state, uint(exit));
     if (rayTerminated(state.accumulated)) {
       state.entry.y = 1u;
       imageStore(layerIds, ivec2(pixel), uvec4(0u));  // opaque: end the peeling here

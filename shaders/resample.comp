@@ -54,11 +54,11 @@ void main() {
   vec4 accumulated = vec4(0.0);
   float sIn, sOut;
   uint samples = 0u, tested = 0u;
-  // Pre-integrated (shaders/preintegration.glsl): the interval between consecutive samples
-  // inside the model (the mask), none across a sample outside it.
-  bool open = false;
-  float vPrev = 0.0;
+  // Pre-integrated (shaders/preintegration.glsl): the samples inside the model (the mask) are
+  // the points of the chain of intervals, from the box's entry on.
   if (rayBox(o, d, push.boxLo.xyz, push.boxHi.xyz, sIn, sOut)) {
+    IntervalChain chain = startChain(sIn, false, 0.0);
+    float perReferenceStep = push.stepRatio / push.step;
     for (int k = firstSampleIndex(sIn, push.step);; ++k) {
       float s = float(k) * push.step;
       if (s > sOut) break;
@@ -66,12 +66,9 @@ void main() {
       vec2 vm = texture(volume, x * texScale + texOffset).rg;
       ++tested;
       bool inside = vm.g >= kResampleMaskThreshold;
-      if (kPreintegrated) {
-        if (inside && open)
-          compositeInterval(accumulated, vPrev, vm.r, push.stepRatio, push.transferPointCount);
-        open = inside;
-        vPrev = vm.r;
-      }
+      if (kPreintegrated)
+        chainPoint(accumulated, chain, s, inside, vm.r, push.step, perReferenceStep,
+                   push.transferPointCount);
       if (!inside) continue;
       if (!kPreintegrated)
         compositeSample(accumulated, transferLookup(vm.r, push.transferPointCount),
@@ -79,6 +76,9 @@ void main() {
       ++samples;
       if (rayTerminated(accumulated)) break;
     }
+    if (kPreintegrated && !rayTerminated(accumulated))
+      chainExit(accumulated, chain, sOut, false, 0.0, push.step, perReferenceStep,
+                push.transferPointCount);
   }
   accumulatedOut[pixel.y * push.camera.size.x + pixel.x] = accumulated;
   if (tested > 0u) {

@@ -2,10 +2,11 @@
 // Segment work list, step 1 (shaders/shared/segment_list.h): over the pixels of a peeled
 // layer, pairs entries and exits in the pixel state as the per-pixel consumers of
 // shaders/direct.comp and shaders/proxy.comp do, and appends every completed segment, with the
-// rasterised ends, to the list; the mode's list kernel refines and integrates it. An exit of
-// another element than the pending entry leaves the entry waiting, as there. An entry while
-// another is pending is appended as a conflict (kSegmentConflict) and leaves the pixel state
-// as it is: the list kernel refines both and keeps the one the per-pixel consumers keep.
+// rasterised ends, to the list; the mode's list kernel refines and integrates it. Two entries
+// may wait (shaders/pending_entry.glsl); an exit of an element with none waiting is dropped,
+// as there. An entry into a taken slot is appended as a conflict (kSegmentConflict) and
+// leaves the pixel state as it is: the list kernel refines both and keeps the one the
+// per-pixel consumers keep.
 #extension GL_GOOGLE_include_directive : require
 #include "shared/direct.h"
 #include "shared/segment_list.h"
@@ -30,34 +31,62 @@ layout(push_constant) uniform Push {
   ConsumePush push;
 };
 
+#include "pending_entry.glsl"
+
 void main() {
   uvec2 pixel = gl_GlobalInvocationID.xy;
   if (pixel.x >= push.camera.size.x || pixel.y >= push.camera.size.y) return;
   uvec2 ids = imageLoad(layerIds, ivec2(pixel)).xy;
   if (ids.x == 0u) return;
   uint p = pixel.y * push.camera.size.x + pixel.x;
-  uvec4 entry = states[p].entry;
-  if (entry.y != 0u) return;  // opaque
+  DirectPixelState state = states[p];
+  if (state.entry.y != 0u) return;  // opaque
   uint e = ids.x - 1u, face = ids.y & 7u;
   vec4 xiS = imageLoad(layerXiS, ivec2(pixel));
   uint boundary = ids.y & kPeelBoundaryBit;  // a fragment of the inflated exterior surface
   bool isEntry = (ids.y & kPeelEntryBit) != 0u;
-  if (isEntry && entry.x == 0u) {
-    states[p].entry = uvec4(e + 1u, 0u, face | boundary, 0u);
-    states[p].entryXiS = xiS;
-  } else if (isEntry || entry.x == e + 1u) {
+  // The slot of this fragment's element (shaders/pending_entry.glsl): an entry into a free one
+  // waits; an entry into a taken one is a conflict; an exit with a pending entry of its
+  // element completes a segment.
+  uint slot = 0u;
+  bool item = false;
+  if (isEntry) {
+    slot = entrySlot(state.entry, state.entry2, e);
+    item = slotEntry(state, slot).x != 0u;
+    if (!item) {
+      setSlot(state, slot, uvec4(e + 1u, 0u, face | boundary, 0u), xiS);
+      if (slot == 0u) {
+        states[p].entry = state.entry;
+        states[p].entryXiS = state.entryXiS;
+      } else {
+        states[p].entry2 = state.entry2;
+        states[p].entry2XiS = state.entry2XiS;
+      }
+    }
+  } else {
+    int found = exitSlot(state.entry, state.entry2, e);
+    item = found >= 0;
+    slot = uint(max(found, 0));
+    if (item) {
+      if (slot == 0u)
+        states[p].entry.x = 0u;
+      else
+        states[p].entry2.x = 0u;
+    }
+  }
+  if (item) {
     // A segment, or a conflict: the pending entry and this one (shaders/shared/segment_list.h).
+    uvec4 pending = slotEntry(state, slot);
     uint n = atomicAdd(lists.segmentCount, 1u);
     atomicMax(lists.segmentDispatch.x, n / kSegmentWorkgroupSize + 1u);
-    SegmentItem item;
-    item.xiSIn = states[p].entryXiS;
-    item.xiSOut = xiS;
-    item.ids = uvec4(p, e, (entry.z & 7u) | (face << kSegmentFaceOutShift),
-                     ((entry.z & kPeelBoundaryBit) != 0u ? kSegmentEntryBoundary : 0u) |
-                         (boundary != 0u ? kSegmentExitBoundary : 0u) |
-                         (isEntry ? kSegmentConflict : 0u));
-    items[n] = item;
-    if (!isEntry) states[p].entry.x = 0u;
+    SegmentItem it;
+    it.xiSIn = slotXiS(state, slot);
+    it.xiSOut = xiS;
+    it.ids = uvec4(p, e, (pending.z & 7u) | (face << kSegmentFaceOutShift),
+                   ((pending.z & kPeelBoundaryBit) != 0u ? kSegmentEntryBoundary : 0u) |
+                       (boundary != 0u ? kSegmentExitBoundary : 0u) |
+                       (isEntry ? kSegmentConflict : 0u) | (slot == 1u ? kSegmentSlot1 : 0u));
+    items[n] = it;
   }
   atomicAdd(counters[kCounterActive], 1u);
 }

@@ -27,6 +27,23 @@ uvec4 conflictEntry(SegmentItem item) {
   return uvec4(item.ids.y + 1u, 0u, ((item.ids.z >> kSegmentFaceOutShift) & 7u) | boundary, 0u);
 }
 
+// The pixel state's pending entry of a conflict item (kSegmentSlot1: slot 1, else slot 0).
+uint conflictSlot(SegmentItem item) { return (item.ids.w & kSegmentSlot1) != 0u ? 1u : 0u; }
+uvec4 conflictPending(uint p, SegmentItem item) {
+  return conflictSlot(item) == 1u ? states[p].entry2 : states[p].entry;
+}
+
+// Keeps a conflict's new entry pending in its slot.
+void keepConflictEntry(uint p, SegmentItem item) {
+  if (conflictSlot(item) == 1u) {
+    states[p].entry2 = conflictEntry(item);
+    states[p].entry2XiS = item.xiSOut;
+  } else {
+    states[p].entry = conflictEntry(item);
+    states[p].entryXiS = item.xiSOut;
+  }
+}
+
 // Whether a conflict's new entry replaces the pending one (the per-pixel consumers' rule,
 // shaders/direct.comp): unless it is unconfirmed and the pending one confirmed.
 bool conflictReplaces(bool pendingConfirmed, bool newConfirmed) {

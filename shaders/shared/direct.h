@@ -38,13 +38,19 @@ XIRAY_CONST(uint, kDirectCounterRetrySegments, 5u);
 XIRAY_CONST(uint, kCounterWalksCutShort, 6u);
 XIRAY_CONST(uint, kDirectCounterCount, 7u);
 
-/// One pixel's ray state.
+/// One pixel's ray state. Two entries may wait for their exits (shaders/pending_entry.glsl):
+/// where neighbouring elements overlap, or the flat peeling triangles of two nearby faces
+/// cross, a ray enters the next element before it leaves the last (the prolate heart in
+/// tests/data: 81 pixels at 256² lost a whole segment while one entry could wait).
 struct DirectPixelState {
   vec4 accumulated;  ///< premultiplied (C, A) so far (core/integral.h compositeSample)
-  vec4 entryXiS;     ///< pending entry: ξ, s
+  vec4 entryXiS;     ///< pending entry 0: ξ, s
   uvec4 entry;       ///< x = pending element + 1 (0 = none), y = 1 once terminated; z: the
                      ///< direct mode's 1 = the entry is confirmed (not an unrefined hit of
                      ///< the inflated surface, shaders/direct.comp), the proxy mode's face
+                     ///< (w: 1 = unconfirmed), the work list's face | boundary bit
+  vec4 entry2XiS;    ///< pending entry 1: ξ, s
+  uvec4 entry2;      ///< as `entry` (y unused)
 };
 
 /// One transfer-function control point (core/transfer_function.h), sorted by x: two RGBA32F
@@ -69,7 +75,7 @@ struct DirectPush {
 XIRAY_GPU_END
 
 #ifdef __cplusplus
-static_assert(sizeof(xiray::gpu::DirectPixelState) == 48);
+static_assert(sizeof(xiray::gpu::DirectPixelState) == 80);
 static_assert(sizeof(xiray::gpu::GpuTransferPoint) == 32);
 static_assert(sizeof(xiray::gpu::DirectPush) == 112);
 static_assert(offsetof(xiray::gpu::DirectPush, step) == 80);

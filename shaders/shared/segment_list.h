@@ -57,6 +57,9 @@ XIRAY_CONST(uint, kSegmentConflict, 4u);
 /// the exit has a field value (the direct mode's retry list: in xiSOut.z).
 XIRAY_CONST(uint, kSegmentChainOpen, 8u);
 XIRAY_CONST(uint, kSegmentExitValue, 16u);
+/// The item's pending entry is the pixel state's slot 1 (entry2; shaders/pending_entry.glsl),
+/// not slot 0: where a conflict's kept entry goes.
+XIRAY_CONST(uint, kSegmentSlot1, 32u);
 
 /// One segment: element e's entry and exit at one pixel, as rasterised (the list kernel
 /// refines them) or, in the fallback list, refined. A conflict (kSegmentConflict): "in" is

@@ -147,6 +147,13 @@ TEST_CASE("transfer function lookup is piecewise linear with steps and clamped e
   REQUIRE(r.points[1].x == Approx(1.0).epsilon(1e-15));
   REQUIRE(r.points[3].x == 5.0);
   REQUIRE((r.lookup(3.0) - tf.lookup(2.0)).norm() < 1e-15);
+  // A constant field's range: the function centred on the value, its middle there, and values
+  // a rounding away from it get nearly the same colour.
+  const TransferFunction c = tf.rescaledTo(1.0, 1.0);
+  REQUIRE(c.domainLo() == Approx(1.0 - 1e-3).epsilon(1e-12));
+  REQUIRE(c.domainHi() == Approx(1.0 + 1e-3).epsilon(1e-12));
+  REQUIRE((c.lookup(1.0) - tf.lookup(0.5 * (tf.domainLo() + tf.domainHi()))).norm() < 1e-12);
+  REQUIRE((c.lookup(1.0 - 1e-7) - c.lookup(1.0)).norm() < 1e-3);
 
   TransferFunction bad = tf;
   bad.points[2].x = 0.5;

@@ -14,6 +14,7 @@
 #include "core/builtin.h"
 #include "core/camera.h"
 #include "core/image.h"
+#include "formats/model_io.h"
 #include "runtime/gpu_direct.h"
 #include "runtime/gpu_model.h"
 #include "runtime/reference_renderer.h"
@@ -263,6 +264,48 @@ TEST_CASE("Direct mode: rays that graze the exterior surface match the reference
       if (tessellation == 17) CHECK(stats.samplesOutside > 0);
       CHECK(stats.samplesOutside <= stats.samples / 200);
     }
+  }
+  test::requireNoValidationErrors(ctx);
+}
+
+TEST_CASE("Direct mode: a ray that enters an element before it leaves the last keeps both",
+          "[gpu]") {
+  // The prolate heart of tests/data (60 bicubic-linear elements from CMISS): along some rays
+  // an element's entry is peeled before the exit of the element in front (neighbours overlap
+  // by ~0.003, or the flat triangles of two nearby faces cross). With one pending entry per
+  // pixel the second entry replaced the first, and the whole first segment was lost: 81
+  // pixels off by up to 0.28 at 256², the same in float and double. Two entries may wait now
+  // (shaders/pending_entry.glsl), in the per-pixel consumer and the work list alike.
+  VulkanContext& ctx = test::gpuTestContext();
+  Result<Model> model = loadModel(XIRAY_TEST_DATA_DIR "/ex/prolate_heart_bicubic_linear_60");
+  if (!model) FAIL(model.error());
+  Result<ScalarFieldRef> field = resolveScalarField(*model, "xi3");
+  REQUIRE(field.ok());
+  const TransferFunction tf = coolWarmPreset();
+  const Camera camera = orbitCamera(model->bounds(), OrbitParameters{}, 30.0);
+  const int size = 256;
+  const ReferenceRenderer reference(*model);
+  Result<Image> expected = reference.render(camera, size, size, *field, tf, ReferenceOptions{});
+  REQUIRE(expected.ok());
+  Result<std::unique_ptr<DirectRenderer>> direct = DirectRenderer::create(ctx, *model, *field);
+  if (!direct) FAIL(direct.error());
+  for (bool workList : {true, false}) {
+    DirectOptions options;
+    options.workList = workList;
+    Result<Image> image = (*direct)->render(camera, size, size, tf, options);
+    if (!image) FAIL(image.error());
+    const ImageDifference diff = compareImages(*image, *expected, 0.05);
+    const long above = std::lround(diff.fractionAboveThreshold * size * size);
+    CAPTURE(workList, diff.rmse, diff.maxAbsError, above);
+    std::printf("direct vs reference, prolate heart xi3 / cool-warm, %dx%d, %s: RMSE %.2g, max "
+                "%.3f, %ld pixels > 0.05\n",
+                size, size, workList ? "work list" : "per layer", diff.rmse, diff.maxAbsError,
+                above);
+    // Measured: RMSE 1.9e-4, one grazing silhouette pixel at 0.063 (both ends on the inflated
+    // hull: the GPU does not know where the 0.4-long chord begins and ends).
+    CHECK(diff.rmse <= 5e-4);
+    CHECK(above <= 2);
+    CHECK(diff.maxAbsError <= 0.1);
   }
   test::requireNoValidationErrors(ctx);
 }
