@@ -24,6 +24,7 @@ struct BenchRequest {
   double fovDegrees = 30.0;
   double step = 0.0;
   std::string integration = "preintegrated";
+  bool converged = false;
   std::string cache;
   std::string gridDir;
   std::string sizes = "128,256,512,1024";

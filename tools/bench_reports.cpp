@@ -236,6 +236,25 @@ void reportErrors(std::ostringstream& md, const BenchRun& run) {
            << general(e.maxAbsError, 4) << " | " << fixed(100.0 * e.fractionAboveThreshold, 2)
            << " % |\n";
       }
+    if (!run.converged.empty()) {
+      md << "\nAgainst the converged reference (the reference with its step halved until the "
+            "image changed by an RMSE below 1e-4; the step it reached:";
+      for (const auto& [size, c] : run.converged)
+        md << " " << size << "²: " << general(c.first, 4) << " (last change "
+           << general(c.second, 2) << ")";
+      md << "), every mode, the same-step reference included:\n\n"
+         << "| Mode | Resolution | RMSE | max abs error | pixels > " << general(r.threshold, 3)
+         << " |\n|---|---|---:|---:|---:|\n";
+      for (size_t ci = 0; ci < p.columns.size(); ++ci)
+        for (int s : p.sizes) {
+          const Cell* c = run.find(ci, s);
+          if (!c || !c->convergedError) continue;
+          const ImageDifference& e = *c->convergedError;
+          md << "| " << p.columns[ci].heading() << " | " << s << "² | " << general(e.rmse, 4)
+             << " | " << general(e.maxAbsError, 4) << " | "
+             << fixed(100.0 * e.fractionAboveThreshold, 2) << " % |\n";
+        }
+    }
     // Proxy against resampling: the RMSE ratio per grid size.
     std::vector<size_t> resampleColumns;
     for (size_t ci = 0; ci < p.columns.size(); ++ci)
@@ -486,6 +505,13 @@ nlohmann::json resultsJson(const BenchRun& run) {
       e["pixelsAbove0.1"] = c.pixelsAboveTenth;
       cj["error"] = e;
       cj["heatmap"] = c.heatmap;
+    }
+    if (c.convergedError) {
+      nlohmann::json e;
+      e["rmse"] = c.convergedError->rmse;
+      e["maxAbsError"] = c.convergedError->maxAbsError;
+      e["fractionAboveThreshold"] = c.convergedError->fractionAboveThreshold;
+      cj["convergedError"] = e;
     }
     cj["image"] = c.image;
     cj["counters"] = c.counters;

@@ -367,6 +367,27 @@ class BenchRunner {
     cell.image = col.slug() + "_" + std::to_string(size) + ".png";
     if (auto st = writePng(dir_ / cell.image, opaque(last)); !st)
       return runtimeFailure(st.error());
+    if (col.mode == RenderMode::Reference && r_.converged) {
+      // The gold standard beside the same-step reference: the step halved until converged.
+      FrameSettings fine = frame_;
+      fine.width = fine.height = size;
+      fine.converged = true;
+      if (!r_.quiet)
+        std::fprintf(stderr, "xiray-bench: converging the reference at %d²\n", size);
+      auto outcome = sessions_[bf.column]->render(RenderMode::Reference, fine);
+      if (!outcome)
+        return runtimeFailure("converged reference at " + std::to_string(size) + "²: " +
+                              outcome.error());
+      double step = 0.0, change = 0.0;
+      for (const auto& [name, value] : outcome->counters) {
+        if (name == "step" && value.is_number()) step = value.template get<double>();
+        if (name == "convergedChange" && value.is_number()) change = value.template get<double>();
+      }
+      run_.converged[size] = {step, change};
+      convergedImages_[size] = std::move(outcome->image);
+    }
+    if (auto conv = convergedImages_.find(size); conv != convergedImages_.end())
+      cell.convergedError = compareImages(last, conv->second, r_.threshold);
     if (col.mode == RenderMode::Reference) {
       referenceImages_[size] = std::move(last);
     } else if (auto ref = referenceImages_.find(size); ref != referenceImages_.end()) {
@@ -495,7 +516,7 @@ class BenchRunner {
   std::vector<RenderSession*> sessions_;
   std::vector<Cell> pending_;
   std::vector<Image> lastImages_;
-  std::map<int, Image> referenceImages_;
+  std::map<int, Image> referenceImages_, convergedImages_;
 };
 
 }  // namespace

@@ -5,6 +5,7 @@
 /// writes it out; the plan it follows is tools/bench_plan.h.
 
 #include <cstddef>
+#include <map>
 #include <optional>
 #include <string>
 #include <vector>
@@ -24,6 +25,8 @@ struct Cell {
   std::vector<double> gpuMilliseconds;  ///< sum of the pass times per frame (GPU modes)
   double wallMedian = 0.0, gpuMedian = 0.0;
   std::optional<ImageDifference> error;  ///< against the reference at this size
+  /// With --converged: against the converged reference at this size (the reference's too).
+  std::optional<ImageDifference> convergedError;
   size_t pixels = 0;                     ///< with error: the image's pixel count
   size_t pixelsAboveTenth = 0;           ///< with error: pixels whose largest channel
                                          ///< difference exceeds 0.1
@@ -49,6 +52,9 @@ struct BenchRun {
   bool cacheBuilt = false;
   double modelLoadSeconds = 0.0, contextSeconds = 0.0, precomputeSeconds = 0.0;
   double referenceStep = 0.0;
+  /// With --converged, per size: the step the converged reference reached and the RMSE of its
+  /// last halving (ReferenceRenderer::renderConverged).
+  std::map<int, std::pair<double, double>> converged;
   std::vector<ColumnSummary> summaries;
   std::vector<Cell> cells;
 

@@ -55,6 +55,10 @@ int main(int argc, char** argv) {
   app.add_option("--integration", r.integration,
                  "classification in every mode: preintegrated or sampled")
       ->capture_default_str();
+  app.add_flag("--converged", r.converged,
+               "also render the converged reference at each size (the step halved until the "
+               "image changes by an RMSE below 1e-4) and report every mode's error against it, "
+               "the same-step reference's too");
   app.add_option("--cache", r.cache, "proxy cache to read; when the file does not exist it is "
                                      "precomputed and written there (default: precompute into "
                                      "DIR/proxy_cache.h5)");

@@ -174,6 +174,36 @@ TEST_CASE("xiray-bench: a 64² reference and direct run writes every file with f
   fs::remove_all(out);
 }
 
+TEST_CASE("xiray-bench --converged: every mode against the converged reference", "[gpu]") {
+  REQUIRE(fs::exists(benchTool()));
+  const fs::path out = fs::temp_directory_path() / "xiray_bench_converged_test";
+  fs::remove_all(out);
+  const std::string command = benchTool().string() +
+                              " builtin:heart --field radial_strain --tf three-band --sizes 48 "
+                              "--modes reference,direct --repeat 1 --quiet --converged --out " +
+                              out.string();
+  CAPTURE(command);
+  REQUIRE(run(command) == 0);
+  auto jsonText = xiray::readFile(out / "results.json");
+  REQUIRE(jsonText.ok());
+  const nlohmann::json j = nlohmann::json::parse(*jsonText);
+  REQUIRE(j["cells"].size() == 2);
+  for (const nlohmann::json& cell : j["cells"]) {
+    CAPTURE(cell["mode"]);
+    REQUIRE(cell.contains("convergedError"));
+    // Pre-integrated, the same-step reference is within 1e-3 of the converged one, and so is
+    // direct; neither is the converged image itself.
+    const double rmse = cell["convergedError"]["rmse"].get<double>();
+    CHECK(rmse > 0.0);
+    CHECK(rmse < 1e-3);
+  }
+  auto report = xiray::readFile(out / "report.md");
+  REQUIRE(report.ok());
+  CHECK(report->find("Against the converged reference") != std::string::npos);
+  CHECK(report->find("| Reference (CPU) | 48² |") != std::string::npos);
+  fs::remove_all(out);
+}
+
 TEST_CASE("xiray-bench: usage errors exit 2, an unreadable model exits 1", "[gpu]") {
   const std::string out = (fs::temp_directory_path() / "xiray_bench_usage").string();
   const std::string base = benchTool().string() + " --quiet --out " + out;
