@@ -6,6 +6,7 @@
 #include "runtime/depth_peeling.h"
 #include "runtime/gpu_buffers.h"
 #include "runtime/gpu_direct.h"
+#include "runtime/peeled_frame.h"
 #include "shaders/shared/direct.h"
 #include "shaders/shared/resample.h"
 
@@ -202,7 +203,10 @@ Result<Image> ResampleRenderer::render(const Camera& camera, int width, int heig
                  "x" + std::to_string(height)};
   if (Status v = transferFunction.validate(); !v) return Error{"resample mode: " + v.error()};
   TransferFunction tf = transferFunction;
-  if (tf.rescale) tf = tf.rescaledTo(valueMin_, valueMax_);
+  if (tf.rescale) {
+    warnIfFinerThanFloat("resample mode", "grid values", valueMin_, valueMax_);
+    tf = tf.rescaledTo(valueMin_, valueMax_);
+  }
   Result<ResolvedSteps> steps = resolveSteps(modelBounds_, options.integral, tf);
   if (!steps) return Error{"resample mode: " + steps.error()};
 

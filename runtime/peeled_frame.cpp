@@ -1,6 +1,10 @@
 #include "runtime/peeled_frame.h"
 
 #include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <set>
+#include <string>
 
 #include "core/preintegration.h"
 #include "runtime/reference_renderer.h"
@@ -41,6 +45,20 @@ bool PeeledLayerConsumer::wantsMore() {
   return active;
 }
 
+void warnIfFinerThanFloat(const std::string& mode, const std::string& field, double lo,
+                          double hi) {
+  const double scale = std::max(std::abs(lo), std::abs(hi));
+  if (!(hi > lo) || hi - lo >= kFloatResolvableWidth * scale) return;
+  static std::set<std::string> warned;
+  char text[320];
+  std::snprintf(text, sizeof text,
+                "xiray: warning: %s: the field '%s' spans [%.9g, %.9g], %.2g of its magnitude: "
+                "finer than the GPU's float field values resolve, so its colours show rounding "
+                "noise; --mode reference renders it in double\n",
+                mode.c_str(), field.c_str(), lo, hi, (hi - lo) / scale);
+  if (warned.insert(text).second) std::fputs(text, stderr);
+}
+
 Result<PeeledFrame> preparePeeledFrame(const VulkanContext& ctx, const Model& model,
                                        const ScalarFieldRef& field,
                                        const TransferFunction& transferFunction,
@@ -52,6 +70,7 @@ Result<PeeledFrame> preparePeeledFrame(const VulkanContext& ctx, const Model& mo
   if (tf.rescale) {
     Result<std::pair<double, double>> range = scalarFieldRange(model, field);
     if (!range) return Error{mode + ": " + range.error()};
+    warnIfFinerThanFloat(mode, field.label, range->first, range->second);
     tf = tf.rescaledTo(range->first, range->second);
   }
   Result<ResolvedSteps> steps = resolveSteps(model.bounds(), integral, tf);

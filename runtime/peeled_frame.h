@@ -29,6 +29,17 @@ namespace xiray {
 /// direct, proxy and resample modes.
 Result<GpuBuffer> uploadTransferFunction(const VulkanContext& ctx, const TransferFunction& tf);
 
+/// A rescaled field range narrower than this fraction of its values' magnitude is finer than
+/// the GPU modes' float field values resolve: a Bernstein sum in float is good to ~1e-6 of the
+/// magnitude, so the colour map, stretched over the range, would move by more than 1/255.
+inline constexpr double kFloatResolvableWidth = 3e-4;
+
+/// Says once per field and range, on stderr, when a transfer function is rescaled onto a range
+/// narrower than kFloatResolvableWidth of its magnitude (the magnitude of a unit vector field,
+/// say): the GPU modes' images show rounding noise there; the reference's do not.
+void warnIfFinerThanFloat(const std::string& mode, const std::string& field, double lo,
+                          double hi);
+
 /// The error of a frame in which `count` Newton walks were cut short by the driver's loop
 /// limit (shaders/shared/direct.h kCounterWalksCutShort; docs/design.md "Limits of the GPU
 /// runtime"): the peeled modes fail such a frame rather than return an incomplete picture.

@@ -10,6 +10,7 @@
 #include "runtime/gpu_direct.h"
 #include "runtime/gpu_proxy.h"
 #include "runtime/gpu_resample.h"
+#include "runtime/peeled_frame.h"
 #include "runtime/reference_renderer.h"
 
 namespace xiray {
@@ -317,6 +318,7 @@ Result<FrameOutcome> RenderSession::renderResample(const FrameSettings& s) {
   if (tf.rescale) {
     auto range = scalarFieldRange(model_, field_);
     if (!range) return Error{range.error()};
+    warnIfFinerThanFloat("resample mode", field_.label, range->first, range->second);
     tf = tf.rescaledTo(range->first, range->second);
   }
   ResampleRenderOptions options;

@@ -60,6 +60,18 @@ void printSummary(const xiray::Model& model, const xiray::ProxyTable& t,
   std::printf("fit error      %.3g (max, ξ)\n", report.maxFitError);
   std::printf("cluster error  %.3g (max, ξ), %.3g (rms), %.3g (mean)\n", report.maxClusterError,
               report.rmsClusterError, report.meanClusterError);
+  // Whether the tolerance asked for holds, in the criterion's sense and for every proxy: the
+  // rms criterion lets single proxies exceed it (precompute/proxy_cluster.h).
+  if (clusters == "auto" && report.maxClusterError > t.tolerance) {
+    if (criterion == "rms")
+      std::printf("tolerance      met as rms (%.3g <= %g); the largest cluster error is %.3g× "
+                  "the tolerance: --cluster-criterion max holds it for every proxy\n",
+                  report.rmsClusterError, t.tolerance, report.maxClusterError / t.tolerance);
+    else
+      std::printf("tolerance      NOT met: the largest cluster error is %.3g× the tolerance "
+                  "%g\n",
+                  report.maxClusterError / t.tolerance, t.tolerance);
+  }
   // K = the k-means centroids + the curves stored exactly (their own centroid) + the one
   // all-zero centroid that the valid proxies of affine elements share (where there are any).
   const size_t shared = report.clusters - std::min(report.clusters,

@@ -107,3 +107,35 @@ TEST_CASE("xiray-render: a cache from the default xiray-precompute renders the h
   CHECK(twins.fractionAboveThreshold <= 0.002);
   fs::remove_all(dir);
 }
+
+TEST_CASE("xiray-render: --integration and --converged, and the float-range warning", "[gpu]") {
+  const auto tmp = std::filesystem::temp_directory_path();
+  const std::string base = renderTool().string() + " builtin:heart --size 16x16 --out " +
+                           (tmp / "xiray_cli_i.png").string();
+  CHECK(run(base + " --integration sampled > /dev/null") == 0);
+  CHECK(run(base + " --integration exact 2> /dev/null") == 2);
+  CHECK(run(base + " --mode direct --converged 2> /dev/null") == 2);  // reference only
+  const std::string json = (tmp / "xiray_cli_c.json").string();
+  REQUIRE(run(base + " --field radial_strain --tf three-band --converged --json > " + json) == 0);
+  std::ifstream in(json);
+  const std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  CAPTURE(text);
+  CHECK(text.find("\"convergedHalvings\":") != std::string::npos);
+  CHECK(text.find("\"integration\":\"preintegrated\"") != std::string::npos);
+  // The magnitude of a unit fibre vector spans 6.4e-7 of its value: the GPU modes say that
+  // float cannot resolve it; a field with a real range gets no such warning.
+  const std::string tongue = renderTool().string() + " builtin:tongue:1 --mode direct --size 8x8 "
+                             "--out " + (tmp / "xiray_cli_t.png").string();
+  const std::string err = (tmp / "xiray_cli_t.err").string();
+  for (const auto& [field, warned] : std::map<std::string, bool>{
+           {"fibre_vertical:magnitude", true}, {"fibre_longitudinal.z", false}}) {
+    CAPTURE(field);
+    REQUIRE(run(tongue + " --field " + field + " > /dev/null 2> " + err) == 0);
+    std::ifstream e(err);
+    const std::string stderrText((std::istreambuf_iterator<char>(e)),
+                                 std::istreambuf_iterator<char>());
+    CAPTURE(stderrText);
+    CHECK((stderrText.find("finer than the GPU's float field values resolve") !=
+           std::string::npos) == warned);
+  }
+}
