@@ -92,7 +92,7 @@ builtin:tongue and cap_lv_16.
 
 The proxy mode's targets (issue #15: proxy ÷ direct, proxy ÷ resample 256³, the proxy frame
 time, pixels off by more than 0.1, the proxy RMSE) are measured by \`bash bench/proxy_targets.sh
-[BUILD]\` in one run (36 min here at a load average of 4–6, less on an idle machine):
+[BUILD]\` in one run (3 min here on 2026-12-22; 36 min on the slower machine of 2026-12-17):
 xiray-bench \`--interleave\` on the heart (512², 1024²), the tongue and cap_lv_16 (512²), the
 GPU modes' timed frames round-robin (direct, proxy, resample, direct, …) so that a change in
 load hits every mode alike, medians of three or more. It prints a table (figure, measured,
@@ -110,8 +110,13 @@ EOF
     sed -e 's/](\([A-Za-z0-9_.-]*\.png\))/](images\/bench_'"$name"'_\1)/g' -e 's/^#/##/' "$report"
     echo
   done
-  # Hand-written measurements that xiray-bench does not make (kept in bench/).
+  # Hand-written measurements that xiray-bench does not make (kept in bench/), and the
+  # results of bench/preintegration.sh and bench/agreement.sh.
   cat bench/specialised_kernels.md
+  for part in preintegration agreement proxy_figures_2026-12-17; do
+    echo
+    cat "bench/$part.md"
+  done
   # The targets table of bench/proxy_targets.sh, when it has been run.
   if [ -f "$out/targets.md" ]; then
     echo
