@@ -180,10 +180,9 @@ void main() {
   // inflated hull contributes nothing. A hit is confirmed when refined onto the exact face
   // itself (an interior face's too: next to the surface the ray may cross its extension).
   // An unconfirmed entry does not replace a confirmed pending one (entry.z = 1) of its slot:
-  // where a ray
-  // meets the surface at the rim of an interior face, the hull of the element beside the one
-  // it enters gives an entry/exit sliver whose two fragments tie (within ε) with the crossing
-  // into the other element and so are peeled exit first.
+  // where a ray meets the surface at the rim of an interior face, the hull of the element
+  // beside the one it enters gives an entry/exit sliver whose two fragments tie (within ε)
+  // with the crossing into the other element and so are peeled exit first.
   bool confirmed = refinePeeledHit(e, face, (ids.y & kPeelBoundaryBit) != 0u, entry, o, d, xi, s);
   // Two entries may wait (shaders/pending_entry.glsl); the rule applies within a slot.
   int exit = entry ? -1 : exitSlot(state.entry, state.entry2, e);
