@@ -144,6 +144,7 @@ TEST_CASE("xiray-view: usage errors exit 2, no display or a bad script exits 1",
   CHECK(run(view + " > /dev/null 2>&1") == 2);  // no MODEL
   CHECK(run(view + " builtin:heart --size 3x3 2> /dev/null") == 2);
   CHECK(run(view + " builtin:heart --mode proxy 2> /dev/null") == 2);  // no --cache
+  CHECK(run(view + " builtin:heart --integration exact 2> /dev/null") == 2);
   CHECK(run(view + " --help > /dev/null") == 0);
   CHECK(run(view + " builtin:heart --script /nonexistent.txt 2> /dev/null") == 1);
   CHECK(run("env -u DISPLAY -u WAYLAND_DISPLAY " + view + " builtin:heart 2> /dev/null") == 1);

@@ -167,6 +167,7 @@ void Viewer::renderIfNeeded(bool interacting) {
       job.field = session_->field();
       job.transferFunction = settings_.transferFunction;
       job.step = settings_.step;
+      job.integration = settings_.integration;
       job.background = settings_.background;
       job.threads = request_.threads;
       reference_.start(job, version_);

@@ -39,6 +39,7 @@ struct ViewRequest {
   std::string orbit;
   double fovDegrees = 30.0;
   double step = 0.0;
+  IntegrationMethod integration = IntegrationMethod::Preintegrated;
   std::string device;
   int threads = 0;
 };
@@ -77,6 +78,7 @@ class Viewer {
         interactionScale_(request.interactionScale) {
     settings_.transferFunction = std::move(tf);
     settings_.step = request.step;
+    settings_.integration = request.integration;
   }
 
   /// Sets the first field; false with error() set when it does not resolve.

@@ -84,6 +84,15 @@ void Viewer::drawPanel() {
     changed();
   }
   if (ImGui::IsItemHovered()) ImGui::SetTooltip("world step; 0 = bounding-box diagonal / 512");
+  bool preintegrated = settings_.integration == IntegrationMethod::Preintegrated;
+  if (ImGui::Checkbox("pre-integrated", &preintegrated)) {
+    settings_.integration =
+        preintegrated ? IntegrationMethod::Preintegrated : IntegrationMethod::Sampled;
+    changed();
+  }
+  if (ImGui::IsItemHovered())
+    ImGui::SetTooltip("the transfer function integrated between samples (off: each sample "
+                      "classified alone, as --integration sampled)");
   ImGui::BeginDisabled(mode_ != RenderMode::Proxy && previewMode_ != RenderMode::Proxy);
   int lookup = settings_.lookup == ProxyLookupMode::Blend ? 0 : 1;
   ImGui::Text("proxy lookup");

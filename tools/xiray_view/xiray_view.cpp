@@ -187,6 +187,10 @@ int main(int argc, char** argv) {
   app.add_option("--fov", r.fovDegrees, "vertical field of view (degrees)")->capture_default_str();
   app.add_option("--step", r.step, "world sampling step (0 = diagonal / 512)")
       ->capture_default_str();
+  std::string integration = "preintegrated";
+  app.add_option("--integration", integration,
+                 "classification: preintegrated or sampled (as xiray-render)")
+      ->capture_default_str();
   app.add_option("--device", r.device, "Vulkan device: a substring of its name");
   app.add_option("--threads", r.threads, "CPU threads for the reference mode (0 = all)")
       ->capture_default_str();
@@ -195,5 +199,11 @@ int main(int argc, char** argv) {
     std::fprintf(stderr, "xiray-view: --threads and --step must be >= 0\n");
     return kExitUsage;
   }
+  Result<IntegrationMethod> method = parseIntegrationMethod(integration);
+  if (!method) {
+    std::fprintf(stderr, "xiray-view: --integration: %s\n", method.error().c_str());
+    return kExitUsage;
+  }
+  r.integration = *method;
   return runViewer(r);
 }
