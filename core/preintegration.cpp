@@ -63,6 +63,12 @@ PreintegrationTable buildPreintegrationTable(const TransferFunction& tf) {
   return t;
 }
 
+std::optional<PreintegrationTable> preintegrationFor(IntegrationMethod method,
+                                                     const TransferFunction& tf) {
+  if (method != IntegrationMethod::Preintegrated) return std::nullopt;
+  return buildPreintegrationTable(tf);
+}
+
 Eigen::Vector4d PreintegrationTable::mean(double vFront, double vBack) const {
   if (std::isnan(vFront) || std::isnan(vBack)) return Eigen::Vector4d::Constant(std::nan(""));
   // Cell coordinates, clamped far beyond the table (where the end cells hold) so that they

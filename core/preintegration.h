@@ -26,10 +26,12 @@
 /// on the table as runtime/peeled_frame.cpp uploadTransferFunction packs it after the points;
 /// compared in tests/runtime/test_gpu_differential.cpp.
 
+#include <optional>
 #include <vector>
 
 #include <Eigen/Core>
 
+#include "core/integral.h"
 #include "core/transfer_function.h"
 
 namespace xiray {
@@ -50,6 +52,10 @@ struct PreintegrationTable {
 
 /// The table of a validated transfer function with rescale = false.
 PreintegrationTable buildPreintegrationTable(const TransferFunction& tf);
+
+/// The table a render with `method` needs: tf's where pre-integrated, none where sampled.
+std::optional<PreintegrationTable> preintegrationFor(IntegrationMethod method,
+                                                     const TransferFunction& tf);
 
 /// The chain of intervals along one segment: consecutive points placed (samples inside the
 /// element with a field value, and the segment's ends where they are known) are joined by

@@ -288,10 +288,8 @@ Result<Image> ReferenceRenderer::render(const Camera& camera, int width, int hei
   }
   auto steps = resolveSteps(model_.bounds(), options.integral, tf);
   if (!steps) return Error{steps.error()};
-  PreintegrationTable table;
-  if (steps->method == IntegrationMethod::Preintegrated) table = buildPreintegrationTable(tf);
-  const PreintegrationTable* preintegration =
-      steps->method == IntegrationMethod::Preintegrated ? &table : nullptr;
+  const std::optional<PreintegrationTable> table = preintegrationFor(steps->method, tf);
+  const PreintegrationTable* preintegration = table ? &*table : nullptr;
 
   const uint64_t imageBytes = static_cast<uint64_t>(width) * height * sizeof(Rgba);
   {
@@ -326,8 +324,9 @@ Result<Image> ReferenceRenderer::render(const Camera& camera, int width, int hei
     const int y1 = std::min(height, y0 + options.tileSize);
     for (int y = y0; y < y1; ++y)
       for (int x = x0; x < x1; ++x) {
-        const Eigen::Vector4d c = renderRay(camera.ray(x, y, width, height), field, tf, preintegration, *steps,
-                                            options, workspace, segments, local);
+        const Eigen::Vector4d c = renderRay(camera.ray(x, y, width, height), field, tf,
+                                            preintegration, *steps, options, workspace,
+                                            segments, local);
         image.at(x, y) = {static_cast<float>(c[0]), static_cast<float>(c[1]),
                           static_cast<float>(c[2]), static_cast<float>(c[3])};
       }

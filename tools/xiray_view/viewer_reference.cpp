@@ -71,10 +71,8 @@ void BackgroundReference::run(ReferenceJob job) {
   options.background = job.background;
   auto steps = resolveSteps(model_.bounds(), options.integral, tf);
   if (!steps) return finish(Error{steps.error()});
-  PreintegrationTable table;
-  if (steps->method == IntegrationMethod::Preintegrated) table = buildPreintegrationTable(tf);
-  const PreintegrationTable* preintegration =
-      steps->method == IntegrationMethod::Preintegrated ? &table : nullptr;
+  const std::optional<PreintegrationTable> table = preintegrationFor(steps->method, tf);
+  const PreintegrationTable* preintegration = table ? &*table : nullptr;
 
   Image image(job.width, job.height);
   parallelFor(static_cast<size_t>(job.height), job.threads, [&](size_t row) {
