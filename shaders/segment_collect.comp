@@ -39,32 +39,34 @@ void main() {
   uvec2 ids = imageLoad(layerIds, ivec2(pixel)).xy;
   if (ids.x == 0u) return;
   uint p = pixel.y * push.camera.size.x + pixel.x;
-  DirectPixelState state = states[p];
-  if (state.entry.y != 0u) return;  // opaque
+  uvec4 entry0 = states[p].entry;
+  if (entry0.y != 0u) return;  // opaque
+  uvec4 entry1 = states[p].entry2;
   uint e = ids.x - 1u, face = ids.y & 7u;
   vec4 xiS = imageLoad(layerXiS, ivec2(pixel));
   uint boundary = ids.y & kPeelBoundaryBit;  // a fragment of the inflated exterior surface
   bool isEntry = (ids.y & kPeelEntryBit) != 0u;
   // The slot of this fragment's element (shaders/pending_entry.glsl): an entry into a free one
   // waits; an entry into a taken one is a conflict; an exit with a pending entry of its
-  // element completes a segment.
+  // element completes a segment. Only the entries are read, and a slot's ξ, s where an item
+  // takes it.
   uint slot = 0u;
   bool item = false;
   if (isEntry) {
-    slot = entrySlot(state.entry, state.entry2, e);
-    item = slotEntry(state, slot).x != 0u;
+    slot = entrySlot(entry0, entry1, e);
+    item = (slot == 0u ? entry0 : entry1).x != 0u;
     if (!item) {
-      setSlot(state, slot, uvec4(e + 1u, 0u, face | boundary, 0u), xiS);
+      uvec4 entry = uvec4(e + 1u, 0u, face | boundary, 0u);
       if (slot == 0u) {
-        states[p].entry = state.entry;
-        states[p].entryXiS = state.entryXiS;
+        states[p].entry = entry;
+        states[p].entryXiS = xiS;
       } else {
-        states[p].entry2 = state.entry2;
-        states[p].entry2XiS = state.entry2XiS;
+        states[p].entry2 = entry;
+        states[p].entry2XiS = xiS;
       }
     }
   } else {
-    int found = exitSlot(state.entry, state.entry2, e);
+    int found = exitSlot(entry0, entry1, e);
     item = found >= 0;
     slot = uint(max(found, 0));
     if (item) {
@@ -76,11 +78,11 @@ void main() {
   }
   if (item) {
     // A segment, or a conflict: the pending entry and this one (shaders/shared/segment_list.h).
-    uvec4 pending = slotEntry(state, slot);
+    uvec4 pending = slot == 0u ? entry0 : entry1;
     uint n = atomicAdd(lists.segmentCount, 1u);
     atomicMax(lists.segmentDispatch.x, n / kSegmentWorkgroupSize + 1u);
     SegmentItem it;
-    it.xiSIn = slotXiS(state, slot);
+    it.xiSIn = slot == 0u ? states[p].entryXiS : states[p].entry2XiS;
     it.xiSOut = xiS;
     it.ids = uvec4(p, e, (pending.z & 7u) | (face << kSegmentFaceOutShift),
                    ((pending.z & kPeelBoundaryBit) != 0u ? kSegmentEntryBoundary : 0u) |
