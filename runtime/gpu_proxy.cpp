@@ -193,17 +193,27 @@ Result<const ProxyRenderer::Kernels*> ProxyRenderer::kernelsFor(uint32_t lookup,
   if (hasKernel_[lookup][m]) return &kernels;
   std::vector<Specialisation> specialisations = specialisations_;
   specialisations.push_back({gpu::kSpecIntegration, static_cast<uint32_t>(method)});
-  specialisations.push_back({gpu::kSpecProxyLookup, lookup});
-  for (auto [name, kernel, list] : {std::tuple{"proxy", &kernels.perPixel, false},
-                                    std::tuple{"proxy_list", &kernels.list, true},
-                                    std::tuple{"proxy_fallback", &kernels.fallback, true}}) {
+  const auto make = [&](const char* name, bool list) -> Result<ComputeKernel> {
     Result<ComputeKernel> k = ComputeKernel::create(ctx_, name, proxyBindings(list),
                                                     sizeof(gpu::ProxyPush), specialisations);
     if (!k) return Error{"proxy mode: " + k.error()};
-    *kernel = std::move(*k);
-    peeler_->modelBuffers().bindTo(kernel->resources());
-    table_.bindTo(kernel->resources());
+    peeler_->modelBuffers().bindTo(k->resources());
+    table_.bindTo(k->resources());
+    return k;
+  };
+  if (!fallbacks_[m]) {
+    Result<ComputeKernel> k = make("proxy_fallback", true);
+    if (!k) return Error{k.error()};
+    fallbacks_[m] = std::move(*k);
   }
+  specialisations.push_back({gpu::kSpecProxyLookup, lookup});
+  for (auto [name, kernel, list] : {std::tuple{"proxy", &kernels.perPixel, false},
+                                    std::tuple{"proxy_list", &kernels.list, true}}) {
+    Result<ComputeKernel> k = make(name, list);
+    if (!k) return Error{k.error()};
+    *kernel = std::move(*k);
+  }
+  kernels.fallback = &*fallbacks_[m];
   hasKernel_[lookup][m] = true;
   return &kernels;
 }
@@ -237,7 +247,7 @@ Result<Image> ProxyRenderer::render(const Camera& camera, int width, int height,
   push.baselineSpline = gpu::uint(table_.baselineSpline);
   std::unique_ptr<PeeledLayerConsumer> consumer;
   if (options.workList) {
-    const ComputeKernel& fallback = (*kernels)->fallback;
+    const ComputeKernel& fallback = *(*kernels)->fallback;
     frame->bindTo(fallback);
     const std::vector<SegmentListPass> passes = {
         {&kernel, &push, SegmentListKind::Segments},

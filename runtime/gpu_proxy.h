@@ -40,6 +40,7 @@
 
 #include <cstdint>
 #include <memory>
+#include <optional>
 #include <vector>
 
 #include <Eigen/Core>
@@ -145,7 +146,9 @@ class ProxyRenderer {
   struct Kernels {
     ComputeKernel perPixel;  ///< shaders/proxy.comp
     ComputeKernel list;      ///< its XIRAY_SEGMENT_LIST variant
-    ComputeKernel fallback;  ///< the work list's Newton pass over the fallback segments
+    /// The work list's Newton pass over the fallback segments (XIRAY_PROXY_FALLBACK): no
+    /// lookup, so one per classification, shared by both lookups' Kernels.
+    const ComputeKernel* fallback = nullptr;
   };
   /// The kernels of a lookup mode and a classification (kSpecIntegration), created on first
   /// use (create() makes the default ones, so that their compilation is part of the setup).
@@ -161,6 +164,8 @@ class ProxyRenderer {
   /// kernels, once created.
   Kernels kernels_[2][2];
   bool hasKernel_[2][2] = {{false, false}, {false, false}};
+  /// Per IntegrationMethod: the fallback pass (Kernels::fallback), once created.
+  std::optional<ComputeKernel> fallbacks_[2];
   SegmentWorkList workList_;
 };
 

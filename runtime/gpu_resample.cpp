@@ -155,35 +155,39 @@ Result<std::unique_ptr<ResampleRenderer>> ResampleRenderer::create(const VulkanC
   });
   if (!upload) return Error{"resample mode: texture upload: " + upload.error()};
 
-  const ResourceBinding bindings[] = {
-      {gpu::kBindingResampleVolume, VK_DESCRIPTOR_TYPE_COMBINED_IMAGE_SAMPLER},
-      {gpu::kBindingResampleOutput, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER},
-      {gpu::kBindingResampleTransfer, VK_DESCRIPTOR_TYPE_UNIFORM_TEXEL_BUFFER},
-      {gpu::kBindingResampleCounters, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER}};
-  // One kernel per classification (kSpecIntegration; small kernels, both made now).
-  for (IntegrationMethod method : {IntegrationMethod::Preintegrated, IntegrationMethod::Sampled}) {
-    const Specialisation integration{gpu::kSpecIntegration, static_cast<uint32_t>(method)};
-    Result<ComputeKernel> k = ComputeKernel::create(ctx, "resample", bindings,
-                                                    sizeof(gpu::ResamplePush), {&integration, 1});
-    if (!k) return Error{"resample mode: " + k.error()};
-    ComputeKernel& kernel = r->kernels_[static_cast<int>(method)];
-    kernel = std::move(*k);
-    VkDescriptorImageInfo imageInfo{r->sampler_, r->view_,
-                                    VK_IMAGE_LAYOUT_SHADER_READ_ONLY_OPTIMAL};
-    auto w = vkStruct<VkWriteDescriptorSet>(VK_STRUCTURE_TYPE_WRITE_DESCRIPTOR_SET);
-    w.dstSet = kernel.resources().set();
-    w.dstBinding = gpu::kBindingResampleVolume;
-    w.descriptorCount = 1;
-    w.descriptorType = VK_DESCRIPTOR_TYPE_COMBINED_IMAGE_SAMPLER;
-    w.pImageInfo = &imageInfo;
-    vkUpdateDescriptorSets(device, 1, &w, 0, nullptr);
-  }
+  // The default classification's kernel now, the other's on first use (kernelFor).
+  if (Result<const ComputeKernel*> k = r->kernelFor(IntegralOptions{}.method); !k)
+    return Error{k.error()};
   if (ctx.timestampValidBits() > 0) {
     Result<GpuTimestamps> t = GpuTimestamps::create(ctx, 1);
     if (!t) return Error{"resample mode: " + t.error()};
     r->timestamps_ = std::move(*t);
   }
   return r;
+}
+
+Result<const ComputeKernel*> ResampleRenderer::kernelFor(IntegrationMethod method) {
+  std::optional<ComputeKernel>& slot = kernels_[static_cast<int>(method)];
+  if (slot) return &*slot;
+  const ResourceBinding bindings[] = {
+      {gpu::kBindingResampleVolume, VK_DESCRIPTOR_TYPE_COMBINED_IMAGE_SAMPLER},
+      {gpu::kBindingResampleOutput, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER},
+      {gpu::kBindingResampleTransfer, VK_DESCRIPTOR_TYPE_UNIFORM_TEXEL_BUFFER},
+      {gpu::kBindingResampleCounters, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER}};
+  const Specialisation integration{gpu::kSpecIntegration, static_cast<uint32_t>(method)};
+  Result<ComputeKernel> k = ComputeKernel::create(ctx_, "resample", bindings,
+                                                  sizeof(gpu::ResamplePush), {&integration, 1});
+  if (!k) return Error{"resample mode: " + k.error()};
+  VkDescriptorImageInfo imageInfo{sampler_, view_, VK_IMAGE_LAYOUT_SHADER_READ_ONLY_OPTIMAL};
+  auto w = vkStruct<VkWriteDescriptorSet>(VK_STRUCTURE_TYPE_WRITE_DESCRIPTOR_SET);
+  w.dstSet = k->resources().set();
+  w.dstBinding = gpu::kBindingResampleVolume;
+  w.descriptorCount = 1;
+  w.descriptorType = VK_DESCRIPTOR_TYPE_COMBINED_IMAGE_SAMPLER;
+  w.pImageInfo = &imageInfo;
+  vkUpdateDescriptorSets(ctx_.device(), 1, &w, 0, nullptr);
+  slot = std::move(*k);
+  return &*slot;
 }
 
 ResampleRenderer::~ResampleRenderer() {
@@ -218,7 +222,9 @@ Result<Image> ResampleRenderer::render(const Camera& camera, int width, int heig
       ctx_, gpu::kResampleCounterCount * sizeof(uint32_t), VK_BUFFER_USAGE_STORAGE_BUFFER_BIT);
   for (const Result<GpuBuffer>* b : {&tfBuffer, &output, &counters})
     if (!*b) return Error{"resample mode: " + b->error()};
-  const ComputeKernel& kernel = kernels_[static_cast<int>(steps->method)];
+  Result<const ComputeKernel*> made = kernelFor(steps->method);
+  if (!made) return Error{made.error()};
+  const ComputeKernel& kernel = **made;
   kernel.resources().setTexelBuffer(gpu::kBindingResampleTransfer, *tfBuffer);
   kernel.resources().setBuffer(gpu::kBindingResampleOutput, *output);
   kernel.resources().setBuffer(gpu::kBindingResampleCounters, *counters);

@@ -15,6 +15,7 @@
 #include <array>
 #include <cstdint>
 #include <memory>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -77,8 +78,11 @@ class ResampleRenderer {
   VkDeviceMemory memory_ = VK_NULL_HANDLE;
   VkImageView view_ = VK_NULL_HANDLE;
   VkSampler sampler_ = VK_NULL_HANDLE;
-  /// Per IntegrationMethod (kSpecIntegration).
-  ComputeKernel kernels_[2];
+  /// The kernel of a classification (kSpecIntegration), created on first use (create()
+  /// makes the default one, so that its compilation is part of the setup).
+  Result<const ComputeKernel*> kernelFor(IntegrationMethod method);
+  /// Per IntegrationMethod, once created.
+  std::optional<ComputeKernel> kernels_[2];
   GpuTimestamps timestamps_;
 };
 
