@@ -20,6 +20,7 @@ add_library(xiray_core STATIC
   locate.cpp
   segments.cpp
   model_summary.cpp
+  refine.cpp
   timestamp.cpp
 )
 target_link_libraries(xiray_core PUBLIC Eigen3::Eigen Threads::Threads)

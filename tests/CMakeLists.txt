@@ -58,6 +58,7 @@ xiray_test_executable(xiray_tests_geometry
   SOURCES
     core/test_geometry.cpp
     core/test_segments.cpp
+    core/test_refine.cpp
   LIBS xiray_core)
 
 xiray_test_executable(xiray_tests_gpu

@@ -12,6 +12,7 @@
 #include <CLI/CLI.hpp>
 
 #include "core/model.h"
+#include "core/refine.h"
 #include "formats/ex_writer.h"
 #include "formats/model_io.h"
 #include "formats/vtu.h"
@@ -67,6 +68,7 @@ int main(int argc, char** argv) {
   std::string input, output;
   int order = 3, samples = 64;
   bool binary = false, legacyVtu = false, verify = true;
+  std::string refine;
   app.add_option("IN", input, modelSpecHelp())->required();
   app.add_option("OUT", output, "output file: .exf/.ex3/.exfile (EX Version 3) or .vtu")->required();
   app.add_option("--order", order, "VTU Lagrange order 1..3 in every direction")
@@ -79,8 +81,17 @@ int main(int argc, char** argv) {
   app.add_option("--samples", samples, "random ξ per element for the verification")
       ->check(CLI::Range(1, 100000))
       ->capture_default_str();
+  app.add_option("--refine", refine,
+                 "split every element exactly into N×N×N (or N1×N2×N3) sub-elements of the same "
+                 "degrees and basis before writing: N or N1,N2,N3, each 1..16");
   std::optional<OutputKind> kind;
+  std::array<int, 3> splits{1, 1, 1};
   if (auto code = parseCommandLine(app, argc, argv, [&] {
+        if (!refine.empty()) {
+          Result<std::array<int, 3>> parsed = parseRefineSplits(refine);
+          if (!parsed) throw CLI::ValidationError("--refine", parsed.error());
+          splits = *parsed;
+        }
         kind = outputKind(output);
         if (!kind)
           throw CLI::ValidationError("OUT", "unknown output extension '" +
@@ -95,6 +106,16 @@ int main(int argc, char** argv) {
   if (!model) {
     std::fprintf(stderr, "xiray-convert: %s\n", model.error().c_str());
     return kExitFailure;
+  }
+  if (splits != std::array<int, 3>{1, 1, 1}) {
+    Result<Model> refined = refineModel(*model, splits);
+    if (!refined) {
+      std::fprintf(stderr, "xiray-convert: %s\n", refined.error().c_str());
+      return kExitFailure;
+    }
+    std::printf("refined %zu elements into %zu (%d×%d×%d each)\n", model->elements.size(),
+                refined->elements.size(), splits[0], splits[1], splits[2]);
+    model = std::move(refined);
   }
   Status written = Ok{};
   if (*kind == OutputKind::Vtu) {

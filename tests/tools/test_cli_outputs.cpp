@@ -462,3 +462,30 @@ TEST_CASE("xiray-inspect --validate: non-finite errors exit 1 and name the eleme
         std::string::npos);
   fs::remove_all(dir);
 }
+
+TEST_CASE("xiray-convert --refine writes an exact refinement of a real heart", "[tools]") {
+  const fs::path dir = scratch("refine");
+  const fs::path out = dir / "cap_lv_128.exf";
+  const std::string convert = tool("xiray-convert").string() + " " + XIRAY_TEST_DATA_DIR +
+                              "/ex/cap_lv_16 ";
+  const Run r = run(convert + out.string() + " --refine 2");
+  CAPTURE(r.output);
+  REQUIRE(r.code == 0);
+  CHECK(r.output.find("refined 16 elements into 128") != std::string::npos);
+  using namespace xiray;
+  Result<Model> original = loadModel(std::string(XIRAY_TEST_DATA_DIR) + "/ex/cap_lv_16");
+  Result<Model> refined = loadModel(out.string());
+  REQUIRE(original);
+  REQUIRE(refined);
+  REQUIRE(refined->elements.size() == 128);
+  CHECK(modelVolume(*refined, 8) == Approx(modelVolume(*original, 8)).epsilon(1e-7));
+  // The same point: the first element's centre is the corner (1,1,1) of its first sub-element.
+  const Eigen::Vector3d centre = original->elements[0].worldFromXi({0.5, 0.5, 0.5});
+  CHECK((refined->elements[0].worldFromXi({1, 1, 1}) - centre).norm() <=
+        1e-9 * original->bounds().diagonal());
+  // Bad splits are a usage error that names the option.
+  const Run bad = run(convert + (dir / "x.exf").string() + " --refine 0,2");
+  CHECK(bad.code == 2);
+  CHECK(bad.output.find("--refine") != std::string::npos);
+  CHECK_FALSE(fs::exists(dir / "x.exf"));
+}
