@@ -104,6 +104,7 @@ InverseResult inverseMap(const Element& element, const Eigen::Vector3d& target,
     if (!solveJacobian(j, -f, delta)) {
       result.status = InverseStatus::Singular;
       result.residual = r;
+      result.jacobian = j;
       result.iterations = it;
       return result;
     }
@@ -132,6 +133,7 @@ InverseResult inverseMap(const Element& element, const Eigen::Vector3d& target,
       result.status = onBoundary(result.xi) || stepLeavesBox ? InverseStatus::Outside
                                                              : InverseStatus::NotConverged;
       result.residual = r;
+      result.jacobian = j;
       return result;
     }
     result.xi = xiTry;
@@ -145,6 +147,7 @@ InverseResult inverseMap(const Element& element, const Eigen::Vector3d& target,
       converged = true;
   }
   result.residual = r;
+  result.jacobian = j;
   if (converged)
     result.status = InverseStatus::Inside;
   else

@@ -52,6 +52,8 @@ struct InverseResult {
   int iterations = 0;
   /// |X(ξ) − x| at the returned ξ (world units).
   double residual = 0.0;
+  /// J(ξ) at the returned ξ (evaluated on the way; a continuation's next predictor needs it).
+  Eigen::Matrix3d jacobian = Eigen::Matrix3d::Zero();
 };
 
 /// ξ(x) in one element. `guess` is used with InitialGuess::Given.

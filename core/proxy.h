@@ -131,7 +131,7 @@ struct ProxyTable {
   // Parameters (/params).
   int facePoints = 5;     ///< k
   int controlPoints = 8;  ///< C (including the two zero end points)
-  int steps = 64;         ///< M, Newton continuation steps per chord
+  int steps = 32;         ///< M, Newton continuation steps per chord
   double tolerance = 1e-3;  ///< ξ tolerance used for clustering and the affine flag
 
   int elementCount = 0;

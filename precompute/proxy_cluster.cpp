@@ -158,8 +158,24 @@ ClusterOutcome clusterDeviations(const std::vector<float>& data, int dim,
     out.exactClusters = n;
     return out;
   }
+  // The k-means tree is built on an even subsample of at most treeSample vectors: FLANN's
+  // build is single-threaded and O(n log n), and its cut only proposes centres, which
+  // assignAndUpdate then fits to every vector (in parallel) before the criterion is checked.
+  std::vector<float> sample;
+  const float* treeData = data.data();
+  size_t treeCount = n;
+  if (options.treeSample > 0 && n > options.treeSample) {
+    treeCount = options.treeSample;
+    sample.resize(treeCount * dim);
+    for (size_t i = 0; i < treeCount; ++i) {
+      const size_t from = i * n / treeCount;
+      std::copy(data.begin() + from * dim, data.begin() + (from + 1) * dim,
+                sample.begin() + i * dim);
+    }
+    treeData = sample.data();
+  }
   flann::seed_random(options.seed);
-  flann::Matrix<float> points(const_cast<float*>(data.data()), n, dim);
+  flann::Matrix<float> points(const_cast<float*>(treeData), treeCount, dim);
   flann::KMeansIndex<flann::L2<float>> tree(
       points, flann::KMeansIndexParams(options.branching, options.iterations,
                                        flann::FLANN_CENTERS_KMEANSPP));
@@ -167,7 +183,7 @@ ClusterOutcome clusterDeviations(const std::vector<float>& data, int dim,
 
   if (options.mode == ClusterMode::Fixed) {
     XIRAY_CHECK(options.clusters >= 1);
-    out = cut(tree, data, dim, std::min(options.clusters, n), false, options.criterion,
+    out = cut(tree, data, dim, std::min(options.clusters, treeCount), false, options.criterion,
               options.tolerance, options.threads, options.seed);
     summarise(out);
     return out;
@@ -178,12 +194,12 @@ ClusterOutcome clusterDeviations(const std::vector<float>& data, int dim,
   size_t previous = 0;
   for (size_t request = 16;; request *= 2) {
     // 65,535 rather than 65,536 keeps uint16 indices in the cache (docs/design.md §12).
-    const size_t asked = std::min(request == 65536 ? size_t{65535} : request, n);
+    const size_t asked = std::min(request == 65536 ? size_t{65535} : request, treeCount);
     ClusterOutcome candidate =
         cut(tree, data, dim, asked, true, options.criterion, options.tolerance, options.threads,
             options.seed);
     const size_t k = candidate.centroids.size() / dim;
-    const bool exhausted = candidate.treeClusters <= previous || asked >= n;
+    const bool exhausted = candidate.treeClusters <= previous || asked >= treeCount;
     const bool done = candidate.exactClusters == 0;
     previous = candidate.treeClusters;
     if (!have || k < out.centroids.size() / dim) {

@@ -1,7 +1,8 @@
 #pragma once
 /// Clustering of proxy deviation vectors (docs/design.md §7): FLANN hierarchical k-means
-/// (flann::KMeansIndex, a cut of its tree at K clusters), nearest-centroid assignment and one
-/// centroid update (mean of the members).
+/// (flann::KMeansIndex, a cut of its tree at K clusters; the tree is built on an even
+/// subsample of at most ClusterOptions::treeSample vectors), nearest-centroid assignment of
+/// every vector and one centroid update (mean of the members).
 ///
 /// Repeatable: the nearest-centroid search is a hierarchical k-means tree over the centroids
 /// built from FLANN's generator seeded with the options' seed (FLANN's randomised kd-trees are
@@ -43,6 +44,9 @@ struct ClusterOptions {
   int branching = 16;       ///< k-means tree branching factor
   int iterations = 7;       ///< k-means iterations per tree node
   int threads = 0;          ///< threads of the nearest-centroid search (0 = all cores)
+  /// The k-means tree is built on at most this many vectors, evenly spaced in the input
+  /// (0 = all); the centres of its cut are then fitted to every vector.
+  size_t treeSample = size_t{1} << 17;
 };
 
 struct ClusterOutcome {

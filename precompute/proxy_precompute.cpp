@@ -82,22 +82,32 @@ std::vector<ElementProxies> traceProxyElements(const Model& model, int first, in
                   count, options.progress);
   parallelFor(count, options.threads, [&](size_t i) {
     traced[i] = traceElementProxies(model.elements[first + i], options.trace);
+    // An affine element's proxies all take the zero centroid: its control points are not
+    // needed, and holding them would make memory grow with the whole model.
+    if (traced[i].affine) std::vector<float>().swap(traced[i].control);
     bar.advance();
   });
   bar.finish();
   return traced;
 }
 
-DeviationVectors collectDeviationVectors(const std::vector<ElementProxies>& traced,
-                                         ProxyTable& table, ProxyPrecomputeReport& r) {
+DeviationVectors collectDeviationVectors(std::vector<ElementProxies>& traced, ProxyTable& table,
+                                         ProxyPrecomputeReport& r) {
   const int rows = static_cast<int>(traced.size());
   XIRAY_CHECK(rows == table.elementCount);
   const size_t pairs = static_cast<size_t>(table.pointsPerElement()) * table.pointsPerElement();
   const size_t dim = static_cast<size_t>(table.interiorControlPoints()) * 3;
   DeviationVectors out;
   r.proxies = static_cast<size_t>(rows) * pairs;
+  // Sized once, so that the copy never holds twice its size while it grows.
+  size_t vectorCount = 0;
+  for (const ElementProxies& ep : traced)
+    if (!ep.affine)
+      for (size_t q = 0; q < pairs; ++q) vectorCount += ep.valid[q] != 0;
+  out.data.reserve(vectorCount * dim);
+  out.owner.reserve(vectorCount);
   for (int i = 0; i < rows; ++i) {
-    const ElementProxies& ep = traced[i];
+    ElementProxies& ep = traced[i];
     for (int f = 0; f < 6; ++f) table.degenerate[i * 6 + f] = (ep.degenerateMask >> f) & 1u;
     table.affine[i] = ep.affine ? 1 : 0;
     table.baseline[i] = static_cast<uint8_t>(ep.baseline);
@@ -135,6 +145,7 @@ DeviationVectors collectDeviationVectors(const std::vector<ElementProxies>& trac
                       ep.control.begin() + (q + 1) * dim);
       out.owner.push_back(static_cast<size_t>(i) * pairs + q);
     }
+    std::vector<float>().swap(ep.control);  // copied: released element by element
   }
   r.clusteredVectors = out.owner.size();
   return out;
@@ -177,7 +188,7 @@ Result<ProxyTable> precomputeProxyTable(const Model& model, const ProxyPrecomput
 
   ProxyTable table = makeProxyTableHeader(model, options, e);
   const auto t0 = std::chrono::steady_clock::now();
-  const std::vector<ElementProxies> traced = traceProxyElements(model, 0, e, options);
+  std::vector<ElementProxies> traced = traceProxyElements(model, 0, e, options);
   const auto t1 = std::chrono::steady_clock::now();
 
   ProxyPrecomputeReport r;

@@ -53,7 +53,8 @@ ProxyTable makeProxyTableHeader(const Model& model, const ProxyPrecomputeOptions
 
 /// Traces elements [first, first + count) of the model on options.threads threads, with the
 /// progress bar when options.progress is set. Element i of the result is model element
-/// first + i.
+/// first + i. Affine elements come back without control points (ElementProxies::control
+/// empty): their proxies are δ ≡ 0.
 std::vector<ElementProxies> traceProxyElements(const Model& model, int first, int count,
                                                const ProxyPrecomputeOptions& options);
 
@@ -66,9 +67,11 @@ struct DeviationVectors {
 
 /// Copies the per-element results of `traced` (row i = traced[i]) into the table's degenerate,
 /// affine and stats rows, counts proxies, valid proxies, affine elements and the largest fit
-/// error into `report`, and returns the vectors to cluster.
-DeviationVectors collectDeviationVectors(const std::vector<ElementProxies>& traced,
-                                         ProxyTable& table, ProxyPrecomputeReport& report);
+/// error into `report`, and returns the vectors to cluster. Releases every element's control
+/// points once they are copied (the rest of each ElementProxies stays), so that the copy and
+/// the originals are never held in full at once.
+DeviationVectors collectDeviationVectors(std::vector<ElementProxies>& traced, ProxyTable& table,
+                                         ProxyPrecomputeReport& report);
 
 /// The assignment step: vector v of `vectors` takes centroid assignment[v] + offset and raises
 /// its element's cluster error to error[v].

@@ -15,6 +15,13 @@
 
 namespace xiray {
 
+namespace {
+/// ξ slack of "inside the element" for a traced station (traceChord's default box).
+constexpr double kInsideSlack = 1e-6;
+/// About this many chords per element decide its baseline (traceElementProxies pass 2).
+constexpr size_t kBaselineSampleChords = 1024;
+}  // namespace
+
 std::vector<double> traceStations(int steps, int controlPoints) {
   XIRAY_CHECK(steps >= 1 && controlPoints >= 2);
   std::vector<double> t;
@@ -38,20 +45,30 @@ bool traceChord(const Element& element, const Eigen::Vector3d& xiIn,
   const Eigen::Vector3d dx = xOut - xIn;
   NewtonOptions given;
   given.initialGuess = InitialGuess::Given;
-  given.polishIterations = 1;
+  // No polish: the residual tolerance (1e-10 of the diameter) is far below what the fit needs,
+  // and a polish step that cannot improve on a converged point tries every halving of the
+  // damped step (kNewtonHalvings evaluations) before it gives up: most of a station's cost.
+  given.polishIterations = 0;
   given.xiSlack = xiSlack;
   NewtonOptions grid = given;
   grid.initialGuess = InitialGuess::BestOfGrid;
 
   xiAt[0] = xiIn;
+  // The predictor ξ + J⁺Δx (predictXi) with the J that Newton left at the previous station.
+  Eigen::Vector3d x;
+  Eigen::Matrix3d jacobian;
+  element.worldAndJacobian(xiIn, x, jacobian);
   for (size_t n = 1; n < stations.size(); ++n) {
     const Eigen::Vector3d target = xIn + stations[n] * dx;
+    Eigen::Vector3d step;
     const Eigen::Vector3d guess =
-        predictXi(element, xiAt[n - 1], (stations[n] - stations[n - 1]) * dx);
+        solveJacobian(jacobian, (stations[n] - stations[n - 1]) * dx, step) ? xiAt[n - 1] + step
+                                                                            : xiAt[n - 1];
     InverseResult r = inverseMap(element, target, given, guess);
     if (r.status != InverseStatus::Inside) r = inverseMap(element, target, grid);
     if (r.status != InverseStatus::Inside) return false;
     xiAt[n] = r.xi;
+    jacobian = r.jacobian;
   }
   return (xiAt[stations.size() - 1] - xiOut).cwiseAbs().maxCoeff() <= endTolerance;
 }
@@ -121,16 +138,16 @@ ElementProxies traceElementProxies(const Element& element, const ProxyTraceOptio
   if (options.baselineDegree > 0)
     polynomial = fitProxyBaselinePolynomial(element, options.baselineDegree);
   if (options.baselineSpline > 0) spline = fitProxyBaselineSpline(element, options.baselineSpline);
-  // Control points and spline fit error of every proxy under each baseline (the rejection
-  // below uses the chosen one's).
-  std::vector<std::vector<float>> control(baselines), proxyFit(baselines);
-  for (int base = 0; base < baselines; ++base) {
-    control[base].assign(pairs * interior * 3, 0.0f);
-    proxyFit[base].assign(pairs, 0.0f);
-  }
-  std::vector<double> sumSquares(baselines, 0.0), maxDeviation(baselines, 0.0);
-  size_t stationCount = 0;
 
+  // Pass 1: trace every chord once (pIn < pOut), keeping ξ at its stations.
+  struct Chord {
+    int pIn, pOut;
+    bool inside;
+  };
+  std::vector<Chord> chords;
+  chords.reserve(pairs / 2);
+  std::vector<Eigen::Vector3d> traces;
+  traces.reserve(pairs / 2 * s);
   size_t invalid = 0;
   for (int pIn = 0; pIn < points; ++pIn) {
     const bool inDegenerate = out.degenerateMask & (1u << (pIn / (k * k)));
@@ -151,76 +168,121 @@ ElementProxies traceElementProxies(const Element& element, const ProxyTraceOptio
       }
       const Eigen::Vector3d& a = pointXi[pIn];
       const Eigen::Vector3d& b = pointXi[pOut];
-      const bool inside = traceChord(element, a, b, stations, xiAt, options.endTolerance);
-      if (!inside) {
-        if (options.extensionSlack <= 0.0 ||
-            !traceChord(element, a, b, stations, xiAt, options.endTolerance,
+      // One trace in the extended box: a chord that stays in the element follows the same
+      // continuation there (the box only stops clamping Newton at the faces), and one that
+      // leaves it is an extended proxy without a second, failed trace first.
+      bool inside;
+      if (options.extensionSlack > 0.0) {
+        if (!traceChord(element, a, b, stations, xiAt, options.endTolerance,
                         options.extensionSlack)) {
           invalid += copies;
           continue;
         }
-        out.extended += copies;
+        inside = std::all_of(xiAt.begin(), xiAt.begin() + static_cast<std::ptrdiff_t>(s),
+                             [](const Eigen::Vector3d& xi) {
+                               return (xi.array() >= -kInsideSlack).all() &&
+                                      (xi.array() <= 1.0 + kInsideSlack).all();
+                             });
+      } else {
+        inside = traceChord(element, a, b, stations, xiAt, options.endTolerance);
+        if (!inside) {
+          invalid += copies;
+          continue;
+        }
       }
+      if (!inside) out.extended += copies;
       out.valid[forward] = out.valid[backward] = inside ? 1 : 2;
-      // Deviation statistics (baseline choice, affine flag) over the chords inside the
-      // element: segments are, and an extended chord only ever serves as a blend neighbour.
-      if (inside) stationCount += copies * s;
-      for (int base = 0; base < baselines; ++base) {
-        const ProxySegmentBaseline line = proxySegmentBaseline(
-            kinds[base], matrix, kinds[base] == ProxyBaseline::Spline ? spline : polynomial,
-            element, a, b, pointX[pIn], pointX[pOut]);
-        for (size_t n = 0; n < s; ++n) {
-          const Eigen::Vector3d x = pointX[pIn] + stations[n] * (pointX[pOut] - pointX[pIn]);
-          delta[n] = xiAt[n] - proxyBaselineXi(line, stations[n], x);
-        }
-        // Zero at the ends, as the spline is: the end stations differ from the baselines' exact
-        // ends only by the trace's end tolerance.
-        delta[0].setZero();
-        delta[s - 1].setZero();
-        for (size_t n = 0; n < s; ++n) deltaMatrix.row(static_cast<Eigen::Index>(n)) = delta[n];
-        const Eigen::MatrixXd fitted = fitMatrix * deltaMatrix;
-        controlValues[0].setZero();
-        controlValues[c - 1].setZero();
-        for (int i = 0; i < interior; ++i) controlValues[i + 1] = fitted.row(i).transpose();
-        double proxyFitError = 0.0;
-        for (size_t n = 0; n < s; ++n) {
-          const double d = delta[n].norm();
-          if (inside) {
-            maxDeviation[base] = std::max(maxDeviation[base], d);
-            sumSquares[base] += copies * d * d;
-          }
-          const Eigen::Vector3d fit = catmullRom(controlValues.data(), c, stations[n]);
-          proxyFitError = std::max(proxyFitError, (fit - delta[n]).norm());
-        }
-        proxyFit[base][forward] = proxyFit[base][backward] = static_cast<float>(proxyFitError);
-        float* fw = &control[base][forward * interior * 3];
-        float* bw = &control[base][backward * interior * 3];
-        for (int i = 0; i < interior; ++i)
-          for (int d = 0; d < 3; ++d) {
-            const float v = static_cast<float>(controlValues[i + 1][d]);
-            fw[i * 3 + d] = v;
-            bw[(interior - 1 - i) * 3 + d] = v;
-          }
-      }
+      chords.push_back({pIn, pOut, inside});
+      traces.insert(traces.end(), xiAt.begin(), xiAt.begin() + static_cast<std::ptrdiff_t>(s));
     }
   }
-  const double count = static_cast<double>(std::max<size_t>(stationCount, 1));
-  // The smallest RMS deviation wins; a baseline other than the ξ-chord must halve it, so that
-  // an element the ξ-chord already serves exactly (affine) keeps the cheapest baseline.
+
+  // δ of chord n under baseline `base` at every station; adds its statistics (chords inside
+  // the element only: segments are, and an extended chord only ever serves as a blend
+  // neighbour) to sumSquares/maxDeviation/stationCount.
+  std::vector<double> sumSquares(baselines, 0.0), maxDeviation(baselines, 0.0);
+  std::vector<size_t> stationCount(baselines, 0);
+  auto deviation = [&](size_t n, int base) {
+    const Chord& chord = chords[n];
+    const Eigen::Vector3d& a = pointXi[chord.pIn];
+    const Eigen::Vector3d& b = pointXi[chord.pOut];
+    const ProxySegmentBaseline line = proxySegmentBaseline(
+        kinds[base], matrix, kinds[base] == ProxyBaseline::Spline ? spline : polynomial, element,
+        a, b, pointX[chord.pIn], pointX[chord.pOut]);
+    const Eigen::Vector3d* xi = &traces[n * s];
+    for (size_t m = 0; m < s; ++m) {
+      const Eigen::Vector3d x =
+          pointX[chord.pIn] + stations[m] * (pointX[chord.pOut] - pointX[chord.pIn]);
+      delta[m] = xi[m] - proxyBaselineXi(line, stations[m], x);
+    }
+    // Zero at the ends, as the spline is: the end stations differ from the baselines' exact
+    // ends only by the trace's end tolerance.
+    delta[0].setZero();
+    delta[s - 1].setZero();
+    if (!chord.inside) return;
+    for (size_t m = 0; m < s; ++m) {
+      const double d = delta[m].norm();
+      maxDeviation[base] = std::max(maxDeviation[base], d);
+      sumSquares[base] += 2.0 * d * d;  // the chord and its reverse
+    }
+    stationCount[base] += 2 * s;
+  };
+
+  // Pass 2: the baseline. The smallest RMS deviation wins, judged on an even sample of the
+  // chords (the choice needs no more, and every baseline evaluated on every chord was most of
+  // the precompute); a baseline other than the ξ-chord must halve it, so that an element the
+  // ξ-chord already serves exactly (affine) keeps the cheapest baseline.
+  const size_t stride = std::max<size_t>(1, chords.size() / kBaselineSampleChords);
+  for (int base = 0; base < baselines; ++base)
+    for (size_t n = 0; n < chords.size(); n += stride) deviation(n, base);
   int chosen = 0;
-  for (int base = 0; base < baselines; ++base) {
-    const double rms = std::sqrt(sumSquares[base] / count);
+  for (int base = 1; base < baselines; ++base)
+    if (sumSquares[base] < (chosen == 0 ? 0.25 : 1.0) * sumSquares[chosen]) chosen = base;
+  auto rmsOf = [&](int base) {
+    return std::sqrt(sumSquares[base] / static_cast<double>(std::max<size_t>(stationCount[base], 1)));
+  };
+  auto recordRms = [&](int base) {
+    const double rms = rmsOf(base);
     switch (kinds[base]) {
       case ProxyBaseline::XiChord: out.rmsDeviationXiChord = rms; break;
       case ProxyBaseline::Coordinates: out.rmsDeviationCoordinates = rms; break;
       case ProxyBaseline::Polynomial: out.rmsDeviationPolynomial = rms; break;
       case ProxyBaseline::Spline: out.rmsDeviationSpline = rms; break;
     }
-    if (base > 0 && sumSquares[base] < (chosen == 0 ? 0.25 : 1.0) * sumSquares[chosen])
-      chosen = base;
+  };
+  for (int base = 0; base < baselines; ++base) recordRms(base);
+
+  // Pass 3: every chord under the chosen baseline: its statistics over all chords, the fitted
+  // control points and the fit error of every proxy.
+  sumSquares[chosen] = maxDeviation[chosen] = 0.0;
+  stationCount[chosen] = 0;
+  std::vector<float> proxyFit(pairs, 0.0f);
+  for (size_t n = 0; n < chords.size(); ++n) {
+    deviation(n, chosen);
+    for (size_t m = 0; m < s; ++m) deltaMatrix.row(static_cast<Eigen::Index>(m)) = delta[m];
+    const Eigen::MatrixXd fitted = fitMatrix * deltaMatrix;
+    controlValues[0].setZero();
+    controlValues[c - 1].setZero();
+    for (int i = 0; i < interior; ++i) controlValues[i + 1] = fitted.row(i).transpose();
+    double proxyFitError = 0.0;
+    for (size_t m = 0; m < s; ++m) {
+      const Eigen::Vector3d fit = catmullRom(controlValues.data(), c, stations[m]);
+      proxyFitError = std::max(proxyFitError, (fit - delta[m]).norm());
+    }
+    const size_t forward = static_cast<size_t>(chords[n].pIn) * points + chords[n].pOut;
+    const size_t backward = static_cast<size_t>(chords[n].pOut) * points + chords[n].pIn;
+    proxyFit[forward] = proxyFit[backward] = static_cast<float>(proxyFitError);
+    float* fw = &out.control[forward * interior * 3];
+    float* bw = &out.control[backward * interior * 3];
+    for (int i = 0; i < interior; ++i)
+      for (int d = 0; d < 3; ++d) {
+        const float v = static_cast<float>(controlValues[i + 1][d]);
+        fw[i * 3 + d] = v;
+        bw[(interior - 1 - i) * 3 + d] = v;
+      }
   }
+  recordRms(chosen);  // now over every chord
   out.baseline = kinds[chosen];
-  out.control = std::move(control[chosen]);
   if (out.baseline == ProxyBaseline::Coordinates) out.baselineMatrix = matrix;
   if (out.baseline == ProxyBaseline::Polynomial || out.baseline == ProxyBaseline::Spline) {
     out.baselinePolynomial = out.baseline == ProxyBaseline::Spline ? spline : polynomial;
@@ -232,13 +294,13 @@ ElementProxies traceElementProxies(const Element& element, const ProxyTraceOptio
   double fitError = 0.0;
   for (size_t q = 0; q < pairs; ++q) {
     if (!out.valid[q]) continue;
-    if (options.maxFitError > 0.0 && proxyFit[chosen][q] > options.maxFitError) {
+    if (options.maxFitError > 0.0 && proxyFit[q] > options.maxFitError) {
       out.valid[q] = 0;
       ++out.rejected;
       ++invalid;
       continue;
     }
-    fitError = std::max(fitError, static_cast<double>(proxyFit[chosen][q]));
+    fitError = std::max(fitError, static_cast<double>(proxyFit[q]));
   }
   out.maxDeviation = maxDeviation[chosen];
   out.affine = maxDeviation[chosen] < options.tolerance;

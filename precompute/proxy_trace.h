@@ -22,7 +22,9 @@ namespace xiray {
 struct ProxyTraceOptions {
   int facePoints = 5;       ///< k: k×k points per face
   int controlPoints = 8;    ///< C: uniform Catmull-Rom control points, ends included
-  int steps = 64;           ///< M: uniform continuation steps along each chord
+  /// M: uniform continuation steps along each chord. 32: the stations {m/M} ∪ {c/(C−1)} (39
+  /// for C = 8) fit the same splines as 64 did (docs/benchmarks.md "Precompute cost").
+  int steps = 32;
   double tolerance = 1e-3;  ///< ξ: elements whose |δ| stays below it are flagged affine
   /// A traced chord must end within this distance (ξ, max norm) of its exit point's ξ;
   /// otherwise Newton followed another preimage (collapsed edges) and the proxy is invalid.
@@ -105,7 +107,10 @@ int chooseStationCount(const Element& element, const ElementProxies& proxies, in
 bool proxyFaceDegenerate(const Element& element, int face);
 
 /// Traces every proxy of the element. Only pairs p_in < p_out are traced; the reversed pair
-/// takes the reversed control polygon, δ_ji(t) = δ_ij(1 − t).
+/// takes the reversed control polygon, δ_ji(t) = δ_ij(1 − t). The baseline is chosen on an
+/// even sample of about 1,024 of the traced chords (the rmsDeviation* of the baselines not
+/// chosen are over that sample); the chosen one's statistics, the affine flag and the fits
+/// are over every chord.
 ElementProxies traceElementProxies(const Element& element, const ProxyTraceOptions& options);
 
 }  // namespace xiray

@@ -93,7 +93,7 @@ TEST_CASE("Traced chords satisfy X(xi(t)) = chord(t) on a curved element", "[pre
   }
   CAPTURE(traced, worst, curvature, e.diameter());
   CHECK(traced >= 40);
-  CHECK(worst <= 1e-10);
+  CHECK(worst <= 1e-10 * e.diameter());  // traceChord's contract (no polish step)
   CHECK(curvature >= 1e-2);  // the element really bends the chords
 }
 
