@@ -26,12 +26,15 @@ prolate=tests/data/ex/prolate_heart_bicubic_linear_60
 shell=tests/data/vtu/shell_cubed_sphere_o3_lagrange.vtu
 "$convert" "$cap" "$out/cap_lv_128.exf" --refine 2 > /dev/null
 "$convert" "$prolate" "$out/prolate_heart_120.exf" --refine 1,1,2 > /dev/null
+# The same 120 elements raised to tricubic (exact): the size and order of the tricubic
+# hearts users bring.
+"$convert" "$prolate" "$out/prolate_heart_120_tricubic.exf" --refine 1,1,2 --elevate > /dev/null
 "$convert" "$shell" "$out/shell_o3_384.vtu" --refine 1,1,2 --binary > /dev/null
 # Order-3 Lagrange hexahedra of a heart's shape: the prolate heart refined 2×2×2 and
 # interpolated in world space at the Lagrange nodes (xiray-convert reports how close).
 "$convert" "$prolate" "$out/prolate_heart_480_o3.vtu" --refine 2 --order 3 --binary > /dev/null
 models=("$cap" "$out/cap_lv_128.exf" "$prolate" "$out/prolate_heart_120.exf"
-        builtin:tongue:5 "$shell" "$out/shell_o3_384.vtu" "$out/prolate_heart_480_o3.vtu")
+        "$out/prolate_heart_120_tricubic.exf" builtin:tongue:5 "$shell" "$out/shell_o3_384.vtu" "$out/prolate_heart_480_o3.vtu")
 
 field() { sed -n "s/^$1 *//p" "$2" | head -1; }
 echo "Machine: $(nproc) cores; $(date -u +%Y-%m-%d). Default options (k = 5, C = 8, M = 32, tolerance 1e-3, automatic K, rms criterion)."

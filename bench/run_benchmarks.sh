@@ -111,9 +111,9 @@ EOF
     echo
   done
   # Hand-written measurements that xiray-bench does not make (kept in bench/), and the
-  # results of bench/preintegration.sh and bench/agreement.sh.
+  # results of bench/preintegration.sh, bench/agreement.sh and bench/precompute_scaling.sh.
   cat bench/specialised_kernels.md
-  for part in preintegration agreement proxy_figures_2026-12-17; do
+  for part in preintegration agreement precompute_scaling proxy_figures_2026-12-17; do
     echo
     cat "bench/$part.md"
   done

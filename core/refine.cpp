@@ -1,5 +1,6 @@
 #include "core/refine.h"
 
+#include <algorithm>
 #include <cstdlib>
 
 #include "core/basis_conversion.h"
@@ -7,18 +8,51 @@
 
 namespace xiray {
 
-Eigen::MatrixXd bernsteinRestriction(int p, double a, double b) {
-  XIRAY_CHECK(p >= 0 && p <= kMaxDegree && 0.0 <= a && a < b && b <= 1.0);
-  if (p == 0) return Eigen::MatrixXd::Identity(1, 1);
-  // The restricted polynomial's values at the nodes m/p of [0, 1] are the original's at
-  // a + (b − a)·m/p; Bernstein coefficients through equispaced values are exact for degree p.
-  Eigen::MatrixXd values(p + 1, p + 1);
+namespace {
+
+/// (q+1)×(p+1): the degree-q Bernstein coefficients over [0, 1] of the degree-p polynomial with
+/// coefficients c restricted to [a, b] (q ≥ p). Its values at the nodes m/q are the original's
+/// at a + (b − a)·m/q, and Bernstein coefficients through equispaced values are exact for a
+/// polynomial of degree ≤ q.
+Eigen::MatrixXd resample(int p, int q, double a, double b) {
+  XIRAY_CHECK(p >= 0 && q >= p && q <= kMaxDegree && 0.0 <= a && a < b && b <= 1.0);
+  if (q == 0) return Eigen::MatrixXd::Identity(1, 1);
+  Eigen::MatrixXd values(q + 1, p + 1);
   double basis[kMaxDegree + 1];
-  for (int m = 0; m <= p; ++m) {
-    bernstein(p, a + (b - a) * static_cast<double>(m) / p, basis);
+  for (int m = 0; m <= q; ++m) {
+    bernstein(p, a + (b - a) * static_cast<double>(m) / q, basis);
     for (int i = 0; i <= p; ++i) values(m, i) = basis[i];
   }
-  return bernsteinFromEquispacedLagrange(p) * values;
+  return bernsteinFromEquispacedLagrange(q) * values;
+}
+
+/// The basis string with the directions in `raised` named c.Lagrange (cubic after elevation),
+/// or unchanged when it does not name three directions.
+std::string raisedBasis(const std::string& basis, const std::array<bool, 3>& raised) {
+  std::array<std::string, 3> parts;
+  size_t start = 0;
+  for (int a = 0; a < 3; ++a) {
+    const size_t star = basis.find('*', start);
+    if ((star == std::string::npos) != (a == 2)) return basis;
+    parts[a] = basis.substr(start, star == std::string::npos ? std::string::npos : star - start);
+    start = star + 1;
+  }
+  std::string out;
+  for (int a = 0; a < 3; ++a) out += (a ? "*" : "") + (raised[a] ? "c.Lagrange" : parts[a]);
+  return out;
+}
+
+}  // namespace
+
+Eigen::MatrixXd bernsteinRestriction(int p, double a, double b) { return resample(p, p, a, b); }
+
+BernsteinVolume elevateVolume(const BernsteinVolume& volume, int degree) {
+  std::array<Eigen::MatrixXd, 3> m;
+  for (int a = 0; a < 3; ++a) {
+    const int p = volume.degrees()[a];
+    m[a] = resample(p, std::max(p, degree), 0.0, 1.0);
+  }
+  return toBernstein(m, volume.components(), volume.coeffs());
 }
 
 BernsteinVolume restrictVolume(const BernsteinVolume& volume, const Eigen::Vector3d& lo,
@@ -45,9 +79,13 @@ GridSamples restrictGrid(const GridSamples& grid, int components, const Eigen::V
   return out;
 }
 
-Result<Model> refineModel(const Model& model, const std::array<int, 3>& splits) {
+Result<Model> refineModel(const Model& model, const std::array<int, 3>& splits,
+                          int geometryDegree) {
   for (int s : splits)
     if (s < 1) return Error{"refinement splits must be at least 1, got " + std::to_string(s)};
+  if (geometryDegree < 0 || geometryDegree > kMaxDegree)
+    return Error{"the geometry degree must be in 0.." + std::to_string(kMaxDegree) + ", got " +
+                 std::to_string(geometryDegree)};
   Model out;
   out.name = model.name;
   out.source = model.source;
@@ -72,8 +110,11 @@ Result<Model> refineModel(const Model& model, const std::array<int, 3>& splits) 
           const Eigen::Vector3d hi{static_cast<double>(i + 1) / splits[0],
                                    static_cast<double>(j + 1) / splits[1],
                                    static_cast<double>(k + 1) / splits[2]};
-          Element child(parent.coordinates(), restrictVolume(parent.geometry(), lo, hi));
-          child.basis = parent.basis;
+          Element child(parent.coordinates(),
+                        elevateVolume(restrictVolume(parent.geometry(), lo, hi), geometryDegree));
+          std::array<bool, 3> raised;
+          for (int a = 0; a < 3; ++a) raised[a] = parent.degrees()[a] < geometryDegree;
+          child.basis = raisedBasis(parent.basis, raised);
           out.elements.push_back(std::move(child));
           for (size_t f = 0; f < model.fields.size(); ++f) {
             const Field& field = model.fields[f];

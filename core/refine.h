@@ -28,11 +28,18 @@ Eigen::MatrixXd bernsteinRestriction(int p, double a, double b);
 BernsteinVolume restrictVolume(const BernsteinVolume& volume, const Eigen::Vector3d& lo,
                                const Eigen::Vector3d& hi);
 
+/// `volume` with its degree raised to at least `degree` in every direction (exact).
+BernsteinVolume elevateVolume(const BernsteinVolume& volume, int degree);
+
 /// Splits every element into splits[0]·splits[1]·splits[2] sub-elements (each split ≥ 1), in
 /// order element-major, then ξ3, ξ2, ξ1 of the sub-cube (ξ1 fastest). A grid field keeps its
 /// n1×n2×n3 samples per sub-element, taken from the parent's trilinear interpolant: the
 /// sub-lattice holds every parent lattice plane that crosses the sub-cube, so it is exact too.
-Result<Model> refineModel(const Model& model, const std::array<int, 3>& splits);
+/// The geometry is raised to degree `geometryDegree` in every direction where it is lower
+/// (exact too; such directions are named c.Lagrange in the basis string): 3 makes a
+/// bicubic-linear heart tricubic.
+Result<Model> refineModel(const Model& model, const std::array<int, 3>& splits,
+                          int geometryDegree = 0);
 
 /// `grid` (a field of `components` values) restricted to the ξ box [lo, hi], as above.
 GridSamples restrictGrid(const GridSamples& grid, int components, const Eigen::Vector3d& lo,

@@ -84,6 +84,10 @@ int main(int argc, char** argv) {
   app.add_option("--refine", refine,
                  "split every element exactly into N×N×N (or N1×N2×N3) sub-elements of the same "
                  "degrees and basis before writing: N or N1,N2,N3, each 1..16");
+  bool elevate = false;
+  app.add_flag("--elevate", elevate,
+               "raise the geometry to degree 3 (cubic) in every direction where it is lower "
+               "(exact; such directions become c.Lagrange)");
   std::optional<OutputKind> kind;
   std::array<int, 3> splits{1, 1, 1};
   if (auto code = parseCommandLine(app, argc, argv, [&] {
@@ -107,14 +111,15 @@ int main(int argc, char** argv) {
     std::fprintf(stderr, "xiray-convert: %s\n", model.error().c_str());
     return kExitFailure;
   }
-  if (splits != std::array<int, 3>{1, 1, 1}) {
-    Result<Model> refined = refineModel(*model, splits);
+  if (splits != std::array<int, 3>{1, 1, 1} || elevate) {
+    Result<Model> refined = refineModel(*model, splits, elevate ? 3 : 0);
     if (!refined) {
       std::fprintf(stderr, "xiray-convert: %s\n", refined.error().c_str());
       return kExitFailure;
     }
-    std::printf("refined %zu elements into %zu (%d×%d×%d each)\n", model->elements.size(),
-                refined->elements.size(), splits[0], splits[1], splits[2]);
+    std::printf("refined %zu elements into %zu (%d×%d×%d each%s)\n", model->elements.size(),
+                refined->elements.size(), splits[0], splits[1], splits[2],
+                elevate ? ", geometry raised to cubic" : "");
     model = std::move(refined);
   }
   Status written = Ok{};

@@ -70,6 +70,30 @@ TEST_CASE("Refined heart and tongue: same geometry, fields and volume", "[refine
   }
 }
 
+TEST_CASE("Raising the heart's geometry to tricubic keeps every point", "[refine]") {
+  Result<Model> heart = makeBuiltinModel("heart");
+  REQUIRE(heart);
+  REQUIRE(heart->elements[0].degrees() == Degrees{3, 3, 1});
+  Result<Model> cubic = refineModel(*heart, {1, 2, 1}, 3);
+  REQUIRE(cubic);
+  REQUIRE(cubic->elements.size() == 32);
+  std::mt19937 rng(5);
+  std::uniform_real_distribution<double> unit(0.0, 1.0);
+  for (size_t e = 0; e < heart->elements.size(); ++e)
+    for (int half = 0; half < 2; ++half) {
+      const Element& sub = cubic->elements[e * 2 + half];
+      REQUIRE(sub.degrees() == Degrees{3, 3, 3});
+      REQUIRE(sub.basis == "c.Hermite*c.Hermite*c.Lagrange");
+      for (int n = 0; n < 8; ++n) {
+        const Eigen::Vector3d local{unit(rng), unit(rng), unit(rng)};
+        const Eigen::Vector3d xi{local[0], (half + local[1]) / 2.0, local[2]};
+        REQUIRE((sub.worldFromXi(local) - heart->elements[e].worldFromXi(xi)).norm() <=
+                1e-10 * heart->bounds().diagonal());
+      }
+    }
+  REQUIRE_FALSE(refineModel(*heart, {1, 1, 1}, 4));
+}
+
 TEST_CASE("Refinement splits are parsed and checked", "[refine]") {
   REQUIRE(*parseRefineSplits("2") == std::array<int, 3>{2, 2, 2});
   REQUIRE(*parseRefineSplits("1,2,3") == std::array<int, 3>{1, 2, 3});
