@@ -324,6 +324,7 @@ Status precomputeProxyCacheMpi(MPI_Comm comm, const Model& model,
     t.validProxies = sumAll(comm, local.validProxies);
     t.extendedProxies = sumAll(comm, local.extendedProxies);
     t.rejectedProxies = sumAll(comm, local.rejectedProxies);
+    t.droppedExtendedProxies = sumAll(comm, local.droppedExtendedProxies);
     t.clusteredVectors = total;
     t.clusters = clusters;
     t.treeClusters = treeClusters;

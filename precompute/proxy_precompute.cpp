@@ -136,6 +136,7 @@ DeviationVectors collectDeviationVectors(std::vector<ElementProxies>& traced, Pr
     r.affineElements += ep.affine ? 1 : 0;
     r.extendedProxies += ep.extended;
     r.rejectedProxies += ep.rejected;
+    r.droppedExtendedProxies += ep.extendedDropped;
     r.maxFitError = std::max(r.maxFitError, ep.stats.fitError);
     for (size_t q = 0; q < pairs; ++q) {
       if (!ep.valid[q]) continue;

@@ -30,6 +30,8 @@ struct ProxyPrecomputeReport {
   size_t validProxies = 0;
   size_t extendedProxies = 0;  ///< valid proxies traced through the map's continuation
   size_t rejectedProxies = 0;  ///< traced, then invalid by ProxyTraceOptions::maxFitError
+  /// Traced beyond the element, then invalid: δ far above the element's (ElementProxies).
+  size_t droppedExtendedProxies = 0;
   size_t clusteredVectors = 0; ///< valid proxies of non-affine elements
   size_t clusters = 0;         ///< K (including the zero centroid of affine elements)
   size_t treeClusters = 0, exactClusters = 0;

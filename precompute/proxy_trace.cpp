@@ -20,6 +20,9 @@ namespace {
 constexpr double kInsideSlack = 1e-6;
 /// About this many chords per element decide its baseline (traceElementProxies pass 2).
 constexpr size_t kBaselineSampleChords = 1024;
+/// An extended chord whose max |δ| exceeds this many times the element's inside max |δ| (plus
+/// the tolerance) is invalid (traceElementProxies).
+constexpr double kExtendedDeviationFactor = 2.0;
 }  // namespace
 
 std::vector<double> traceStations(int steps, int controlPoints) {
@@ -257,8 +260,12 @@ ElementProxies traceElementProxies(const Element& element, const ProxyTraceOptio
   sumSquares[chosen] = maxDeviation[chosen] = 0.0;
   stationCount[chosen] = 0;
   std::vector<float> proxyFit(pairs, 0.0f);
+  std::vector<double> extendedDeviation(chords.size(), 0.0);  // max |δ| of extended chords
   for (size_t n = 0; n < chords.size(); ++n) {
     deviation(n, chosen);
+    if (!chords[n].inside)
+      for (size_t m = 0; m < s; ++m)
+        extendedDeviation[n] = std::max(extendedDeviation[n], delta[m].norm());
     for (size_t m = 0; m < s; ++m) deltaMatrix.row(static_cast<Eigen::Index>(m)) = delta[m];
     const Eigen::MatrixXd fitted = fitMatrix * deltaMatrix;
     controlValues[0].setZero();
@@ -301,6 +308,23 @@ ElementProxies traceElementProxies(const Element& element, const ProxyTraceOptio
       continue;
     }
     fitError = std::max(fitError, static_cast<double>(proxyFit[q]));
+  }
+  // An extended chord whose δ is far larger than any inside the element is measured against
+  // the baseline where it extrapolates (a fitted G beyond the element: in the cavity of a
+  // heart, beyond its endocardium); blended into the segments next to a concave face it would
+  // move them by that error, where the baseline alone is exact. It is invalid: those segments
+  // renormalise onto the inside proxies, or fall back.
+  const double extendedLimit =
+      kExtendedDeviationFactor * maxDeviation[chosen] + options.tolerance;
+  for (size_t n = 0; n < chords.size(); ++n) {
+    if (chords[n].inside || extendedDeviation[n] <= extendedLimit) continue;
+    const size_t forward = static_cast<size_t>(chords[n].pIn) * points + chords[n].pOut;
+    const size_t backward = static_cast<size_t>(chords[n].pOut) * points + chords[n].pIn;
+    if (!out.valid[forward]) continue;  // already rejected by its fit
+    out.valid[forward] = out.valid[backward] = 0;
+    out.extended -= 2;
+    out.extendedDropped += 2;
+    invalid += 2;
   }
   out.maxDeviation = maxDeviation[chosen];
   out.affine = maxDeviation[chosen] < options.tolerance;

@@ -85,6 +85,9 @@ struct ElementProxies {
   std::vector<uint8_t> valid;
   size_t rejected = 0;  ///< traced proxies made invalid by ProxyTraceOptions::maxFitError
   size_t extended = 0;  ///< valid proxies that leave the element (ProxyTraceOptions::extensionSlack)
+  /// Proxies that leave the element made invalid because their δ exceeds twice the largest
+  /// inside it (plus the tolerance): the baseline extrapolates there (traceElementProxies).
+  size_t extendedDropped = 0;
   /// [P·P·(C−2)·3] interior control points δ(t_c), c = 1..C−2 (zero for invalid proxies).
   std::vector<float> control;
   ProxyElementStats stats;  ///< fitError, invalidFraction, seconds (clusterError later)

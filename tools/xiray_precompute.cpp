@@ -56,8 +56,9 @@ void printSummary(const xiray::Model& model, const xiray::ProxyTable& t,
               100.0 * report.validProxies / std::max<size_t>(report.proxies, 1),
               report.extendedProxies,
               100.0 * report.extendedProxies / std::max<size_t>(report.proxies, 1));
-  std::printf("rejected       %zu (spline fit error above --max-fit-error)\n",
-              report.rejectedProxies);
+  std::printf("rejected       %zu (spline fit error above --max-fit-error), %zu beyond the "
+              "element whose deviation is far above any inside it\n",
+              report.rejectedProxies, report.droppedExtendedProxies);
   std::printf("affine         %d elements\n", report.affineElements);
   std::printf("fit error      %.3g (max, ξ)\n", report.maxFitError);
   std::printf("cluster error  %.3g (max, ξ), %.3g (rms), %.3g (mean)\n", report.maxClusterError,

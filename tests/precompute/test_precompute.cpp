@@ -25,6 +25,17 @@ using test::parallelepiped;
 using test::smallOptions;
 using test::trilinear;
 
+namespace {
+/// Element 6 of the heart alone: its endocardial face is concave, so chords between its points
+/// cross the cavity and leave the element.
+Model heartElement6(const Model& heart) {
+  Model m;
+  m.name = "heart element 6";
+  m.elements.push_back(heart.elements[6]);
+  return m;
+}
+}  // namespace
+
 TEST_CASE("Trace stations hold the uniform steps and the control points", "[precompute]") {
   const std::vector<double> s = traceStations(64, 8);
   CHECK(s.front() == 0.0);
@@ -330,9 +341,7 @@ TEST_CASE("Extended proxies cut fallbacks next to concave faces; bad fits are re
   // One heart element (its endocardial face is concave: chords between its points cross the
   // cavity and leave the element), validated with and without extension.
   const Model heart = makeBuiltinModel("heart").value();
-  Model m;
-  m.name = "heart element 6";
-  m.elements.push_back(heart.elements[6]);
+  const Model m = heartElement6(heart);
   double fallback[2], mean[2];
   size_t extended[2];
   for (int run = 0; run < 2; ++run) {
@@ -451,6 +460,39 @@ TEST_CASE("On the heart the polynomial baseline leaves δ below the tolerance, a
       }
     }
   CHECK(onAxisPairs > 20);
+}
+
+TEST_CASE("Extended proxies that the fitted baseline extrapolates for are dropped",
+          "[precompute]") {
+  // Heart element 6 with the fitted baselines and a tolerance below their residual, so that
+  // proxies sit on top: chords across the cavity leave the element, where the polynomial G
+  // extrapolates and their δ is far above the element's own. Blended into the segments next
+  // to the endocardium they moved them by that error (a 0.21 pixel of the 256² silhouette
+  // test, tests/runtime/test_vulkan_proxy.cpp); dropped, those segments take the inside proxies.
+  const Model m = heartElement6(makeBuiltinModel("heart").value());
+  ProxyPrecomputeOptions po;
+  po.trace.tolerance = 1e-5;
+  po.trace.steps = 16;
+  po.cluster.mode = ClusterMode::None;
+  po.progress = false;
+  ProxyPrecomputeReport report;
+  auto t = precomputeProxyTable(m, po, &report);
+  REQUIRE(t.ok());
+  REQUIRE(t->affine[0] == 0);
+  ValidationOptions vo;
+  vo.pairsPerElement = 2000;
+  vo.progress = false;
+  const ValidationReport v = validateProxyTable(m, *t, vo);
+  CAPTURE(report.extendedProxies, report.droppedExtendedProxies, v.blend.maxXi, v.blend.meanXi,
+          v.blend.fallbackRate());
+  std::printf("heart element 6, fitted baseline, tolerance 1e-5: %zu extended kept, %zu dropped; "
+              "blend max ξ %.3g, mean %.3g, fallback %.2f %%\n",
+              report.extendedProxies, report.droppedExtendedProxies, v.blend.maxXi,
+              v.blend.meanXi, 100.0 * v.blend.fallbackRate());
+  CHECK(report.droppedExtendedProxies > 1000);
+  CHECK(report.extendedProxies > 1000);  // those whose δ continues the inside ones stay
+  CHECK(v.blend.maxXi <= 1e-3);  // measured 3.6e-5; 0.014 with every extended proxy kept
+  CHECK(v.blend.fallbackRate() < 0.02);
 }
 
 TEST_CASE("Heart, default precompute: blend max ξ error within 1e-3, no fallback", "[precompute]") {
