@@ -45,11 +45,51 @@ uint64_t modelGeometryHash(const Model& model) {
   return h.value();
 }
 
-std::string modelGeometryHashString(const Model& model) {
+namespace {
+std::string hashText(uint64_t value) {
   char text[32];
-  std::snprintf(text, sizeof(text), "fnv1a64:%016llx",
-                static_cast<unsigned long long>(modelGeometryHash(model)));
+  std::snprintf(text, sizeof(text), "fnv1a64:%016llx", static_cast<unsigned long long>(value));
   return text;
+}
+}  // namespace
+
+std::string modelGeometryHashString(const Model& model) {
+  return hashText(modelGeometryHash(model));
+}
+
+uint64_t fieldValuesHash(const Model& model, const ScalarFieldRef& field) {
+  Fnv1a64 h;
+  static constexpr char kTag[] = "xiray.field.v1";
+  h.bytes(kTag, sizeof(kTag) - 1);
+  h.u32(static_cast<uint32_t>(field.kind));
+  h.u32(static_cast<uint32_t>(field.component));
+  const bool stored = field.kind == ScalarFieldRef::Kind::FieldComponent ||
+                      field.kind == ScalarFieldRef::Kind::FieldMagnitude;
+  if (!stored || field.field < 0 || field.field >= static_cast<int>(model.fields.size()))
+    return h.value();
+  const Field& f = model.fields[field.field];
+  h.u32(static_cast<uint32_t>(f.representation));
+  h.u32(static_cast<uint32_t>(f.components));
+  if (f.representation == FieldRepresentation::Bernstein) {
+    h.u32(static_cast<uint32_t>(f.bernstein.size()));
+    for (const BernsteinVolume& v : f.bernstein) {
+      for (int a = 0; a < 3; ++a) h.u32(static_cast<uint32_t>(v.degrees()[a]));
+      h.u32(static_cast<uint32_t>(v.components()));
+      for (double c : v.coeffs()) h.f64(c);
+    }
+  } else {
+    h.u32(static_cast<uint32_t>(f.grid.size()));
+    for (const GridSamples& g : f.grid) {
+      for (int a = 0; a < 3; ++a) h.u32(static_cast<uint32_t>(g.n[a]));
+      h.u32(static_cast<uint32_t>(g.values.size()));
+      for (double v : g.values) h.f64(v);
+    }
+  }
+  return h.value();
+}
+
+std::string fieldValuesHashString(const Model& model, const ScalarFieldRef& field) {
+  return hashText(fieldValuesHash(model, field));
 }
 
 }  // namespace xiray

@@ -39,4 +39,14 @@ uint64_t modelGeometryHash(const Model& model);
 /// "fnv1a64:" + 16 hex digits of modelGeometryHash.
 std::string modelGeometryHashString(const Model& model);
 
+/// Content hash of the values a scalar field reference samples (the resample grid's
+/// `field_hash`: a grid is valid for exactly the field values it was sampled from, beside the
+/// geometry). The same FNV-1a stream conventions over: "xiray.field.v1", the reference's kind
+/// and component (core/field.h ScalarFieldRef), and for a stored field its representation,
+/// component count and per element either the Bernstein degrees, component count and
+/// coefficients, or the grid's n1 n2 n3, value count and values. Derived quantities (ξ, det J)
+/// hash their kind alone: the geometry hash covers them.
+uint64_t fieldValuesHash(const Model& model, const ScalarFieldRef& field);
+std::string fieldValuesHashString(const Model& model, const ScalarFieldRef& field);
+
 }  // namespace xiray

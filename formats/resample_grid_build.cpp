@@ -74,6 +74,7 @@ Result<ResampleGrid> buildResampleGrid(const Model& model, const ScalarFieldRef&
   g.inside.assign(g.voxelCount(), 0);
   g.modelHash = modelGeometryHashString(model);
   g.field = field.label;
+  g.fieldHash = fieldValuesHashString(model, field);
   g.generator = options.generator;
   g.created = isoTimestampUtc();
 

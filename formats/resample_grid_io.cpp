@@ -151,6 +151,7 @@ Status writeResampleGrid(const std::filesystem::path& path, const ResampleGrid& 
         !hdf5::writeNumberAttr(f, "version", H5T_STD_I32LE, H5T_NATIVE_INT32, 0, &version) ||
         !hdf5::writeStringAttr(f, "model_hash", grid.modelHash) ||
         !hdf5::writeStringAttr(f, "field", grid.field) ||
+        (!grid.fieldHash.empty() && !hdf5::writeStringAttr(f, "field_hash", grid.fieldHash)) ||
         !hdf5::writeStringAttr(f, "generator", grid.generator) ||
         !hdf5::writeStringAttr(f, "created", grid.created))
       return failed("root attributes");
@@ -207,6 +208,11 @@ Result<ResampleGrid> readResampleGrid(const std::filesystem::path& path,
                    "\" (the model's geometry), found \"" + *hash +
                    "\": the grid belongs to other geometry");
   g.modelHash = *hash;
+  if (H5Aexists(f, "field_hash") > 0) {
+    Result<std::string> fieldHash = rd.stringAttr(f, "/field_hash", "field_hash");
+    if (!fieldHash) return Error{fieldHash.error()};
+    g.fieldHash = *fieldHash;
+  }
   for (auto [name, member] : {std::pair{"field", &ResampleGrid::field},
                               std::pair{"generator", &ResampleGrid::generator},
                               std::pair{"created", &ResampleGrid::created}}) {

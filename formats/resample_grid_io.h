@@ -3,7 +3,9 @@
 /// conventions of the proxy cache, docs/design.md §8):
 ///
 ///   /              attrs format="xiray.resamplegrid", version=1, model_hash (core/model_hash.h),
-///                  field (the field specification sampled), generator, created (ISO 8601)
+///                  field (the field specification sampled), field_hash (its values,
+///                  core/model_hash.h; optional, absent in older files), generator, created
+///                  (ISO 8601)
 ///   /params        attrs size [3] int32 (n_x, n_y, n_z), origin [3] float64, spacing float64,
 ///                  value_range [2] float64 (over the inside voxels)
 ///   /grid/values   [n_z, n_y, n_x] float64, shuffle + deflate, one z-slice per chunk
@@ -46,6 +48,9 @@ struct ResampleGrid {
   double valueMin = 0.0, valueMax = 0.0;  ///< over the inside voxels
   std::string modelHash;                  ///< core/model_hash.h text form
   std::string field;                      ///< field specification (core/field.h)
+  /// core/model_hash.h fieldValuesHash text form of the values sampled; empty in files written
+  /// before it was stored, whose values cannot be checked against a model's.
+  std::string fieldHash;
   std::string generator, created;
 
   size_t voxelCount() const { return size_t(size[0]) * size[1] * size[2]; }

@@ -161,6 +161,19 @@ Status RenderSession::prepare(RenderMode mode) {
           if (grid.field != field_.label)
             return Error{"resample grid '" + options_.gridPath + "' holds field '" + grid.field +
                          "', but the session renders '" + field_.label + "'"};
+          // The geometry hash does not see the field's values: a grid of older values (another
+          // version of the model's data, or of a built-in model) would render them silently.
+          const std::string values = fieldValuesHashString(model_, field_);
+          if (grid.fieldHash.empty())
+            return Error{"resample grid '" + options_.gridPath +
+                         "' was written before grids recorded their field values "
+                         "(attribute field_hash), so it cannot be checked against the model's '" +
+                         field_.label + "': build it again (xiray-precompute --resample)"};
+          if (grid.fieldHash != values)
+            return Error{"resample grid '" + options_.gridPath + "' holds other values of '" +
+                         field_.label + "' than the model's (field_hash " + grid.fieldHash +
+                         ", the model's " + values +
+                         "): build it again (xiray-precompute --resample)"};
         } else {
           ResampleOptions ro;
           ro.samples = options_.resampleSamples;

@@ -92,8 +92,12 @@ Result<std::string> ensureGrid(const BenchRequest& r, const Model& model,
   const std::string full = modelGeometryHashString(model);
   for (char c : full.substr(full.find(':') + 1))
     if (std::isalnum(static_cast<unsigned char>(c))) hash += c;
-  const fs::path file = fs::path(r.gridDir) / ("grid_" + hash.substr(0, 16) + "_" + fieldName +
-                                               "_" + std::to_string(samples) + ".h5");
+  // The field's values too: a grid of older values (a changed built-in model) is not reused.
+  const std::string values = fieldValuesHashString(model, field);
+  const fs::path file =
+      fs::path(r.gridDir) / ("grid_" + hash.substr(0, 16) + "_" + fieldName + "_" +
+                             values.substr(values.find(':') + 1, 8) + "_" +
+                             std::to_string(samples) + ".h5");
   const fs::path sidecar = file.string() + ".json";
   summary.gridFile = file.string();
   std::error_code ec;

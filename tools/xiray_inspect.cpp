@@ -70,6 +70,7 @@ int inspectGridMain(int argc, char** argv) {
         {"format", xiray::kResampleGridFormat},
         {"model_hash", grid->modelHash},
         {"field", grid->field},
+        {"field_hash", grid->fieldHash},
         {"generator", grid->generator},
         {"created", grid->created},
         {"size", {grid->size[0], grid->size[1], grid->size[2]}},
@@ -81,9 +82,11 @@ int inspectGridMain(int argc, char** argv) {
     std::printf("%s\n", out.dump().c_str());
   } else {
     std::printf("resample grid '%s'\n", input.c_str());
-    std::printf("  model hash   %s\n  field        %s\n  generator    %s\n  created      %s\n",
-                grid->modelHash.c_str(), grid->field.c_str(), grid->generator.c_str(),
-                grid->created.c_str());
+    std::printf("  model hash   %s\n  field        %s (values %s)\n  generator    %s\n"
+                "  created      %s\n",
+                grid->modelHash.c_str(), grid->field.c_str(),
+                grid->fieldHash.empty() ? "not recorded" : grid->fieldHash.c_str(),
+                grid->generator.c_str(), grid->created.c_str());
     std::printf("  size         %d x %d x %d (%zu voxels), spacing %.6g, origin (%.6g, %.6g, "
                 "%.6g)\n",
                 grid->size[0], grid->size[1], grid->size[2], grid->voxelCount(), grid->spacing,

@@ -26,6 +26,10 @@
 #include "formats/ex_writer.h"
 #include "formats/model_io.h"
 #include "formats/proxy_cache.h"
+#include "formats/resample_grid_io.h"
+#include "core/builtin.h"
+#include "core/model_hash.h"
+#include "precompute/resample_grid.h"
 
 namespace {
 
@@ -488,4 +492,43 @@ TEST_CASE("xiray-convert --refine writes an exact refinement of a real heart", "
   CHECK(bad.code == 2);
   CHECK(bad.output.find("--refine") != std::string::npos);
   CHECK_FALSE(fs::exists(dir / "x.exf"));
+}
+
+TEST_CASE("xiray-render refuses a resample grid of other field values", "[tools][gpu]") {
+  // A grid records the geometry and, since field_hash, the field's values: a grid built from
+  // other values of the same field on the same geometry (another version of a built-in model,
+  // an edited data file) must not render them silently.
+  using namespace xiray;
+  const fs::path dir = scratch("grid_values");
+  Model heart = makeBuiltinModel("heart").value();
+  Model edited = heart;
+  edited.findField("radial_strain")->grid[3].values[7] += 0.1;
+  ResampleOptions options;
+  options.samples = 16;
+  options.progress = false;
+  const ScalarFieldRef field = resolveScalarField(heart, "radial_strain").value();
+  ResampleGrid same = buildResampleGrid(heart, field, options).value();
+  ResampleGrid other = buildResampleGrid(edited, field, options).value();
+  CHECK(same.fieldHash == fieldValuesHashString(heart, field));
+  CHECK(other.fieldHash != same.fieldHash);
+  CHECK(other.modelHash == same.modelHash);
+  ResampleGrid unrecorded = same;
+  unrecorded.fieldHash.clear();
+  REQUIRE(writeResampleGrid(dir / "same.h5", same).ok());
+  REQUIRE(writeResampleGrid(dir / "other.h5", other).ok());
+  REQUIRE(writeResampleGrid(dir / "unrecorded.h5", unrecorded).ok());
+  const std::string render = tool("xiray-render").string() +
+                             " builtin:heart --mode resample --field radial_strain --size 16x16 "
+                             "--out " + (dir / "x.png").string() + " --grid ";
+  const Run ok = run(render + (dir / "same.h5").string());
+  CAPTURE(ok.output);
+  CHECK(ok.code == 0);
+  const Run stale = run(render + (dir / "other.h5").string());
+  CAPTURE(stale.output);
+  CHECK(stale.code == 1);
+  CHECK(stale.output.find("holds other values of 'radial_strain'") != std::string::npos);
+  const Run old = run(render + (dir / "unrecorded.h5").string());
+  CAPTURE(old.output);
+  CHECK(old.code == 1);
+  CHECK(old.output.find("before grids recorded their field values") != std::string::npos);
 }
