@@ -2,10 +2,10 @@
 # Agreement of the GPU modes with the reference (issue #16 item 3): every model in tests/data and
 # the built-in heart and tongue, every field (a scalar field; a vector's first component and its
 # magnitude; ξ3 and det J for all), at 256² with the default orbit camera and cool-warm (and the
-# seed's three bands on the heart's radial strain). For each: the direct mode (float) and the
-# proxy mode (a default xiray-precompute cache) against the reference, both pre-integrated
-# (the default): RMSE, largest error, pixels off by more than 0.05. Prints a markdown table to
-# stdout; images and caches go to out/bench/agreement/.
+# seed's three bands on the heart's radial and circumferential strain). For each: the direct
+# mode (float) and the proxy mode (a default xiray-precompute cache) against the reference,
+# both pre-integrated (the default): RMSE, largest error, pixels off by more than 0.05. Prints
+# a markdown table to stdout; images and caches go to out/bench/agreement/.
 #
 #   bash bench/agreement.sh [BUILD [SIZE [MODES]]]
 #     BUILD: build folder (default build); SIZE: image side (default 256); MODES: default
@@ -31,6 +31,8 @@ models=(builtin:heart builtin:tongue tests/data/ex/cap_lv_16 tests/data/ex/prola
         tests/data/ex/two_cubes_hermite/twohermitecubes_noscalefactors.exfile
         tests/data/ex/nerve_box_ex3_general_maps tests/data/ex/cylinder_texture_ex2_versions
         tests/data/vtu/shell_cubed_sphere_o2_lagrange.vtu tests/data/vtu/shell_cubed_sphere_o3_lagrange.vtu)
+# XIRAY_AGREEMENT_MODELS="builtin:heart …" measures only those (space-separated).
+if [ -n "${XIRAY_AGREEMENT_MODELS:-}" ]; then read -ra models <<< "$XIRAY_AGREEMENT_MODELS"; fi
 echo "| model | field | transfer function | mode | RMSE | max error | pixels > 0.05 |"
 echo "|---|---|---|---|---:|---:|---:|"
 for model in "${models[@]}"; do
@@ -51,7 +53,8 @@ print("detJ")')
   fi
   while read -r field; do
     tfs=cool-warm
-    [ "$model" = builtin:heart ] && [ "$field" = radial_strain ] && tfs="cool-warm three-band"
+    [ "$model" = builtin:heart ] && [[ "$field" == radial_strain || "$field" == circumferential_strain ]] &&
+      tfs="cool-warm three-band"
     for tf in $tfs; do
       tag="${name}_$(echo "$field" | tr -c 'A-Za-z0-9_\n' '_')_$tf"
       common=(--field "$field" --tf "$tf" --size "${size}x$size")

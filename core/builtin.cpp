@@ -102,23 +102,39 @@ Jet heartLambdaEpi(const Jet& theta, const Jet& mu) {
          0.006 * sinMu * sinMu * cos(2.0 * theta);
 }
 
-// Strain fields as analytic functions of θ, μ and the transmural fraction t (0 at the
-// endocardium, 1 at the epicardium). θ enters only with a factor that vanishes at μ = 0, so
-// the fields are continuous at the apex; they are 2π-periodic in θ, so continuous across the
-// θ = 0 / 2π seam. Ranges over the sample lattice (see tests/core/test_builtin.cpp):
-//   radial          ≈ [−0.21, 0.29]: reaches all three bands of the seed's Figure 8
-//                    transfer function ([−0.184, −0.130], [0.017, 0.044], [0.236, 0.263]);
-//   circumferential ≈ [−0.21, 0.08]: both signs (a zero isosurface through the wall), and
-//                    the two lower bands;
-//   longitudinal    ≈ [−0.15, −0.013]: shortening everywhere, strongest at the apex.
+// Strain fields (end-systolic, relative to end-diastole) as analytic functions of θ, μ and the
+// transmural fraction t (0 at the endocardium, 1 at the epicardium), with s = μ/μ_base (0 at
+// the apex, 1 at the base). Their shape follows the normal human LV as tagged MRI measures it
+// (Moore, Lugo-Olivieri, McVeigh & Zerhouni, "Three-dimensional systolic strain patterns in
+// the normal human left ventricle: characterization with tagged MR imaging", Radiology 214
+// (2000) 453–466): radial thickening and circumferential shortening are largest at the
+// endocardium and grow from base to apex; longitudinal shortening varies little through the
+// wall and grows toward the apex; the lateral wall moves a little more than the septum. Each
+// is linear through the wall between an endocardial and an epicardial profile along s. θ
+// enters only with a factor that vanishes at μ = 0 (continuous at the apex) and is
+// 2π-periodic (continuous across the θ = 0 / 2π seam). With the seed's Figure 8 bands
+// ([−0.184, −0.130], [0.017, 0.044], [0.236, 0.263]; tests/core/test_builtin.cpp):
+//   radial          ≈ [−0.02, 0.34]: the blue band is a cup inside the wall, on the
+//                    endocardium at the base and at mid-wall toward the apex; the green band
+//                    a shell under the epicardium of the basal half that ends in a rim;
+//   circumferential ≈ [−0.30, 0.06]: the red band is a mid-wall shell; the zero isosurface
+//                    cuts the basal epicardium (the seed's Figure 6);
+//   longitudinal    ≈ [−0.19, −0.11]: shortening everywhere, strongest at the apex.
+double transmural(double endo, double epi, double t) { return endo + (epi - endo) * t; }
 double radialStrain(double theta, double mu, double t) {
-  return 0.03 + 0.24 * std::sin(mu) * std::cos(theta - 0.3) + 0.02 * t;
+  const double s = mu / kHeartBaseMu;
+  return transmural(0.26 + 0.08 * (1.0 - s), 0.06 * (1.0 - s), t) +
+         0.02 * std::sin(mu) * std::cos(theta - 0.3);
 }
 double circumferentialStrain(double theta, double mu, double t) {
-  return -0.17 + 0.20 * t + 0.03 * (1.0 - std::cos(mu)) * std::sin(2.0 * theta);
+  const double s = mu / kHeartBaseMu;
+  return transmural(-0.20 - 0.10 * (1.0 - s), 0.04 - 0.18 * (1.0 - s), t) -
+         0.02 * std::sin(mu) * std::cos(theta - 0.3);
 }
 double longitudinalStrain(double theta, double mu, double t) {
-  return -0.15 + 0.09 * (mu / kHeartBaseMu) + 0.03 * t * t + 0.02 * std::sin(mu) * std::cos(theta);
+  const double s = mu / kHeartBaseMu;
+  return transmural(-0.13 - 0.06 * (1.0 - s), -0.12 - 0.06 * (1.0 - s), t) +
+         0.01 * std::sin(mu) * std::cos(theta);
 }
 
 // Myocardial fibre angle (radians, measured from the circumferential direction), as CMISS

@@ -60,21 +60,37 @@ Status TransferFunction::validate() const {
   return Ok{};
 }
 
-TransferFunction threeBandPreset() {
+namespace {
+
+/// The seed's three bands, each a plateau with hard edges, over a grey floor of opacity
+/// `floor` (0: transparent outside the bands).
+TransferFunction threeBands(const char* name, double floor) {
   TransferFunction tf;
-  tf.name = "three-band";
+  tf.name = name;
   tf.rescale = false;
-  // Each band is a plateau with hard edges: opacity exactly 0 outside the stated interval.
+  const double grey = 0.8;
+  if (floor > 0.0) tf.points.push_back({-1.0, grey, grey, grey, floor});
   auto band = [&](double lo, double hi, double r, double g, double b, double a) {
-    tf.points.push_back({lo, r, g, b, 0.0});
+    tf.points.push_back({lo, floor > 0.0 ? grey : r, floor > 0.0 ? grey : g,
+                         floor > 0.0 ? grey : b, floor});
     tf.points.push_back({lo, r, g, b, a});
     tf.points.push_back({hi, r, g, b, a});
-    tf.points.push_back({hi, r, g, b, 0.0});
+    tf.points.push_back({hi, floor > 0.0 ? grey : r, floor > 0.0 ? grey : g,
+                         floor > 0.0 ? grey : b, floor});
   };
   band(-0.184, -0.130, 1.0, 0.0, 0.0, 0.15);
   band(0.017, 0.044, 0.0, 1.0, 0.0, 0.15);
   band(0.236, 0.263, 0.0, 0.0, 1.0, 0.15);
+  if (floor > 0.0) tf.points.push_back({1.0, grey, grey, grey, floor});
   return tf;
+}
+
+}  // namespace
+
+TransferFunction threeBandPreset() { return threeBands("three-band", 0.0); }
+
+TransferFunction threeBandContextPreset() {
+  return threeBands("three-band-context", kContextOpacity);
 }
 
 TransferFunction coolWarmPreset() {
@@ -111,11 +127,12 @@ TransferFunction viridisPreset() {
 }
 
 std::vector<std::string> transferFunctionPresetNames() {
-  return {"three-band", "cool-warm", "viridis"};
+  return {"three-band", "three-band-context", "cool-warm", "viridis"};
 }
 
 Result<TransferFunction> transferFunctionPreset(const std::string& name) {
   if (name == "three-band") return threeBandPreset();
+  if (name == "three-band-context") return threeBandContextPreset();
   if (name == "cool-warm") return coolWarmPreset();
   if (name == "viridis") return viridisPreset();
   std::string known;

@@ -55,6 +55,11 @@ class TransferFunction {
 /// The seed's Figure 8 preset (Liu et al. 2012): red on [−0.184, −0.130], green on
 /// [0.017, 0.044], blue on [0.236, 0.263], transparent elsewhere. Field values, no rescale.
 TransferFunction threeBandPreset();
+/// The three bands over a faint grey context layer: every other value has opacity
+/// kContextOpacity, so the whole model shows as a translucent shell around the bands (the
+/// demo's preset). Field values in [−1, 1], no rescale.
+TransferFunction threeBandContextPreset();
+inline constexpr double kContextOpacity = 0.004;
 /// Moreland's cool-warm diverging map on [0, 1] with a linear opacity ramp, rescaled onto
 /// the field range.
 TransferFunction coolWarmPreset();
@@ -62,7 +67,8 @@ TransferFunction coolWarmPreset();
 TransferFunction viridisPreset();
 /// Names accepted by transferFunctionPreset.
 std::vector<std::string> transferFunctionPresetNames();
-/// A preset by name ("three-band", "cool-warm", "viridis"); the error lists the names.
+/// A preset by name ("three-band", "three-band-context", "cool-warm", "viridis"); the error
+/// lists the names.
 Result<TransferFunction> transferFunctionPreset(const std::string& name);
 
 }  // namespace xiray

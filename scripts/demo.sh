@@ -2,7 +2,8 @@
 # make demo: the main job on the built-in heart.
 #   1. the model summary;
 #   2. the proxy cache and a resample grid (built when missing or stale);
-#   3. every GPU mode and the CPU reference at 512² with the seed's three-band preset;
+#   3. every GPU mode and the CPU reference at 512² with the seed's three bands over a faint
+#      context layer (three-band-context), the long axis up and the apex down;
 #   4. a table of times and errors against the reference, with the paths of the images.
 set -euo pipefail
 build=${1:-build}
@@ -12,8 +13,9 @@ size=${XIRAY_DEMO_SIZE:-512}
 grid=${XIRAY_DEMO_GRID:-256}
 model=builtin:heart
 field=radial_strain
-tf=three-band
+tf=three-band-context
 orbit=30,20,0
+up=-1,0,0  # the heart's long axis is x, apex at +x: apex down
 mkdir -p "$out"
 
 echo "== $model =="
@@ -28,7 +30,10 @@ if [ ! -f "$cache" ] || ! "$bin/xiray-inspect" "$cache" --model "$model" >/dev/n
   "$bin/xiray-precompute" "$model" --out "$cache"
 fi
 gridfile="$out/heart.grid$grid.h5"
-if [ ! -f "$gridfile" ]; then
+# Stale too when older than the precompute tool: a new build may define the built-in fields
+# differently, and the resample mode refuses a grid of other field values (field_hash), so
+# the demo builds it again rather than stop there.
+if [ ! -f "$gridfile" ] || [ "$gridfile" -ot "$bin/xiray-precompute" ]; then
   echo "== precompute: ${grid}³ resample grid $gridfile =="
   "$bin/xiray-precompute" "$model" --resample "$grid" --field "$field" --resample-out "$gridfile"
 fi
@@ -37,7 +42,7 @@ render() {  # mode, extra options...
   local mode=$1
   shift
   "$bin/xiray-render" "$model" --mode "$mode" --field "$field" --tf "$tf" --size "${size}x${size}" \
-    --orbit "$orbit" --out "$out/heart_$mode.png" --float "$out/heart_$mode.pfm" "$@" |
+    --orbit "$orbit" --up="$up" --out "$out/heart_$mode.png" --float "$out/heart_$mode.pfm" "$@" |
     tee "$out/heart_$mode.txt"
 }
 

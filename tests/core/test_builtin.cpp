@@ -208,38 +208,58 @@ TEST_CASE("builtin heart: strain grid fields hit the Figure 8 bands and are cont
     CHECK(apexSpread <= 1e-12);
   }
 
-  // Ranges (samples are exact values of the grid field).
+  // Ranges (samples are exact values of the grid field; core/builtin.cpp gives the shapes).
   std::vector<double> lo, hi;
   m.findField("radial_strain")->range(lo, hi);
   CAPTURE(lo[0], hi[0]);
-  CHECK(lo[0] == Approx(-0.21).margin(2e-3));
-  CHECK(hi[0] == Approx(0.29).margin(2e-3));
-  // Radial strain has samples inside each of the three bands.
+  CHECK(lo[0] == Approx(-0.0173).margin(2e-4));  // basal epicardium, the septum
+  CHECK(hi[0] == Approx(0.34).margin(1e-12));     // endocardium at the apex
+  // The seed's bands: radial strain reaches the green and blue ones, circumferential the red.
   const double bands[3][2] = {{-0.184, -0.130}, {0.017, 0.044}, {0.236, 0.263}};
-  for (const auto& band : bands) {
+  auto samplesIn = [&](const char* name, const double* band) {
     int count = 0;
-    for (const GridSamples& g : m.findField("radial_strain")->grid)
+    for (const GridSamples& g : m.findField(name)->grid)
       for (double v : g.values) count += (v >= band[0] && v <= band[1]) ? 1 : 0;
-    CAPTURE(band[0], band[1], count);
-    CHECK(count >= 50);
+    return count;
+  };
+  CHECK(samplesIn("radial_strain", bands[0]) == 0);
+  CHECK(samplesIn("radial_strain", bands[1]) >= 50);
+  CHECK(samplesIn("radial_strain", bands[2]) >= 50);
+  CHECK(samplesIn("circumferential_strain", bands[0]) >= 50);
+  // Transmural and base-to-apex variation (Moore et al. 2000): radial thickening and
+  // circumferential shortening are larger at the endocardium (ξ3 = 1) than at the epicardium
+  // and larger at the apex than at the base.
+  auto at = [&](const char* name, int element, Eigen::Vector3d xi) {
+    double v = 0.0;
+    REQUIRE(m.findField(name)->evaluate(element, xi, &v));
+    return v;
+  };
+  for (int i = 0; i < 4; ++i) {
+    const int apex = heartIndex(i, 0), base = heartIndex(i, 3);
+    CHECK(at("radial_strain", apex, {0.5, 0.5, 1.0}) > at("radial_strain", apex, {0.5, 0.5, 0.0}) + 0.2);
+    CHECK(at("radial_strain", apex, {0.5, 0.5, 1.0}) > at("radial_strain", base, {0.5, 0.5, 1.0}));
+    CHECK(at("circumferential_strain", apex, {0.5, 0.5, 1.0}) <
+          at("circumferential_strain", apex, {0.5, 0.5, 0.0}) - 0.1);
+    CHECK(at("circumferential_strain", apex, {0.5, 0.5, 1.0}) <
+          at("circumferential_strain", base, {0.5, 0.5, 1.0}));
+    CHECK(at("longitudinal_strain", apex, {0.5, 0.5, 0.5}) <
+          at("longitudinal_strain", base, {0.5, 0.5, 0.5}));
   }
-  // Circumferential strain takes both signs: a zero isosurface exists, and reaches the
-  // lowest band.
+  // Circumferential strain takes both signs: its zero isosurface cuts the basal epicardium
+  // (the seed's Figure 6), and it reaches below the red band at the apex.
   m.findField("circumferential_strain")->range(lo, hi);
   CAPTURE(lo[0], hi[0]);
-  CHECK(lo[0] < -0.184);
+  CHECK(lo[0] == Approx(-0.30).margin(1e-12));
   CHECK(hi[0] > 0.05);
-  // The zero isosurface crosses the wall: along ξ3 at the mid-element the sign changes.
-  double endo, epi;
-  m.findField("circumferential_strain")->evaluate(5, {0.5, 0.5, 1.0}, &endo);
-  m.findField("circumferential_strain")->evaluate(5, {0.5, 0.5, 0.0}, &epi);
+  const double endo = at("circumferential_strain", heartIndex(1, 3), {0.5, 0.5, 1.0});
+  const double epi = at("circumferential_strain", heartIndex(1, 3), {0.5, 0.5, 0.0});
   CAPTURE(endo, epi);
   CHECK(endo < 0.0);
   CHECK(epi > 0.0);
   m.findField("longitudinal_strain")->range(lo, hi);
   CAPTURE(lo[0], hi[0]);
-  CHECK(lo[0] == Approx(-0.15).margin(1e-3));
-  CHECK(hi[0] < 0.0);
+  CHECK(lo[0] == Approx(-0.19).margin(1e-12));
+  CHECK(hi[0] < -0.1);
   // Fibre angle: +60° at the endocardium (ξ3 = 1) to −60° at the epicardium at the apex,
   // linear through the wall.
   const Field* angle = m.findField("fibre_angle");

@@ -186,6 +186,27 @@ TEST_CASE("three-band preset is opaque exactly in the seed's bands", "[core]") {
   REQUIRE(!transferFunctionPreset("nope").ok());
 }
 
+TEST_CASE("three-band-context preset: the bands over a faint grey layer", "[core]") {
+  const TransferFunction bands = threeBandPreset();
+  const TransferFunction tf = threeBandContextPreset();
+  REQUIRE(tf.validate().ok());
+  REQUIRE(!tf.rescale);
+  // Inside a band: the band exactly; outside: grey at the context opacity, up to ±1.
+  for (double v : {-0.15, 0.03, 0.25}) {
+    CAPTURE(v);
+    REQUIRE(tf.lookup(v) == bands.lookup(v));
+  }
+  for (double v : {-0.99, -0.5, -0.2, 0.0, 0.1, 0.27, 0.99}) {
+    CAPTURE(v);
+    const Eigen::Vector4d c = tf.lookup(v);
+    CHECK(c[3] == Approx(kContextOpacity).epsilon(1e-12));
+    CHECK(c[0] == Approx(c[1]).epsilon(1e-12));
+    CHECK(c[1] == Approx(c[2]).epsilon(1e-12));
+    CHECK(c[0] > 0.5);
+    CHECK(bands.lookup(v)[3] == 0.0);
+  }
+}
+
 TEST_CASE("transfer function JSON round trip and rejection", "[core][formats]") {
   TransferFunction tf = threeBandPreset();
   tf.referenceStep = 0.123456789;

@@ -12,7 +12,7 @@
 ///   reset                  back to the initial view
 ///   mode NAME              reference | direct | proxy | resample
 ///   field SPEC             as xiray-render --field (NAME, NAME[i], NAME:magnitude, xi1, detJ…)
-///   preset NAME            transfer-function preset (three-band, cool-warm, viridis)
+///   preset NAME            transfer-function preset (three-band, three-band-context, cool-warm, viridis)
 ///   tf FILE                transfer function from a JSON file (ours or ParaView's)
 ///   lookup blend|nearest   proxy lookup
 ///   precision float|double GPU precision (direct)
