@@ -189,8 +189,11 @@ void main() {
   if (entry) {
     uint slot = entrySlot(state.entry, state.entry2, e);
     uvec4 pending = slotEntry(state, slot);
-    if (confirmed || pending.x == 0u || pending.z == 0u)
-      setSlot(state, slot, uvec4(e + 1u, 0u, confirmed ? 1u : 0u, 0u), vec4(vec3(xi), float(s)));
+    uvec4 fresh = uvec4(e + 1u, 0u, confirmed ? 1u : 0u, 0u);
+    if (secondEntryWaits(state.entry, state.entry2, e))
+      addSecondEntry(state, fresh, vec4(vec3(xi), float(s)));
+    else if (confirmed || pending.x == 0u || pending.z == 0u)
+      setSlot(state, slot, fresh, vec4(vec3(xi), float(s)));
   } else if (exit >= 0) {
     uvec4 pending = slotEntry(state, uint(exit));
     vec4 pendingXiS = slotXiS(state, uint(exit));

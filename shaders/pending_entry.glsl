@@ -13,6 +13,15 @@ uint entrySlot(uvec4 entry0, uvec4 entry1, uint e) {
   return entry0.x == 0u ? 0u : 1u;
 }
 
+// Whether an entry of element e meets an entry of e that waits while the other slot is free.
+// Then both wait, the older in slot 0 (so that exitSlot, which prefers slot 0, closes the
+// older first): where the inflated hull folds over a concave surface the peel can deliver an
+// element's re-entry before its exit (the ray leaves the element and comes back through the
+// same face), and replacing the waiting entry would lose both segments.
+bool secondEntryWaits(uvec4 entry0, uvec4 entry1, uint e) {
+  return (entry0.x == e + 1u && entry1.x == 0u) || (entry1.x == e + 1u && entry0.x == 0u);
+}
+
 // -1 where no entry of element e waits.
 int exitSlot(uvec4 entry0, uvec4 entry1, uint e) {
   return entry0.x == e + 1u ? 0 : (entry1.x == e + 1u ? 1 : -1);
@@ -29,6 +38,17 @@ void setSlot(inout DirectPixelState s, uint slot, uvec4 entry, vec4 xiS) {
     s.entry2 = entry;
     s.entry2XiS = xiS;
   }
+}
+
+// Keeps element e's waiting entry in slot 0 and the new one (entry, xiS) in slot 1
+// (secondEntryWaits).
+void addSecondEntry(inout DirectPixelState s, uvec4 entry, vec4 xiS) {
+  if (s.entry.x == 0u) {
+    s.entry = uvec4(s.entry2.x, s.entry.y, s.entry2.z, s.entry2.w);
+    s.entryXiS = s.entry2XiS;
+  }
+  s.entry2 = entry;
+  s.entry2XiS = xiS;
 }
 
 void clearSlot(inout DirectPixelState s, uint slot) {

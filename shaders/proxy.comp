@@ -338,8 +338,11 @@ void main() {
   if (entry) {
     uint slot = entrySlot(state.entry, state.entry2, e);
     uvec4 pending = slotEntry(state, slot);
-    if (confirmed || pending.x == 0u || pending.w != 0u)
-      setSlot(state, slot, uvec4(e + 1u, 0u, face, confirmed ? 0u : 1u), vec4(xi, s));
+    uvec4 fresh = uvec4(e + 1u, 0u, face, confirmed ? 0u : 1u);
+    if (secondEntryWaits(state.entry, state.entry2, e))
+      addSecondEntry(state, fresh, vec4(xi, s));
+    else if (confirmed || pending.x == 0u || pending.w != 0u)
+      setSlot(state, slot, fresh, vec4(xi, s));
   } else if (exit >= 0) {
     uvec4 pending = slotEntry(state, uint(exit));
     vec4 pendingXiS = slotXiS(state, uint(exit));

@@ -55,7 +55,16 @@ void main() {
   if (isEntry) {
     slot = entrySlot(entry0, entry1, e);
     item = (slot == 0u ? entry0 : entry1).x != 0u;
-    if (!item) {
+    if (secondEntryWaits(entry0, entry1, e)) {
+      // Both wait, the older in slot 0 (shaders/pending_entry.glsl addSecondEntry).
+      item = false;
+      if (entry0.x == 0u) {
+        states[p].entry = uvec4(entry1.x, entry0.y, entry1.z, entry1.w);
+        states[p].entryXiS = states[p].entry2XiS;
+      }
+      states[p].entry2 = uvec4(e + 1u, 0u, face | boundary, 0u);
+      states[p].entry2XiS = xiS;
+    } else if (!item) {
       uvec4 entry = uvec4(e + 1u, 0u, face | boundary, 0u);
       if (slot == 0u) {
         states[p].entry = entry;

@@ -15,6 +15,7 @@
 #include "core/camera.h"
 #include "core/image.h"
 #include "formats/model_io.h"
+#include "runtime/depth_peeling.h"
 #include "runtime/gpu_direct.h"
 #include "runtime/gpu_model.h"
 #include "runtime/reference_renderer.h"
@@ -418,4 +419,51 @@ TEST_CASE("direct mode fails a frame whose walks the driver's loop limit cut sho
     REQUIRE(image.ok());
   }
   test::requireNoValidationErrors(ctx);
+}
+
+TEST_CASE("Direct mode: a re-entry that the folded hull peels before its exit", "[gpu]") {
+  // The 512² heart, long axis up (the demo's view): pixel (157, 239)'s ray leaves element 8
+  // through its concave endocardium and comes back through the same face 2 mm on. There the
+  // inflated hull folds, and the peel delivers the re-entry (refined, s 254.38) before the
+  // exit (raster s 253.40). When the re-entry replaced the waiting entry, both of the
+  // element's segments were lost (off by 0.73); now both wait (shaders/pending_entry.glsl).
+  VulkanContext& ctx = test::gpuTestContext();
+  Result<Model> model = makeBuiltinModel("heart");
+  REQUIRE(model.ok());
+  OrbitParameters orbit;
+  orbit.up = Eigen::Vector3d(-1, 0, 0);
+  const Camera camera = orbitCamera(model->bounds(), orbit);
+  const ScalarFieldRef field = resolveScalarField(*model, "radial_strain").value();
+  const TransferFunction tf = threeBandPreset();
+  const int size = 512, px = 157, py = 239;
+  // The fold is there: element 8's entry through face 5 comes before its exit through it.
+  Result<std::unique_ptr<DepthPeeler>> peeler =
+      DepthPeeler::create(ctx, *model, DepthPeelingOptions{.inflateBoundary = true});
+  REQUIRE(peeler.ok());
+  Result<std::unique_ptr<LayerRecorder>> recorder =
+      LayerRecorder::create(ctx, **peeler, camera, size, size, 16);
+  REQUIRE(recorder.ok());
+  REQUIRE((*peeler)->peel(camera, size, size, **recorder).ok());
+  const auto layers = (*recorder)->lists()[static_cast<size_t>(py) * size + px];
+  int reentry = -1, exit = -1;
+  for (int i = 0; i < static_cast<int>(layers.size()); ++i)
+    if (layers[i].ids.x == 8u && (layers[i].ids.y & 7u) == 5u)
+      (layers[i].ids.z ? reentry : exit) = i;
+  CAPTURE(layers.size(), reentry, exit);
+  REQUIRE(reentry >= 0);
+  REQUIRE(exit > reentry);
+  // And the pixel matches the reference.
+  ReferenceRenderer reference(*model);
+  Result<Image> expected = reference.render(camera, size, size, field, tf, ReferenceOptions{});
+  REQUIRE(expected.ok());
+  Result<std::unique_ptr<DirectRenderer>> direct = DirectRenderer::create(ctx, *model, field);
+  if (!direct) FAIL(direct.error());
+  Result<Image> image = (*direct)->render(camera, size, size, tf, DirectOptions{});
+  if (!image) FAIL(image.error());
+  const Rgba got = image->at(px, py), want = expected->at(px, py);
+  const double worst = std::max({std::abs(got.r - want.r), std::abs(got.g - want.g),
+                                 std::abs(got.b - want.b), std::abs(got.a - want.a)});
+  CAPTURE(got.b, want.b, worst);
+  CHECK(want.b > 0.5);  // the blue band the ray runs along, near the endocardium
+  CHECK(worst <= 0.02);
 }
