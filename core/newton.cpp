@@ -40,10 +40,16 @@ bool solveJacobian(const Eigen::Matrix3d& j, const Eigen::Vector3d& rhs, Eigen::
 
 Eigen::Vector3d predictXi(const Element& element, const Eigen::Vector3d& xi,
                           const Eigen::Vector3d& deltaWorld) {
-  Eigen::Vector3d x, d;
+  Eigen::Vector3d x;
   Eigen::Matrix3d j;
   element.worldAndJacobian(xi, x, j);
-  if (!solveJacobian(j, deltaWorld, d)) return xi;
+  return predictXi(j, xi, deltaWorld);
+}
+
+Eigen::Vector3d predictXi(const Eigen::Matrix3d& jacobian, const Eigen::Vector3d& xi,
+                          const Eigen::Vector3d& deltaWorld) {
+  Eigen::Vector3d d;
+  if (!solveJacobian(jacobian, deltaWorld, d)) return xi;
   return xi + d;
 }
 

@@ -61,8 +61,12 @@ InverseResult inverseMap(const Element& element, const Eigen::Vector3d& xWorld,
                          const NewtonOptions& options = {},
                          const Eigen::Vector3d& guess = {0.5, 0.5, 0.5});
 
-/// Ray-coherence predictor: ξ + J(ξ)⁺·Δx, the first-order guess for the point Δx further on.
+/// Ray-coherence predictor: ξ + J(ξ)⁺·Δx, the first-order guess for the point Δx further on
+/// (ξ itself where J is singular).
 Eigen::Vector3d predictXi(const Element& element, const Eigen::Vector3d& xi,
+                          const Eigen::Vector3d& deltaWorld);
+/// The same with J(ξ) known (InverseResult::jacobian of the Newton that found ξ).
+Eigen::Vector3d predictXi(const Eigen::Matrix3d& jacobian, const Eigen::Vector3d& xi,
                           const Eigen::Vector3d& deltaWorld);
 
 /// Solves J·δ = r in the least-squares, minimum-norm sense (pseudo-inverse), closed form where

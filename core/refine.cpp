@@ -101,6 +101,9 @@ Result<Model> refineModel(const Model& model, const std::array<int, 3>& splits,
   }
   for (size_t e = 0; e < model.elements.size(); ++e) {
     const Element& parent = model.elements[e];
+    std::array<bool, 3> raised;
+    for (int a = 0; a < 3; ++a) raised[a] = parent.degrees()[a] < geometryDegree;
+    const std::string childBasis = raisedBasis(parent.basis, raised);
     for (int k = 0; k < splits[2]; ++k)
       for (int j = 0; j < splits[1]; ++j)
         for (int i = 0; i < splits[0]; ++i) {
@@ -112,9 +115,7 @@ Result<Model> refineModel(const Model& model, const std::array<int, 3>& splits,
                                    static_cast<double>(k + 1) / splits[2]};
           Element child(parent.coordinates(),
                         elevateVolume(restrictVolume(parent.geometry(), lo, hi), geometryDegree));
-          std::array<bool, 3> raised;
-          for (int a = 0; a < 3; ++a) raised[a] = parent.degrees()[a] < geometryDegree;
-          child.basis = raisedBasis(parent.basis, raised);
+          child.basis = childBasis;
           out.elements.push_back(std::move(child));
           for (size_t f = 0; f < model.fields.size(); ++f) {
             const Field& field = model.fields[f];

@@ -71,12 +71,14 @@ TransferFunction threeBands(const char* name, double floor) {
   const double grey = 0.8;
   if (floor > 0.0) tf.points.push_back({-1.0, grey, grey, grey, floor});
   auto band = [&](double lo, double hi, double r, double g, double b, double a) {
-    tf.points.push_back({lo, floor > 0.0 ? grey : r, floor > 0.0 ? grey : g,
-                         floor > 0.0 ? grey : b, floor});
+    // Outside the band: the floor's grey, or (no floor) the band's own colour at opacity 0.
+    const TransferFunctionPoint edge =
+        floor > 0.0 ? TransferFunctionPoint{0.0, grey, grey, grey, floor}
+                    : TransferFunctionPoint{0.0, r, g, b, 0.0};
+    tf.points.push_back({lo, edge.r, edge.g, edge.b, edge.a});
     tf.points.push_back({lo, r, g, b, a});
     tf.points.push_back({hi, r, g, b, a});
-    tf.points.push_back({hi, floor > 0.0 ? grey : r, floor > 0.0 ? grey : g,
-                         floor > 0.0 ? grey : b, floor});
+    tf.points.push_back({hi, edge.r, edge.g, edge.b, edge.a});
   };
   band(-0.184, -0.130, 1.0, 0.0, 0.0, 0.15);
   band(0.017, 0.044, 0.0, 1.0, 0.0, 0.15);

@@ -63,10 +63,8 @@ bool traceChord(const Element& element, const Eigen::Vector3d& xiIn,
   element.worldAndJacobian(xiIn, x, jacobian);
   for (size_t n = 1; n < stations.size(); ++n) {
     const Eigen::Vector3d target = xIn + stations[n] * dx;
-    Eigen::Vector3d step;
     const Eigen::Vector3d guess =
-        solveJacobian(jacobian, (stations[n] - stations[n - 1]) * dx, step) ? xiAt[n - 1] + step
-                                                                            : xiAt[n - 1];
+        predictXi(jacobian, xiAt[n - 1], (stations[n] - stations[n - 1]) * dx);
     InverseResult r = inverseMap(element, target, given, guess);
     if (r.status != InverseStatus::Inside) r = inverseMap(element, target, grid);
     if (r.status != InverseStatus::Inside) return false;

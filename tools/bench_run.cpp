@@ -6,7 +6,6 @@
 // tools/bench_plan.cpp (the checked plan it follows), tools/xiray_bench.cpp (the command line).
 #include "tools/bench_run.h"
 
-#include <sys/resource.h>
 
 #include <algorithm>
 #include <cctype>
@@ -50,12 +49,6 @@ double median(std::vector<double> v) {
   return n % 2 ? v[n / 2] : 0.5 * (v[n / 2 - 1] + v[n / 2]);
 }
 
-double peakRssMiB() {
-  rusage usage{};
-  getrusage(RUSAGE_SELF, &usage);
-  return static_cast<double>(usage.ru_maxrss) / 1024.0;  // ru_maxrss is in KiB on Linux
-}
-
 double secondsSince(std::chrono::steady_clock::time_point start) {
   return std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
 }
@@ -88,15 +81,12 @@ Result<std::string> ensureGrid(const BenchRequest& r, const Model& model,
   std::string fieldName;
   for (char c : field.label)
     fieldName += std::isalnum(static_cast<unsigned char>(c)) ? c : '_';
-  std::string hash;  // "fnv1a64:3bbaa170c9050475" -> "3bbaa170c9050475"
-  const std::string full = modelGeometryHashString(model);
-  for (char c : full.substr(full.find(':') + 1))
-    if (std::isalnum(static_cast<unsigned char>(c))) hash += c;
+  // "fnv1a64:3bbaa170c9050475" -> "3bbaa170c9050475"
+  auto hexOf = [](const std::string& text) { return text.substr(text.find(':') + 1); };
   // The field's values too: a grid of older values (a changed built-in model) is not reused.
-  const std::string values = fieldValuesHashString(model, field);
   const fs::path file =
-      fs::path(r.gridDir) / ("grid_" + hash.substr(0, 16) + "_" + fieldName + "_" +
-                             values.substr(values.find(':') + 1, 8) + "_" +
+      fs::path(r.gridDir) / ("grid_" + hexOf(modelGeometryHashString(model)) + "_" + fieldName +
+                             "_" + hexOf(fieldValuesHashString(model, field)).substr(0, 8) + "_" +
                              std::to_string(samples) + ".h5");
   const fs::path sidecar = file.string() + ".json";
   summary.gridFile = file.string();

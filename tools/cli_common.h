@@ -12,6 +12,8 @@
 #include <utility>
 #include <vector>
 
+#include <sys/resource.h>
+
 #include <CLI/CLI.hpp>
 
 #include "core/camera.h"
@@ -23,6 +25,14 @@ namespace xiray {
 inline constexpr int kExitOk = 0;
 inline constexpr int kExitFailure = 1;  ///< the work failed (unreadable input, I/O, no device)
 inline constexpr int kExitUsage = 2;    ///< the command line is wrong
+
+/// The process's peak resident set size so far, in MiB (getrusage; ru_maxrss is in KiB on
+/// Linux).
+inline double peakRssMiB() {
+  rusage usage{};
+  getrusage(RUSAGE_SELF, &usage);
+  return static_cast<double>(usage.ru_maxrss) / 1024.0;
+}
 
 /// Parses the command line. Returns std::nullopt to go on, or the exit code to return now:
 /// 0 after --help, kExitUsage after a parse or validation error (CLI11 prints the message).

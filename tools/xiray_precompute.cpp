@@ -8,8 +8,6 @@
 #include <string>
 #include <utility>
 
-#include <sys/resource.h>
-
 #include <CLI/CLI.hpp>
 
 #include "core/model_hash.h"
@@ -89,10 +87,8 @@ void printSummary(const xiray::Model& model, const xiray::ProxyTable& t,
   std::printf("cache          %s (%s)\n", out.c_str(), formatBytes(bytes).c_str());
   std::printf("seconds        %.2f tracing + %.2f clustering\n", report.traceSeconds,
               report.clusterSeconds);
-  rusage usage{};
-  getrusage(RUSAGE_SELF, &usage);  // ru_maxrss: KiB on Linux
   std::printf("peak memory    %s (maximum resident set size)\n",
-              formatBytes(static_cast<double>(usage.ru_maxrss) * 1024.0).c_str());
+              formatBytes(xiray::peakRssMiB() * 1024.0 * 1024.0).c_str());
 }
 
 #ifdef XIRAY_MPI
