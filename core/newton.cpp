@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 
 #include <Eigen/LU>
 #include <Eigen/SVD>
@@ -74,6 +75,13 @@ Eigen::Vector3d bestOfGrid(const Element& element, const Eigen::Vector3d& target
 
 }  // namespace
 
+double residualToleranceAt(const NewtonOptions& options, const Element& element,
+                           const Eigen::Vector3d& target) {
+  return std::max(options.residualTolerance * element.diameter(),
+                  double(gpu::kResidualRoundingUlps) * std::numeric_limits<double>::epsilon() *
+                      target.cwiseAbs().maxCoeff());
+}
+
 InverseResult inverseMap(const Element& element, const Eigen::Vector3d& target,
                          const NewtonOptions& options, const Eigen::Vector3d& guess) {
   const double lo = -options.xiSlack, hi = 1.0 + options.xiSlack;
@@ -93,7 +101,7 @@ InverseResult inverseMap(const Element& element, const Eigen::Vector3d& target,
     case InitialGuess::ElementCentre: result.xi = {0.5, 0.5, 0.5}; break;
     case InitialGuess::BestOfGrid: result.xi = bestOfGrid(element, target); break;
   }
-  const double tolerance = options.residualTolerance * element.diameter();
+  const double tolerance = residualToleranceAt(options, element, target);
 
   Eigen::Vector3d x;
   Eigen::Matrix3d j;

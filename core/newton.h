@@ -36,8 +36,8 @@ struct NewtonOptions {
   InitialGuess initialGuess = InitialGuess::BestOfGrid;
   /// 16 for double precision (docs/design.md §4); 8 for float on the GPU.
   int maxIterations = 16;
-  /// Convergence when |X(ξ) − x| ≤ residualTolerance · element diameter. 1e-10 for double,
-  /// 1e-5 for float.
+  /// Convergence when |X(ξ) − x| ≤ residualTolerance · element diameter (residualToleranceAt).
+  /// 1e-10 for double, 1e-6 for float.
   double residualTolerance = 1e-10;
   /// ξ may leave [0, 1] by this much (ξ units) and still count as inside.
   double xiSlack = 1e-6;
@@ -55,6 +55,12 @@ struct InverseResult {
   /// J(ξ) at the returned ξ (evaluated on the way; a continuation's next predictor needs it).
   Eigen::Matrix3d jacobian = Eigen::Matrix3d::Zero();
 };
+
+/// The residual below which inverseMap has converged at `target`: residualTolerance × the
+/// element's diameter, but not below what double resolves there (shaders/shared/
+/// newton_options.h kResidualRoundingUlps; the GLSL twin in shaders/newton.glsl inverseMap).
+double residualToleranceAt(const NewtonOptions& options, const Element& element,
+                           const Eigen::Vector3d& target);
 
 /// ξ(x) in one element. `guess` is used with InitialGuess::Given.
 InverseResult inverseMap(const Element& element, const Eigen::Vector3d& xWorld,

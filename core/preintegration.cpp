@@ -111,7 +111,8 @@ bool chainEnd(const IntervalChain& chain, double sOut, bool exitKnown, double vO
               double halfStep, double& front, double& back, double& length) {
   front = chain.value;
   back = exitKnown ? vOut : chain.value;
-  length = exitKnown ? sOut - chain.s : std::min(halfStep, sOut - chain.s);
+  // An exit peeled before its entry (an unconfirmed end beside a confirmed one) adds nothing.
+  length = std::max(0.0, exitKnown ? sOut - chain.s : std::min(halfStep, sOut - chain.s));
   return chain.open;
 }
 

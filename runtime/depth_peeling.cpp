@@ -515,6 +515,14 @@ Result<std::unique_ptr<LayerRecorder>> LayerRecorder::create(const VulkanContext
   if (!k) return Error{k.error()};
   r->kernel_ = std::move(*k);
   const size_t pixels = size_t(width) * height;
+  const uint64_t bytes = uint64_t(pixels) * maxLayersPerPixel * sizeof(gpu::LayerRecord);
+  if (bytes > ctx.properties().limits.maxStorageBufferRange)
+    return Error{"layer recorder: " + std::to_string(width) + "x" + std::to_string(height) +
+                 " pixels x " + std::to_string(maxLayersPerPixel) + " layers need " +
+                 std::to_string(bytes >> 20) + " MiB of records, more than the device's " +
+                 "maxStorageBufferRange (" +
+                 std::to_string(ctx.properties().limits.maxStorageBufferRange >> 20) +
+                 " MiB); record fewer layers or pixels"};
   Result<GpuBuffer> records = GpuBuffer::create(
       ctx, pixels * maxLayersPerPixel * sizeof(gpu::LayerRecord), VK_BUFFER_USAGE_STORAGE_BUFFER_BIT);
   Result<GpuBuffer> counts =

@@ -40,7 +40,7 @@ struct DirectOptions {
   Eigen::Vector3d background{0.0, 0.0, 0.0};
   /// Newton per sample in float (docs/design.md §4 float defaults).
   int maxIterations = 8;
-  double residualTolerance = 1e-5;
+  double residualTolerance = 1e-6;
   double xiSlack = 1e-6;
   /// Integrate over the segment work list (runtime/segment_list.h), the default, or per pixel
   /// in every layer (the same image; kept for comparison).

@@ -1,6 +1,9 @@
 #include "runtime/gpu_model.h"
 
 #include <string>
+#include <vector>
+
+#include "core/faces.h"
 
 namespace xiray {
 
@@ -79,6 +82,10 @@ Result<GpuModelData> packModel(const Model& model, const ScalarFieldRef* field) 
                    std::to_string(field->component)};
   }
   GpuModelData out;
+  // The exterior faces per element, as the peeler's boundary surface (core/faces.h).
+  std::vector<unsigned> exteriorMask(model.elements.size(), 0u);
+  for (const FaceRef& f : computeFaceAdjacency(model).boundaryFaces)
+    exteriorMask[static_cast<size_t>(f.element)] |= 1u << f.face;
   for (size_t e = 0; e < model.elements.size(); ++e) {
     const Element& element = model.elements[e];
     const Degrees& p = element.degrees();
@@ -103,7 +110,8 @@ Result<GpuModelData> packModel(const Model& model, const ScalarFieldRef* field) 
       out.controlPointsFloat.push_back(0.0f);
       out.controlPointsDouble.push_back(0.0);
     }
-    const double scalars[4] = {element.coordinates().focus, element.diameter(), 0.0, 0.0};
+    const double scalars[4] = {element.coordinates().focus, element.diameter(),
+                               static_cast<double>(exteriorMask[e]), 0.0};
     for (double s : scalars) {
       out.elementScalarsFloat.push_back(static_cast<float>(s));
       out.elementScalarsDouble.push_back(s);

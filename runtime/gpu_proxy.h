@@ -102,7 +102,7 @@ struct ProxyOptions {
   bool workList = true;
   /// Newton per sample of fallback segments, float (docs/design.md §4 float defaults).
   int maxIterations = 8;
-  double residualTolerance = 1e-5;
+  double residualTolerance = 1e-6;
   double xiSlack = 1e-6;
 };
 

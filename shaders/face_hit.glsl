@@ -66,6 +66,11 @@ void faceWorldAndTangents(FacePatch el, uint face, VEC3 xi, out VEC3 x, out VEC3
 //   when the last step is below 1e-5 × the element's diameter and (u, v) within 1e-5 of
 //   [0, 1]², not a crossing of the face's extension beyond its rim (next to the surface a ray
 //   through the inflated hull may cross it, and ξ is then clamped onto the rim, off the ray).
+//   Where that crossing lies beyond the rim (by at most 0.05 in one of u, v) next to an
+//   exterior face of the element (elementScalars[e].z, runtime/gpu_model.h), the ray may
+//   enter or leave the element through that face, near the edge: the iteration goes on there
+//   (at most 8 more steps, as on an exterior face) and the hit is confirmed where it converges
+//   there as below. Otherwise, or where it does not, the interior face's result stands.
 // - Exterior face: the raster s is conservative (at or before the element's true entry for an
 //   entry, at or after its true exit for an exit) and stays so unless the iteration (kept
 //   within half a face, as RaySegmenter::newtonHit) converges (residual and last step <= 1e-5
@@ -76,6 +81,25 @@ void faceWorldAndTangents(FacePatch el, uint face, VEC3 xi, out VEC3 x, out VEC3
 //   to the other of two nearby roots.
 // An unconfirmed end is not the element's true entry or exit; its consumer must locate the
 // samples near it (runtime/depth_peeling.h; shaders/newton_segment.glsl skips the others).
+// Whether the converged face iteration (x, t, last step delta) on exterior face `face` of
+// element e is the crossing of the face itself in the fragment's sense (refinePeeledHit).
+bool confirmedOnExteriorFace(uint e, uint face, bool entry, VEC3 o, VEC3 d, VEC3 x, REAL t,
+                             VEC3 delta, REAL tolerance) {
+  int ua, va;
+  faceParameterAxes(face, ua, va);
+  int axis = int(face) / 2;
+  VEC3 p;
+  MAT3 j;
+  worldAndJacobian(e, x, p, j);
+  if (!(length(p - (o + t * d)) <= tolerance && abs(delta.z) <= tolerance)) return false;
+  const REAL lo = REAL(-1e-4), hi = REAL(1.0 + 1e-4);
+  if (!(x[ua] >= lo && x[va] >= lo && x[ua] <= hi && x[va] <= hi)) return false;
+  VEC3 w;  // dξ/ds along the ray
+  if (!solveJacobian(j, d, w)) return false;
+  bool into = face % 2u == 0u ? w[axis] > REAL(0.0) : w[axis] < REAL(0.0);
+  return into == entry;
+}
+
 bool refinePeeledHit(uint e, uint face, bool boundary, bool entry, VEC3 o, VEC3 d,
                      inout VEC3 xi, inout REAL s) {
   int ua, va;
@@ -87,41 +111,85 @@ bool refinePeeledHit(uint e, uint face, bool boundary, bool entry, VEC3 o, VEC3 
   VEC3 delta = VEC3(0.0);
   FacePatch facePatch = facePatchOf(e);
   const REAL tolerance = REAL(1e-5) * elementScalars[e].y;
-  // Exterior faces keep the iterates within half a face; interior ones are not clamped.
-  const REAL window = boundary ? REAL(0.5) : REAL(1e30);
+  const REAL loExact = REAL(-1e-5), hiExact = REAL(1.0 + 1e-5);
+  // Bit f: face f of the element lies on the exterior surface (runtime/gpu_model.h).
+  const uint exterior = uint(elementScalars[e].z);
+  // `moved`: an interior face's crossing converged beyond the face's rim next to an exterior
+  // face of the element, and the iteration went on on that face (the interior result waits in
+  // the *Interior variables).
+  bool moved = false, singular = false;
+  uint faceInterior = face;
+  VEC3 xInterior = x, deltaInterior = delta;
+  REAL tInterior = t;
   int iterations = boundary ? 8 : 4;
   for (int it = 0; it < iterations; ++it) {
     VEC3 p, tu, tv;
     faceWorldAndTangents(facePatch, face, x, p, tu, tv);
     VEC3 f = p - (o + t * d);
-    if (!solveJacobian(MAT3(tu, tv, -d), -f, delta)) return false;
+    if (!solveJacobian(MAT3(tu, tv, -d), -f, delta)) {
+      singular = true;
+      break;
+    }
+    // Exterior faces keep the iterates within half a face; interior ones are not clamped.
+    const REAL window = boundary ? REAL(0.5) : REAL(1e30);
     x[ua] = clamp(x[ua] + delta.x, -window, REAL(1) + window);
     x[va] = clamp(x[va] + delta.y, -window, REAL(1) + window);
     t += delta.z;
-    if (max(abs(delta.x), abs(delta.y)) <= REAL(1e-5) && abs(delta.z) <= tolerance) break;
+    bool converged = max(abs(delta.x), abs(delta.y)) <= REAL(1e-5) && abs(delta.z) <= tolerance;
+    if (!converged && it + 1 < iterations) continue;
+    if (boundary) break;
+    // The interior face's crossing: beyond the rim in exactly one of u, v (by at most 0.05),
+    // across the edge with an exterior face of the element?
+    const REAL reach = REAL(0.05);
+    bool uIn = x[ua] >= loExact && x[ua] <= hiExact;
+    bool vIn = x[va] >= loExact && x[va] <= hiExact;
+    bool uNear = x[ua] >= -reach && x[ua] <= REAL(1) + reach;
+    bool vNear = x[va] >= -reach && x[va] <= REAL(1) + reach;
+    int edgeFace = -1;
+    if (!uIn && uNear && vIn) edgeFace = 2 * ua + (x[ua] > REAL(0.5) ? 1 : 0);
+    if (!vIn && vNear && uIn) edgeFace = 2 * va + (x[va] > REAL(0.5) ? 1 : 0);
+    if (!converged || edgeFace < 0 || (exterior & (1u << uint(edgeFace))) == 0u) break;
+    faceInterior = face;
+    xInterior = x;
+    tInterior = t;
+    deltaInterior = delta;
+    moved = true;
+    boundary = true;
+    face = uint(edgeFace);
+    faceParameterAxes(face, ua, va);
+    axis = int(face) / 2;
+    x = clamp(x, VEC3(0.0), VEC3(1.0));
+    x[axis] = REAL(face % 2u);
+    iterations = it + 1 + 8;
   }
+  if (moved) {
+    if (!singular && confirmedOnExteriorFace(e, face, entry, o, d, x, t, delta, tolerance)) {
+      xi = clamp(x, VEC3(0.0), VEC3(1.0));
+      s = t;
+      return true;
+    }
+    // Not through the exterior face either: the interior face's result, unconfirmed.
+    singular = false;
+    boundary = false;
+    face = faceInterior;
+    faceParameterAxes(face, ua, va);
+    x = xInterior;
+    t = tInterior;
+    delta = deltaInterior;
+  }
+  if (singular) return false;
   // (The range tests are written so that a NaN fails too.)
   if (!boundary) {
     const REAL lo = REAL(-1e-3), hi = REAL(1.0 + 1e-3);
     if (!(x[ua] >= lo && x[va] >= lo && x[ua] <= hi && x[va] <= hi) || isnan(t) || isinf(t))
       return false;
-    const REAL loExact = REAL(-1e-5), hiExact = REAL(1.0 + 1e-5);
     bool exact = abs(delta.z) <= tolerance && x[ua] >= loExact && x[va] >= loExact &&
                  x[ua] <= hiExact && x[va] <= hiExact;
     xi = clamp(x, VEC3(0.0), VEC3(1.0));
     s = t;
     return exact;
   }
-  VEC3 p;
-  MAT3 j;
-  worldAndJacobian(e, x, p, j);
-  if (!(length(p - (o + t * d)) <= tolerance && abs(delta.z) <= tolerance)) return false;
-  const REAL lo = REAL(-1e-4), hi = REAL(1.0 + 1e-4);
-  if (!(x[ua] >= lo && x[va] >= lo && x[ua] <= hi && x[va] <= hi)) return false;
-  VEC3 w;  // dξ/ds along the ray
-  if (!solveJacobian(j, d, w)) return false;
-  bool into = face % 2u == 0u ? w[axis] > REAL(0.0) : w[axis] < REAL(0.0);
-  if (into != entry) return false;
+  if (!confirmedOnExteriorFace(e, face, entry, o, d, x, t, delta, tolerance)) return false;
   xi = clamp(x, VEC3(0.0), VEC3(1.0));
   s = t;
   return true;

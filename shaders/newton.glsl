@@ -145,7 +145,10 @@ InverseResult inverseMap(uint e, VEC3 target, GpuNewtonOptions options, VEC3 gue
     result.xi = VEC3(0.5);
   else
     result.xi = bestOfGrid(e, target);
-  REAL tolerance = REAL(options.residualTolerance) * elementScalars[e].y;
+  // Relative to the element, but not below what REAL resolves at the target (newtonTolerance).
+  REAL tolerance = max(REAL(options.residualTolerance) * elementScalars[e].y,
+                       REAL(kResidualRoundingUlps) * kRealEpsilon *
+                           max(max(abs(target.x), abs(target.y)), abs(target.z)));
 
   VEC3 x;
   MAT3 j;

@@ -91,7 +91,7 @@ bool chainEnd(IntervalChain chain, REAL sOut, bool exitKnown, float vOut, REAL h
               out float front, out float back, out REAL len) {
   front = chain.value;
   back = exitKnown ? vOut : chain.value;
-  len = exitKnown ? sOut - chain.s : min(halfStep, sOut - chain.s);
+  len = max(REAL(0), exitKnown ? sOut - chain.s : min(halfStep, sOut - chain.s));
   return chain.open;
 }
 

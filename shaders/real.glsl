@@ -9,6 +9,8 @@
 #define VEC3 dvec3
 #define VEC4 dvec4
 #define MAT3 dmat3
+// The spacing of REAL numbers at 1.
+const double kRealEpsilon = 2.220446049250313e-16lf;
 
 // sin and cos to ~1e-16: x = k·π/2 + r with |r| <= π/4 (two-part π/2), Taylor to r^17.
 void realSinCos(double x, out double s, out double c) {
@@ -67,6 +69,7 @@ void realCoshSinh(double x, out double ch, out double sh) {
 #define VEC3 vec3
 #define VEC4 vec4
 #define MAT3 mat3
+const float kRealEpsilon = 1.1920929e-7;
 
 void realSinCos(float x, out float s, out float c) {
   s = sin(x);

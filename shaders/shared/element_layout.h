@@ -9,7 +9,9 @@
 ///   coordinate system (not world positions), w unused; element e's control point (i, j, k) is
 ///   controlPoints[e.offsets.x + (k*(p2+1) + j)*(p1+1) + i] (core/bernstein.h layout).
 /// - kBindingElementScalars: REAL4 elementScalars[E] — x = focus (prolate spheroidal), y =
-///   element diameter (world units, bounding-box diagonal), zw unused. Kept apart from
+///   element diameter (world units, bounding-box diagonal), z = the bit mask of
+///   its faces on the exterior surface (bit f: face f; computeFaceAdjacency boundaryFaces), w
+///   unused. Kept apart from
 ///   GpuElement so the double-precision shaders read them in double.
 /// - kBindingFieldValues:    float fieldValues[] — the rendered scalar field, per element of
 ///   kind e.offsets.z (kField*) with e.offsets.w values per point:

@@ -19,9 +19,15 @@ XIRAY_CONST(uint, kStatusOutside, 1u);
 XIRAY_CONST(uint, kStatusNotConverged, 2u);
 XIRAY_CONST(uint, kStatusSingular, 3u);
 
-/// docs/design.md §4 float defaults: 8 iterations, |F| <= 1e-5·diameter.
+/// docs/design.md §4 float defaults: 8 iterations, |F| <= 1e-6·diameter. (1e-5 left ξ up to
+/// ~5e-5 off across a thin wall: rays that pass that close outside a face were placed inside.)
 XIRAY_CONST(uint, kFloatMaxIterations, 8u);
-XIRAY_CONST(float, kFloatResidualTolerance, 1e-5f);
+XIRAY_CONST(float, kFloatResidualTolerance, 1e-6f);
+
+/// The residual tolerance is never below kResidualRoundingUlps × the precision's epsilon ×
+/// max |x_i| of the target: what the precision resolves there (a model far from its origin
+/// relative to its elements' size would otherwise never converge in float).
+XIRAY_CONST(float, kResidualRoundingUlps, 8.0f);
 
 /// solveJacobian: J is inverted in closed form where |det J| > k·(max |J_ij|)³, otherwise the
 /// truncated pseudo-inverse drops singular values below k'·s_max. The double values are

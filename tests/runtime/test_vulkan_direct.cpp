@@ -14,6 +14,7 @@
 #include "core/builtin.h"
 #include "core/camera.h"
 #include "core/image.h"
+#include "core/segments.h"
 #include "formats/model_io.h"
 #include "runtime/depth_peeling.h"
 #include "runtime/gpu_direct.h"
@@ -116,6 +117,41 @@ std::pair<uint32_t, uint32_t> specialisationsOf(const Model& model, const char* 
   if (degrees) *degrees = s[3].value;
   if (fieldSize) *fieldSize = s[4].value;
   return {s[0].value, s[1].value};
+}
+
+// The direct mode's image (default options) and the CPU reference's of `model` at size².
+std::pair<Image, Image> directAndReference(VulkanContext& ctx, const Model& model,
+                                           const Camera& camera, int size,
+                                           const ScalarFieldRef& field,
+                                           const TransferFunction& tf) {
+  ReferenceRenderer reference(model);
+  Result<Image> expected = reference.render(camera, size, size, field, tf, ReferenceOptions{});
+  if (!expected) FAIL(expected.error());
+  Result<std::unique_ptr<DirectRenderer>> direct = DirectRenderer::create(ctx, model, field);
+  if (!direct) FAIL(direct.error());
+  Result<Image> image = (*direct)->render(camera, size, size, tf, DirectOptions{});
+  if (!image) FAIL(image.error());
+  return {std::move(*image), std::move(*expected)};
+}
+
+double largestChannelError(const Rgba& a, const Rgba& b) {
+  return std::max({std::abs(a.r - b.r), std::abs(a.g - b.g), std::abs(a.b - b.b),
+                   std::abs(a.a - b.a)});
+}
+
+// Every pixel's peeled layers (16 at most) of `model` at size², the inflated peeling of the
+// direct mode (runtime/depth_peeling.h LayerRecorder).
+std::vector<std::vector<gpu::LayerRecord>> peeledLayers(VulkanContext& ctx, const Model& model,
+                                                        const Camera& camera, int size) {
+  Result<std::unique_ptr<DepthPeeler>> peeler =
+      DepthPeeler::create(ctx, model, DepthPeelingOptions{.inflateBoundary = true});
+  if (!peeler) FAIL(peeler.error());
+  Result<std::unique_ptr<LayerRecorder>> recorder =
+      LayerRecorder::create(ctx, **peeler, camera, size, size, 16);
+  if (!recorder) FAIL(recorder.error());
+  if (Result<PeelStatistics> peel = (*peeler)->peel(camera, size, size, **recorder); !peel)
+    FAIL(peel.error());
+  return (*recorder)->lists();
 }
 
 }  // namespace
@@ -437,14 +473,7 @@ TEST_CASE("Direct mode: a re-entry that the folded hull peels before its exit", 
   const TransferFunction tf = threeBandPreset();
   const int size = 512, px = 157, py = 239;
   // The fold is there: element 8's entry through face 5 comes before its exit through it.
-  Result<std::unique_ptr<DepthPeeler>> peeler =
-      DepthPeeler::create(ctx, *model, DepthPeelingOptions{.inflateBoundary = true});
-  REQUIRE(peeler.ok());
-  Result<std::unique_ptr<LayerRecorder>> recorder =
-      LayerRecorder::create(ctx, **peeler, camera, size, size, 16);
-  REQUIRE(recorder.ok());
-  REQUIRE((*peeler)->peel(camera, size, size, **recorder).ok());
-  const auto layers = (*recorder)->lists()[static_cast<size_t>(py) * size + px];
+  const auto layers = peeledLayers(ctx, *model, camera, size)[static_cast<size_t>(py) * size + px];
   int reentry = -1, exit = -1;
   for (int i = 0; i < static_cast<int>(layers.size()); ++i)
     if (layers[i].ids.x == 8u && (layers[i].ids.y & 7u) == 5u)
@@ -453,17 +482,66 @@ TEST_CASE("Direct mode: a re-entry that the folded hull peels before its exit", 
   REQUIRE(reentry >= 0);
   REQUIRE(exit > reentry);
   // And the pixel matches the reference.
-  ReferenceRenderer reference(*model);
-  Result<Image> expected = reference.render(camera, size, size, field, tf, ReferenceOptions{});
-  REQUIRE(expected.ok());
-  Result<std::unique_ptr<DirectRenderer>> direct = DirectRenderer::create(ctx, *model, field);
-  if (!direct) FAIL(direct.error());
-  Result<Image> image = (*direct)->render(camera, size, size, tf, DirectOptions{});
-  if (!image) FAIL(image.error());
-  const Rgba got = image->at(px, py), want = expected->at(px, py);
-  const double worst = std::max({std::abs(got.r - want.r), std::abs(got.g - want.g),
-                                 std::abs(got.b - want.b), std::abs(got.a - want.a)});
+  const auto [image, expected] = directAndReference(ctx, *model, camera, size, field, tf);
+  const Rgba got = image.at(px, py), want = expected.at(px, py);
+  const double worst = largestChannelError(got, want);
   CAPTURE(got.b, want.b, worst);
   CHECK(want.b > 0.5);  // the blue band the ray runs along, near the endocardium
   CHECK(worst <= 0.02);
+}
+
+TEST_CASE("Direct mode: rays that meet the exterior surface at the rim of an interior face",
+          "[gpu]") {
+  // The benchmark's view of the heart (512², orbit 30,20,0, z up). Pixels (367, 279),
+  // (369, 278), (208, 185): the ray enters element 11 (or 5; 0-based) through the epicardium
+  // right at its edge with element 8 (or 4). The raster gives element 11 an entry through the interior
+  // face it shares with 8, where the ray crosses that face's extension 0.004-0.04 before the
+  // true entry; the refinement could not confirm it, and the walk, beginning with no entry
+  // value, lost the green band there (off by 0.10-0.11). The refinement now moves on to the
+  // exterior face across the rim (shaders/face_hit.glsl refinePeeledHit). Pixel (348, 340):
+  // the ray passes 5e-5 (in ξ3) outside element 11's epicardium, and float Newton to
+  // 1e-5 x the diameter placed its samples inside (0.15 where the reference is black); the
+  // float tolerance is now 1e-6 (shaders/shared/newton_options.h).
+  VulkanContext& ctx = test::gpuTestContext();
+  Result<Model> model = makeBuiltinModel("heart");
+  REQUIRE(model.ok());
+  const Camera camera = orbitCamera(model->bounds(), OrbitParameters{});
+  const ScalarFieldRef field = resolveScalarField(*model, "radial_strain").value();
+  const TransferFunction tf = threeBandPreset();
+  const int size = 512;
+  const auto lists = peeledLayers(ctx, *model, camera, size);
+  RaySegmenter segmenter(*model);
+  SegmentWorkspace workspace;
+  std::vector<RaySegment> segments;
+  struct EdgeEntry {
+    int px, py, element;
+  };
+  for (const EdgeEntry& c : {EdgeEntry{367, 279, 11}, EdgeEntry{208, 185, 5}}) {
+    CAPTURE(c.px, c.py, c.element);
+    const Ray ray = camera.ray(c.px, c.py, size, size);
+    segmenter.trace(ray.origin, ray.direction, workspace, segments);
+    REQUIRE(!segments.empty());
+    REQUIRE(segments.front().element == c.element);
+    REQUIRE(segments.front().faceIn == 4);  // the epicardium
+    int entries = 0;
+    for (const gpu::LayerRecord& layer : lists[static_cast<size_t>(c.py) * size + c.px]) {
+      if (layer.ids.x != static_cast<unsigned>(c.element) || layer.ids.z == 0u) continue;
+      ++entries;
+      CAPTURE(layer.ids.y, layer.xiS.w, segments.front().sIn);
+      CHECK(layer.ids.w == 1u);  // confirmed
+      CHECK(std::abs(layer.xiS.w - segments.front().sIn) <= 1e-3);
+    }
+    CHECK(entries == 1);
+  }
+  const auto [image, expected] = directAndReference(ctx, *model, camera, size, field, tf);
+  const ImageDifference diff = compareImages(image, expected, 0.1);
+  CAPTURE(diff.rmse, diff.maxAbsError);
+  for (auto [px, py] : std::vector<std::pair<int, int>>{{367, 279}, {369, 278}, {208, 185},
+                                                        {348, 340}}) {
+    const Rgba got = image.at(px, py), want = expected.at(px, py);
+    const double worst = largestChannelError(got, want);
+    CAPTURE(px, py, got.g, want.g, worst);
+    CHECK(worst <= 0.03);
+  }
+  CHECK(diff.maxAbsError <= 0.1);
 }
