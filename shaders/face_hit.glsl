@@ -53,6 +53,25 @@ void faceWorldAndTangents(FacePatch el, uint face, VEC3 xi, out VEC3 x, out VEC3
   tv = dxdq * dqv;
 }
 
+// Whether the converged face iteration (x, t, last step delta) on exterior face `face` of
+// element e is the crossing of the face itself in the fragment's sense (refinePeeledHit).
+bool confirmedOnExteriorFace(uint e, uint face, bool entry, VEC3 o, VEC3 d, VEC3 x, REAL t,
+                             VEC3 delta, REAL tolerance) {
+  int ua, va;
+  faceParameterAxes(face, ua, va);
+  int axis = int(face) / 2;
+  VEC3 p;
+  MAT3 j;
+  worldAndJacobian(e, x, p, j);
+  if (!(length(p - (o + t * d)) <= tolerance && abs(delta.z) <= tolerance)) return false;
+  const REAL lo = REAL(-1e-5), hi = REAL(1.0 + 1e-5);
+  if (!(x[ua] >= lo && x[va] >= lo && x[ua] <= hi && x[va] <= hi)) return false;
+  VEC3 w;  // dξ/ds along the ray
+  if (!solveJacobian(j, d, w)) return false;
+  bool into = face % 2u == 0u ? w[axis] > REAL(0.0) : w[axis] < REAL(0.0);
+  return into == entry;
+}
+
 // Refines a peeled fragment's hit (ξ, s) of face `face` of element e by the ray o + s·d, an
 // entry or an exit, on the exact face: Newton on the face (the twin of RaySegmenter::newtonHit,
 // core/segments.cpp) from the rasterised hit, at most 4 iterations on an interior face and 8 on
@@ -75,31 +94,14 @@ void faceWorldAndTangents(FacePatch el, uint face, VEC3 xi, out VEC3 x, out VEC3
 //   entry, at or after its true exit for an exit) and stays so unless the iteration (kept
 //   within half a face, as RaySegmenter::newtonHit) converges (residual and last step <= 1e-5
 //   × the element's diameter; a grazing ray converges slowly, and a loose residual there
-//   leaves s far off) on the face where the ray crosses it in the fragment's sense (into the
-//   element for an entry: ξ_axis leaves the face's side, from J⁻¹·d); confirmed when it moved.
+//   leaves s far off) on the face, (u, v) within 1e-5 of [0, 1]² (1e-4 confirmed rays that
+//   cross the surface just beyond the flat base's rim and enter through the base further on),
+//   where the ray crosses it in the fragment's sense (into the element for an entry: ξ_axis
+//   leaves the face's side, from J⁻¹·d); confirmed when it moved.
 //   Otherwise the ray grazes the inflated hull but misses the face, or its iteration was drawn
 //   to the other of two nearby roots.
 // An unconfirmed end is not the element's true entry or exit; its consumer must locate the
 // samples near it (runtime/depth_peeling.h; shaders/newton_segment.glsl skips the others).
-// Whether the converged face iteration (x, t, last step delta) on exterior face `face` of
-// element e is the crossing of the face itself in the fragment's sense (refinePeeledHit).
-bool confirmedOnExteriorFace(uint e, uint face, bool entry, VEC3 o, VEC3 d, VEC3 x, REAL t,
-                             VEC3 delta, REAL tolerance) {
-  int ua, va;
-  faceParameterAxes(face, ua, va);
-  int axis = int(face) / 2;
-  VEC3 p;
-  MAT3 j;
-  worldAndJacobian(e, x, p, j);
-  if (!(length(p - (o + t * d)) <= tolerance && abs(delta.z) <= tolerance)) return false;
-  const REAL lo = REAL(-1e-4), hi = REAL(1.0 + 1e-4);
-  if (!(x[ua] >= lo && x[va] >= lo && x[ua] <= hi && x[va] <= hi)) return false;
-  VEC3 w;  // dξ/ds along the ray
-  if (!solveJacobian(j, d, w)) return false;
-  bool into = face % 2u == 0u ? w[axis] > REAL(0.0) : w[axis] < REAL(0.0);
-  return into == entry;
-}
-
 bool refinePeeledHit(uint e, uint face, bool boundary, bool entry, VEC3 o, VEC3 d,
                      inout VEC3 xi, inout REAL s) {
   int ua, va;

@@ -9,6 +9,7 @@
 #include <cmath>
 #include <cstdio>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include <catch2/catch.hpp>
@@ -276,6 +277,43 @@ TEST_CASE("Proxy mode: rays that graze the exterior surface match the reference"
     // The view has silhouette rays that the flat peeling loses.
     CHECK(above[1] > 0);
   }
+  test::requireNoValidationErrors(ctx);
+}
+
+TEST_CASE("Proxy mode: a ray that crosses the epicardium just beyond the base's rim",
+          "[gpu][silhouette]") {
+  // The demo's view (512², orbit 30,20,0, long axis up). The rays of pixels (166, 123) and
+  // (342, 124) pass 1e-4 (in ξ2) above the flat base's rim, crossing the epicardium's surface
+  // beyond its edge, and enter through the base 1.8 further on. The face refinement confirmed
+  // such a crossing within 1e-4 of the rim and clamped it onto it, so the proxy integrated
+  // its curve over the 1.8 outside (off by 0.42 and 0.34; the direct mode, locating every
+  // sample, was right). An exterior crossing is now confirmed within 1e-5 of the face, and
+  // the segment goes to the Newton fallback.
+  VulkanContext& ctx = test::gpuTestContext();
+  const Model& model = heartModel();
+  OrbitParameters orbit;
+  orbit.up = Eigen::Vector3d(-1, 0, 0);
+  const Camera camera = orbitCamera(model.bounds(), orbit);
+  const TestScene scene = sceneFor(model, "radial_strain", "three-band-context");
+  const int size = 512;
+  ReferenceRenderer reference(model);
+  Result<Image> expected =
+      reference.render(camera, size, size, scene.field, scene.tf, ReferenceOptions{});
+  REQUIRE(expected.ok());
+  Result<std::unique_ptr<ProxyRenderer>> proxy =
+      ProxyRenderer::create(ctx, model, scene.field, tableFor(model, 5, 10));
+  if (!proxy) FAIL(proxy.error());
+  Result<Image> image = (*proxy)->render(camera, size, size, scene.tf, ProxyOptions{});
+  if (!image) FAIL(image.error());
+  for (auto [px, py] : std::vector<std::pair<int, int>>{{166, 123}, {342, 124}}) {
+    const Rgba got = image->at(px, py), want = expected->at(px, py);
+    CAPTURE(px, py, got.g, want.g, got.b, want.b);
+    CHECK(std::abs(got.g - want.g) <= 0.03);
+    CHECK(std::abs(got.b - want.b) <= 0.03);
+  }
+  const ImageDifference diff = compareImages(*image, *expected, 0.1);
+  CAPTURE(diff.rmse, diff.maxAbsError);
+  CHECK(diff.maxAbsError <= 0.1);
   test::requireNoValidationErrors(ctx);
 }
 
