@@ -88,7 +88,8 @@ Result<Image> DirectRenderer::render(const Camera& camera, int width, int height
   const ComputeKernel& kernel = options.workList ? (*kernels)->list : (*kernels)->pixel;
   Result<PeeledFrame> frame = preparePeeledFrame(ctx_, model_, field_, transferFunction,
                                                  options.integral, width, height,
-                                                 gpu::kDirectCounterCount, kernel, "direct mode");
+                                                 gpu::kDirectCounterCount, kernel, frameBuffers_,
+                                                 "direct mode");
   if (!frame) return Error{frame.error()};
 
   gpu::DirectPush push{};

@@ -105,6 +105,7 @@ class DirectRenderer {
   /// [double][IntegrationMethod]
   std::optional<Kernels> kernels_[2][2];
   SegmentWorkList workList_;
+  PeeledFrameBuffers frameBuffers_;  ///< kept between frames
   bool hasDouble_ = false;
 };
 

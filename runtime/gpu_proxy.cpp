@@ -228,7 +228,8 @@ Result<Image> ProxyRenderer::render(const Camera& camera, int width, int height,
   const ComputeKernel& kernel = options.workList ? (*kernels)->list : (*kernels)->perPixel;
   Result<PeeledFrame> frame = preparePeeledFrame(ctx_, model_, field_, transferFunction,
                                                  options.integral, width, height,
-                                                 gpu::kProxyCounterCount, kernel, "proxy mode");
+                                                 gpu::kProxyCounterCount, kernel, frameBuffers_,
+                                                 "proxy mode");
   if (!frame) return Error{frame.error()};
 
   gpu::ProxyPush push{};

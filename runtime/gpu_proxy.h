@@ -167,6 +167,7 @@ class ProxyRenderer {
   /// Per IntegrationMethod: the fallback pass (Kernels::fallback), once created.
   std::optional<ComputeKernel> fallbacks_[2];
   SegmentWorkList workList_;
+  PeeledFrameBuffers frameBuffers_;  ///< kept between frames
 };
 
 }  // namespace xiray

@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <cstring>
 #include <set>
 #include <string>
 
@@ -64,7 +65,7 @@ Result<PeeledFrame> preparePeeledFrame(const VulkanContext& ctx, const Model& mo
                                        const TransferFunction& transferFunction,
                                        const IntegralOptions& integral, int width, int height,
                                        size_t counterCount, const ComputeKernel& kernel,
-                                       const std::string& mode) {
+                                       PeeledFrameBuffers& buffers, const std::string& mode) {
   if (Status v = transferFunction.validate(); !v) return Error{mode + ": " + v.error()};
   TransferFunction tf = transferFunction;
   if (tf.rescale) {
@@ -78,14 +79,25 @@ Result<PeeledFrame> preparePeeledFrame(const VulkanContext& ctx, const Model& mo
 
   const size_t pixels = size_t(width) * height;
   Result<GpuBuffer> tfBuffer = uploadTransferFunction(ctx, tf);
-  Result<GpuBuffer> state = GpuBuffer::create(ctx, pixels * sizeof(gpu::DirectPixelState),
-                                              VK_BUFFER_USAGE_STORAGE_BUFFER_BIT);
-  Result<GpuBuffer> counters = GpuBuffer::create(ctx, counterCount * sizeof(uint32_t),
-                                                 VK_BUFFER_USAGE_STORAGE_BUFFER_BIT);
-  for (const Result<GpuBuffer>* b : {&tfBuffer, &state, &counters})
-    if (!*b) return Error{mode + ": " + b->error()};
-  PeeledFrame frame{std::move(tf), *steps, std::move(*tfBuffer), std::move(*state),
-                    std::move(*counters)};
+  if (!tfBuffer) return Error{mode + ": " + tfBuffer.error()};
+  // The buffers of earlier frames where large enough, zeroed: the kernels start from empty
+  // pixel states and counters.
+  const auto zeroed = [&](GpuBuffer& buffer, VkDeviceSize bytes) -> Status {
+    if (buffer.size() < bytes) {
+      Result<GpuBuffer> grown = GpuBuffer::create(ctx, bytes, VK_BUFFER_USAGE_STORAGE_BUFFER_BIT);
+      if (!grown) return Error{mode + ": " + grown.error()};
+      buffer = std::move(*grown);  // zero-filled
+      return Ok{};
+    }
+    std::memset(buffer.mapped(), 0, bytes);
+    return Ok{};
+  };
+  if (Status s = zeroed(buffers.pixelState, pixels * sizeof(gpu::DirectPixelState)); !s)
+    return Error{s.error()};
+  if (Status s = zeroed(buffers.counters, counterCount * sizeof(uint32_t)); !s)
+    return Error{s.error()};
+  PeeledFrame frame{std::move(tf), *steps, std::move(*tfBuffer), buffers.pixelState,
+                    buffers.counters};
   frame.bindTo(kernel);
   return frame;
 }

@@ -50,10 +50,20 @@ std::string walksCutShortMessage(const std::string& mode, int64_t count);
 /// resolved steps, and the per-pixel state, counter and transfer-function buffers, bound to the
 /// kernel's kBindingDirectState, kBindingDirectCounters and kBindingTransferFunction
 /// (bindTo, for further kernels).
+/// The per-pixel state and counter buffers of a peeled-mode renderer, kept between its frames
+/// (grown on demand, zeroed per frame by preparePeeledFrame): allocating and faulting in the
+/// 80 bytes a pixel anew took 44 ms of a 0.3 s proxy frame of the 512² heart on lavapipe.
+struct PeeledFrameBuffers {
+  GpuBuffer pixelState, counters;
+};
+
 struct PeeledFrame {
   TransferFunction transferFunction;
   ResolvedSteps steps;
-  GpuBuffer transferPoints, pixelState, counters;
+  GpuBuffer transferPoints;
+  /// The renderer's PeeledFrameBuffers, which must outlive the frame.
+  GpuBuffer& pixelState;
+  GpuBuffer& counters;
 
   /// Points `kernel`'s kBindingDirectState, kBindingDirectCounters and (when
   /// `withTransferFunction`) kBindingTransferFunction here.
@@ -62,14 +72,15 @@ struct PeeledFrame {
   Image readImage(int width, int height, const Eigen::Vector3d& background) const;
 };
 
-/// Builds a PeeledFrame for width × height pixels with `counterCount` uint32 counters; errors
-/// are prefixed with `mode` ("direct mode", "proxy mode").
+/// Builds a PeeledFrame for width × height pixels with `counterCount` uint32 counters in
+/// `buffers` (grown where too small, then zeroed); errors are prefixed with `mode` ("direct
+/// mode", "proxy mode").
 Result<PeeledFrame> preparePeeledFrame(const VulkanContext& ctx, const Model& model,
                                        const ScalarFieldRef& field,
                                        const TransferFunction& transferFunction,
                                        const IntegralOptions& integral, int width, int height,
                                        size_t counterCount, const ComputeKernel& kernel,
-                                       const std::string& mode);
+                                       PeeledFrameBuffers& buffers, const std::string& mode);
 
 /// The layer consumer of the peeled modes (direct, proxy): records `kernel` over width ×
 /// height pixels for each peeled layer, sums its `counterCount` uint32 counters (zeroed

@@ -119,14 +119,22 @@ bool fieldValueOf(uint e, GpuElement el, VEC3 xi, out REAL value) {
     bernstein(n.x - 1, xi.x, b0);
     bernstein(n.y - 1, xi.y, b1);
     bernstein(n.z - 1, xi.z, b2);
+    // Sum-factorised: each row along ξ1 first, then the rows weighted by ξ2's and ξ3's basis
+    // (n1·n2·n3 + n2·n3 + n3 products instead of 3 per coefficient).
     uint point = 0u;
-    for (int k = 0; k < n.z; ++k)
-      for (int j = 0; j < n.y; ++j)
-        for (int i = 0; i < n.x; ++i, ++point) {
-          REAL weight = b0[i] * b1[j] * b2[k];
+    for (int k = 0; k < n.z; ++k) {
+      REAL plane[9];
+      for (uint c = 0u; c < w; ++c) plane[c] = REAL(0);
+      for (int j = 0; j < n.y; ++j) {
+        REAL row[9];
+        for (uint c = 0u; c < w; ++c) row[c] = REAL(0);
+        for (int i = 0; i < n.x; ++i, ++point)
           for (uint c = 0u; c < w; ++c)
-            acc[c] += weight * REAL(fieldValueAt(el.offsets.y + point * w + c));
-        }
+            row[c] += b0[i] * REAL(fieldValueAt(el.offsets.y + point * w + c));
+        for (uint c = 0u; c < w; ++c) plane[c] += b1[j] * row[c];
+      }
+      for (uint c = 0u; c < w; ++c) acc[c] += b2[k] * plane[c];
+    }
   }
   if (w == 1u) {
     value = acc[0];
