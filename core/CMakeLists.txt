@@ -22,5 +22,6 @@ add_library(xiray_core STATIC
   model_summary.cpp
   refine.cpp
   timestamp.cpp
+  edges.cpp
 )
 target_link_libraries(xiray_core PUBLIC Eigen3::Eigen Threads::Threads)

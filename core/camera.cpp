@@ -45,6 +45,33 @@ Ray Camera::rayAt(double x, double y, int width, int height) const {
   return r;
 }
 
+bool Camera::project(const Eigen::Vector3d& p, int width, int height, double& x, double& y,
+                     double& s) const {
+  XIRAY_DCHECK(width > 0 && height > 0);
+  const Eigen::Vector3d f = forward();
+  const Eigen::Vector3d right = f.cross(up).normalized();
+  const Eigen::Vector3d trueUp = right.cross(f);
+  const double aspect = static_cast<double>(width) / height;
+  const Eigen::Vector3d d = p - eye;
+  const double depth = d.dot(f);
+  double u, v;
+  if (orthographic) {
+    const double half = 0.5 * viewHeight;
+    u = d.dot(right) / half;
+    v = d.dot(trueUp) / half;
+    s = depth;
+  } else {
+    if (!(depth > 0.0)) return false;
+    const double t = std::tan(0.5 * fovYDegrees * kDegrees);
+    u = d.dot(right) / (depth * t);
+    v = d.dot(trueUp) / (depth * t);
+    s = d.norm();
+  }
+  x = 0.5 * (u / aspect + 1.0) * width;
+  y = 0.5 * (1.0 - v) * height;
+  return true;
+}
+
 Ray Camera::ray(int px, int py, int width, int height) const {
   return rayAt(px + 0.5, py + 0.5, width, height);
 }

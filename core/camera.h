@@ -48,6 +48,11 @@ struct Camera {
   Ray rayAt(double x, double y, int width, int height) const;
   /// Unit view direction (centre − eye).
   Eigen::Vector3d forward() const;
+  /// The inverse of rayAt: the image position (x, y) in pixels of world point `p` and its ray
+  /// parameter s (p = ray.at(s) for the ray through (x, y)); false where p lies at or behind the
+  /// eye's plane (perspective) — then x, y and s are not set.
+  bool project(const Eigen::Vector3d& p, int width, int height, double& x, double& y,
+               double& s) const;
   /// True when eye ≠ centre, up is not parallel to the view direction, the field of view is
   /// in (0, 180) and the view height is positive.
   bool valid() const;

@@ -19,6 +19,7 @@ endfunction()
 xiray_test_executable(xiray_tests_core
   SOURCES
     core/test_bernstein.cpp
+    core/test_edges.cpp
     core/test_newton.cpp
   LIBS xiray_core)
 

@@ -4,11 +4,13 @@
 // Exit codes: 0 success, 1 runtime failure (a file that cannot be read, an output that cannot
 // be written, a frame larger than the memory, a render that fails), 2 usage error (bad or
 // missing options, a mode this tool does not offer).
+#include <algorithm>
 #include <cmath>
 #include <cstdint>
 #include <cstdio>
 #include <memory>
 #include <new>
+#include <optional>
 #include <sstream>
 #include <string>
 #include <vector>
@@ -17,6 +19,7 @@
 #include <nlohmann/json.hpp>
 
 #include "core/camera.h"
+#include "core/edges.h"
 #include "core/integral.h"
 #include "core/transfer_function.h"
 #include "formats/image_io.h"
@@ -61,6 +64,9 @@ struct RenderRequest {
   std::string proxyLookup = "blend";
   std::string precision;      ///< "", "float" or "double"
   std::string device;         ///< Vulkan device name (substring)
+  bool edges = false;         ///< draw the element boundaries over the volume
+  std::string edgeColour = "1,1,1";
+  double edgeOpacity = 0.8;
 };
 
 /// A prepared render: model, field, transfer function and camera resolved.
@@ -76,6 +82,7 @@ struct RenderJob {
   int threads = 0;
   Eigen::Vector3d background{0, 0, 0};
   bool progress = true;
+  std::optional<EdgeStyle> edges;  ///< --edges
 };
 
 /// Host memory a w × h frame takes at its peak: the float RGBA image, plus the larger of the
@@ -140,6 +147,16 @@ std::optional<Failure> prepare(const RenderRequest& r, Model& model, RenderJob& 
   if (!parseNumbers(r.background, ',', 3, v))
     return Failure{kExitUsage, "--background: expected r,g,b, found '" + r.background + "'"};
   job.background = {v[0], v[1], v[2]};
+  if (r.edges) {
+    if (!parseNumbers(r.edgeColour, ',', 3, v) ||
+        !std::all_of(v.begin(), v.end(), [](double c) { return c >= 0.0 && c <= 1.0; }))
+      return Failure{kExitUsage,
+                     "--edge-colour: expected r,g,b in [0, 1], found '" + r.edgeColour + "'"};
+    if (!(r.edgeOpacity >= 0.0 && r.edgeOpacity <= 1.0))
+      return Failure{kExitUsage, "--edge-opacity: expected a value in [0, 1], found " +
+                                     formatNumber(r.edgeOpacity)};
+    job.edges = EdgeStyle{{v[0], v[1], v[2]}, r.edgeOpacity};
+  }
   OrbitParameters orbit;
   if (auto message = parseOrbitOptions(r.orbit, r.up, orbit))
     return Failure{kExitUsage, *message};
@@ -245,6 +262,8 @@ int runRender(const RenderRequest& r) {
     std::fprintf(stderr, "xiray-render: %s\n", outcome.error().c_str());
     return kExitFailure;
   }
+  if (job.edges)
+    drawEdges(outcome->image, *job.model, modelEdges(*job.model), job.camera, *job.edges);
   // The PFM holds r, g, b only; it is written first, so that the PNG's alpha can be set in
   // place (a copy of the frame would double its memory).
   if (!r.floatOut.empty())
@@ -444,6 +463,14 @@ int main(int argc, char** argv) {
                                             "--background either way)");
   app.add_option("--threads", r.threads, "worker threads (0 = all cores)")
       ->check(cli::NonNegative)
+      ->capture_default_str();
+  app.add_flag("--edges", r.edges, "draw the element boundaries (every element's curved "
+                                   "edges, shared ones once) over the volume, into --out and "
+                                   "--float");
+  app.add_option("--edge-colour", r.edgeColour, "--edges: their colour r,g,b in [0, 1]")
+      ->capture_default_str();
+  app.add_option("--edge-opacity", r.edgeOpacity, "--edges: their opacity over the volume, "
+                                                  "in [0, 1]")
       ->capture_default_str();
   app.add_option("--background", r.background, "background colour r,g,b in [0, 1]")
       ->capture_default_str();

@@ -126,6 +126,7 @@ TEST_CASE("viewer script: actions parse; bad lines are rejected with file and li
       {"0 orbit 1 abc\n", "s.txt:1: 'orbit DAZ DEL': expected a number, found 'abc'"},
       {"0 lookup linear\n", "s.txt:1: lookup: expected blend or nearest"},
       {"0 spin 0 1\n", "s.txt:1: spin: expected 1..100000 frames"},
+      {"0 edges maybe\n", "s.txt:1: edges: expected on or off"},
       {"0\n", "s.txt:1: expected an action"},
   };
   for (const auto& [text, message] : bad) {
@@ -205,6 +206,37 @@ TEST_CASE(
     CAPTURE(content.fractionAboveThreshold);
     CHECK(content.fractionAboveThreshold > 0.1);  // measured: 0.196 (direct), 0.199 (reference)
   }
+}
+
+TEST_CASE("xiray-view under Xvfb: the element edges are xiray-render --edges's", "[gpu]") {
+  // `edges on` in a script, then a screenshot: the same pixels as xiray-render --edges at the
+  // saved camera (the edges are drawn on the CPU over the same frame), and not the plain frame.
+  const std::string view = tool("xiray-view").string();
+  const std::string render = tool("xiray-render").string();
+  const auto shot = scratch("edges_view.png"), camera = scratch("edges_camera.json"),
+             ref = scratch("edges_render.png"), plain = scratch("edges_plain.png"),
+             script = scratch("edges_script.txt");
+  for (const auto& f : {shot, camera, ref, plain}) std::filesystem::remove(f);
+  std::ofstream(script) << "0 orbit 20 5\n0 edges on\n0 screenshot " << shot.string()
+                        << "\n0 save-camera " << camera.string() << "\n0.2 quit\n";
+  const std::string command = std::string(kXvfb) + view + " builtin:heart --mode direct " +
+                              "--tf viridis --size 96x72 --script " + script.string();
+  CAPTURE(command);
+  REQUIRE(run(command) == 0);
+  const std::string base = render + " builtin:heart --mode direct --tf viridis --size 96x72 " +
+                           "--json > /dev/null --camera " + camera.string();
+  REQUIRE(run(base + " --edges --out " + ref.string()) == 0);
+  REQUIRE(run(base + " --out " + plain.string()) == 0);
+  auto a = readImage(shot), b = readImage(ref), c = readImage(plain);
+  REQUIRE(a.ok());
+  REQUIRE(b.ok());
+  REQUIRE(c.ok());
+  const ImageDifference same = compareImages(*a, *b, 1.0 / 255.0 + 1e-6);
+  CAPTURE(same.rmse, same.maxAbsError);
+  CHECK(same.maxAbsError <= 1.0 / 255.0 + 1e-6);
+  const ImageDifference edged = compareImages(*a, *c, 0.1);
+  CAPTURE(edged.fractionAboveThreshold);
+  CHECK(edged.fractionAboveThreshold > 0.02);
 }
 
 TEST_CASE("Vulkan context for the viewer: missing extensions are named, headless is unchanged",

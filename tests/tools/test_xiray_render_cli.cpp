@@ -46,6 +46,37 @@ TEST_CASE("xiray-render: direct and reference modes write a 32² PNG", "[gpu]") 
   }
 }
 
+TEST_CASE("xiray-render: --edges draws the element boundaries over the volume", "[cli]") {
+  // The reference of the heart at 64², with and without edges: the edge pixels take the edge
+  // colour at its opacity, the others stay as they were.
+  const auto dir = std::filesystem::temp_directory_path();
+  const auto plain = dir / "xiray_cli_edges_plain.pfm", edged = dir / "xiray_cli_edges.pfm";
+  const std::string base = renderTool().string() + " builtin:heart --size 64x64 --field " +
+                           "radial_strain --tf three-band > /dev/null --float ";
+  REQUIRE(run(base + plain.string()) == 0);
+  REQUIRE(run(base + edged.string() + " --edges --edge-colour 1,0,1 --edge-opacity 1") == 0);
+  xiray::Result<xiray::Image> a = xiray::readImage(plain), b = xiray::readImage(edged);
+  REQUIRE(a.ok());
+  REQUIRE(b.ok());
+  long changed = 0, magenta = 0;
+  for (int y = 0; y < 64; ++y)
+    for (int x = 0; x < 64; ++x) {
+      const xiray::Rgba p = a->at(x, y), q = b->at(x, y);
+      if (p == q) continue;
+      ++changed;
+      if (q.r == 1.0f && q.g == 0.0f && q.b == 1.0f) ++magenta;
+    }
+  CAPTURE(changed, magenta);
+  CHECK(changed > 100);
+  CHECK(magenta == changed);
+  const std::string usage = renderTool().string() + " builtin:heart --size 8x8 --edges --out " +
+                            (dir / "xiray_cli_x.png").string() + " 2> /dev/null";
+  CHECK(run(usage + " --edge-opacity 1.5") == 2);
+  CHECK(run(usage + " --edge-colour 1,0") == 2);
+  std::filesystem::remove(plain);
+  std::filesystem::remove(edged);
+}
+
 TEST_CASE("xiray-render: usage errors exit 2, failures exit 1, double precision in direct",
           "[gpu]") {
   const std::string base = renderTool().string() + " builtin:heart --size 8x8 --out " +

@@ -68,6 +68,10 @@ Status Viewer::execute(const ScriptAction& a) {
       settings_.step = n[0];
       changed();
       return Ok{};
+    case ScriptVerb::Edges:
+      edgesOn_ = a.text == "on";
+      edgesChanged();
+      return Ok{};
     case ScriptVerb::SelectPoint: editor_.select(static_cast<int>(n[0])); return Ok{};
     case ScriptVerb::Screenshot: return writeScreenshot(a.text);
     case ScriptVerb::WindowShot:

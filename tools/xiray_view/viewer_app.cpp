@@ -115,10 +115,25 @@ void Viewer::handleInput() {
   }
 }
 
-Status Viewer::writeScreenshot(const std::string& path) const {
+const Image& Viewer::displayed() {
+  if (!edgesOn_ || shown_.image.empty()) return shown_.image;
+  if (edgedStamp_ != shown_.stamp || edgedVersion_ != edgeVersion_) {
+    if (!haveEdges_) {
+      edges_ = modelEdges(model_);
+      haveEdges_ = true;
+    }
+    edged_ = shown_.image;
+    drawEdges(edged_, model_, edges_, shown_.camera, edgeStyle_);
+    edgedStamp_ = shown_.stamp;
+    edgedVersion_ = edgeVersion_;
+  }
+  return edged_;
+}
+
+Status Viewer::writeScreenshot(const std::string& path) {
   if (shown_.image.empty()) return Error{"screenshot '" + path + "': nothing rendered yet"};
   // As xiray-render writes it: the colour over the background, opaque.
-  Image png = shown_.image;
+  Image png = displayed();
   for (auto& p : png.pixels()) p.a = 1.0f;
   return writePng(path, png);
 }
@@ -152,6 +167,8 @@ void Viewer::renderIfNeeded(bool interacting) {
     }
     error_.clear();
     shown_.image = std::move(out->image);
+    shown_.camera = fs.camera;
+    ++shown_.stamp;
     shown_.mode = gpuMode;
     shown_.renderMs = 1000.0 * out->seconds;
     shown_.passes = out->passes;
@@ -177,6 +194,8 @@ void Viewer::renderIfNeeded(bool interacting) {
         error_ = done->error();
       } else {
         shown_.image = std::move(**done);
+        shown_.camera = orbit_.camera();  // the job's: the version has not changed since
+        ++shown_.stamp;
         shown_.reference = true;
         shown_.mode = RenderMode::Reference;
         shown_.renderMs = 1000.0 * secondsBetween(referenceStart_, ViewerClock::now());
@@ -213,7 +232,7 @@ int Viewer::run() {
     renderIfNeeded(interacting);
     Image capture;
     const bool capturing = !windowShotPath_.empty() && windowShotDelay_-- <= 0;
-    if (Status s = window_.present(shown_.image.empty() ? nullptr : &shown_.image,
+    if (Status s = window_.present(shown_.image.empty() ? nullptr : &displayed(),
                                    capturing ? &capture : nullptr);
         !s) {
       fail(s.error());

@@ -15,6 +15,7 @@
 #include "tools/cli_common.h"
 #include "tools/xiray_view/viewer_orbit.h"
 #include "tools/xiray_view/viewer_reference.h"
+#include "core/edges.h"
 #include "tools/xiray_view/viewer_script.h"
 #include "tools/xiray_view/viewer_tf_editor.h"
 #include "tools/xiray_view/viewer_window.h"
@@ -42,6 +43,7 @@ struct ViewRequest {
   IntegrationMethod integration = IntegrationMethod::Preintegrated;
   std::string device;
   int threads = 0;
+  bool edges = false;  ///< draw the element boundaries from the start
 };
 
 /// The field choices of the panel: a field (or a derived quantity) and a component.
@@ -79,6 +81,7 @@ class Viewer {
     settings_.transferFunction = std::move(tf);
     settings_.step = request.step;
     settings_.integration = request.integration;
+    edgesOn_ = request.edges;
   }
 
   /// Sets the first field; false with error() set when it does not resolve.
@@ -100,7 +103,11 @@ class Viewer {
   /// Runs the due script actions; false = stop with exit code exitCode_.
   bool runScript(double t);
   Status execute(const ScriptAction& a);
-  Status writeScreenshot(const std::string& path) const;
+  Status writeScreenshot(const std::string& path);
+  /// The frame as shown: the rendered image, with the element boundaries over it when they
+  /// are on (drawn again only when the frame or their settings change).
+  const Image& displayed();
+  void edgesChanged() { ++edgeVersion_; }
   void changed() { ++version_; }
   void fail(const std::string& message) {
     std::fprintf(stderr, "xiray-view: %s\n", message.c_str());
@@ -133,7 +140,18 @@ class Viewer {
     RenderMode mode = RenderMode::Direct;
     double renderMs = 0.0;
     std::vector<PassTiming> passes;
+    Camera camera;   ///< the camera of `image`
+    long stamp = 0;  ///< counts the images shown
   } shown_;
+  // Element boundaries (core/edges.h): on or off, their style, the model's edges (found on
+  // first use) and the shown image with them drawn, for (shown_.stamp, edgeVersion_).
+  bool edgesOn_ = false;
+  EdgeStyle edgeStyle_;
+  std::vector<ElementEdge> edges_;
+  bool haveEdges_ = false;
+  long edgeVersion_ = 0;
+  Image edged_;
+  long edgedStamp_ = -1, edgedVersion_ = -1;
   std::string error_;
   std::string status_;
   bool showPanel_ = true;

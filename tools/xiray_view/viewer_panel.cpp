@@ -119,6 +119,21 @@ void Viewer::drawPanel() {
   ImGui::EndDisabled();
   float scale = static_cast<float>(interactionScale_);
   if (ImGui::SliderFloat("moving scale", &scale, 0.1f, 1.0f, "%.2f")) interactionScale_ = scale;
+  if (ImGui::Checkbox("element edges", &edgesOn_)) edgesChanged();
+  if (edgesOn_) {
+    float colour[3] = {static_cast<float>(edgeStyle_.colour.x()),
+                       static_cast<float>(edgeStyle_.colour.y()),
+                       static_cast<float>(edgeStyle_.colour.z())};
+    if (ImGui::ColorEdit3("edge colour", colour)) {
+      edgeStyle_.colour = Eigen::Vector3d(colour[0], colour[1], colour[2]);
+      edgesChanged();
+    }
+    float opacity = static_cast<float>(edgeStyle_.opacity);
+    if (ImGui::SliderFloat("edge opacity", &opacity, 0.0f, 1.0f, "%.2f")) {
+      edgeStyle_.opacity = opacity;
+      edgesChanged();
+    }
+  }
 
   if (ImGui::CollapsingHeader("Transfer function", ImGuiTreeNodeFlags_DefaultOpen))
     if (editor_.draw(settings_.transferFunction)) {

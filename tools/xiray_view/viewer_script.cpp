@@ -34,6 +34,7 @@ constexpr VerbSpec kVerbs[] = {
     {"save-camera", ScriptVerb::SaveCamera, 0, true, "save-camera FILE"},
     {"load-camera", ScriptVerb::LoadCamera, 0, true, "load-camera FILE"},
     {"save-tf", ScriptVerb::SaveTransferFunction, 0, true, "save-tf FILE"},
+    {"edges", ScriptVerb::Edges, 0, true, "edges on|off"},
     {"spin", ScriptVerb::Spin, 2, false, "spin FRAMES DEGREES [interactive|full]"},
     {"quit", ScriptVerb::Quit, 0, false, "quit"},
 };
@@ -115,6 +116,10 @@ Result<std::vector<ScriptAction>> parseScript(const std::string& text, const std
       case ScriptVerb::Precision:
         if (a.text != "float" && a.text != "double")
           return Error{where + "precision: expected float or double, found '" + a.text + "'"};
+        break;
+      case ScriptVerb::Edges:
+        if (a.text != "on" && a.text != "off")
+          return Error{where + "edges: expected on or off, found '" + a.text + "'"};
         break;
       case ScriptVerb::Spin:
         if (a.numbers[0] < 1.0 || a.numbers[0] != std::floor(a.numbers[0]) ||

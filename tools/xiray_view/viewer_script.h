@@ -23,6 +23,7 @@
 ///   save-camera FILE       the camera (xiray.camera JSON, as xiray-render --camera reads)
 ///   load-camera FILE       show the camera of a JSON file
 ///   save-tf FILE           the transfer function (xiray.transfer-function JSON)
+///   edges on|off           draw the element boundaries over the volume (core/edges.h)
 ///   spin FRAMES DEGREES [interactive|full]
 ///                          FRAMES frames, each turning DEGREES in azimuth, rendered at the
 ///                          interaction resolution (default) or full size, then one line of
@@ -55,6 +56,7 @@ enum class ScriptVerb {
   SaveCamera,
   LoadCamera,
   SaveTransferFunction,
+  Edges,
   Spin,
   Quit
 };

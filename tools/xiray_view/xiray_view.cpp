@@ -176,6 +176,8 @@ int main(int argc, char** argv) {
   app.add_option("--tf", r.tf, "transfer function: a preset (" + presets + ") or a JSON file")
       ->capture_default_str();
   app.add_option("--size", r.size, "window size WxH (the full render size)")->capture_default_str();
+  app.add_flag("--edges", r.edges, "draw the element boundaries over the volume (toggle in the "
+                                   "panel)");
   app.add_option("--interaction-scale", r.interactionScale,
                  "render scale while the view moves, in (0, 1]")
       ->capture_default_str();
