@@ -115,6 +115,14 @@ void Viewer::handleInput() {
   }
 }
 
+void Viewer::adaptInteractionScale(double renderMs) {
+  if (!(frameBudgetMs_ > 0.0) || !(renderMs > 0.0)) return;
+  // The render is most of a frame; the rest (the upscaled present, the panel: about 10 ms of
+  // a 100 ms frame on lavapipe) is left a fifth.
+  const double factor = std::clamp(std::sqrt(0.8 * frameBudgetMs_ / renderMs), 0.7, 1.3);
+  interactionScale_ = std::clamp(interactionScale_ * factor, 0.1, 1.0);
+}
+
 const Image& Viewer::displayed() {
   if (!edgesOn_ || shown_.image.empty()) return shown_.image;
   if (edgedStamp_ != shown_.stamp || edgedVersion_ != edgeVersion_) {
@@ -172,6 +180,7 @@ void Viewer::renderIfNeeded(bool interacting) {
     shown_.mode = gpuMode;
     shown_.renderMs = 1000.0 * out->seconds;
     shown_.passes = out->passes;
+    if (!full) adaptInteractionScale(shown_.renderMs);
     return;
   }
   if (mode_ == RenderMode::Reference && current && shown_.full && !shown_.reference &&

@@ -36,6 +36,9 @@ struct ViewRequest {
   std::string tf = "cool-warm";
   std::string size = "1024x768";
   double interactionScale = 0.5;
+  /// While the view moves: the frame time (ms) the render scale adapts to; 0 = keep
+  /// interactionScale fixed.
+  double frameBudgetMs = 100.0;
   std::string cameraFile;
   std::string orbit;
   double fovDegrees = 30.0;
@@ -77,7 +80,8 @@ class Viewer {
         reference_(model),
         mode_(mode),
         previewMode_(request.cache.empty() ? RenderMode::Direct : RenderMode::Proxy),
-        interactionScale_(request.interactionScale) {
+        interactionScale_(request.interactionScale),
+        frameBudgetMs_(request.frameBudgetMs) {
     settings_.transferFunction = std::move(tf);
     settings_.step = request.step;
     settings_.integration = request.integration;
@@ -130,6 +134,10 @@ class Viewer {
   RenderMode previewMode_;
   bool doublePrecision_ = false;
   double interactionScale_;
+  double frameBudgetMs_;  ///< ViewRequest::frameBudgetMs
+  /// After a frame rendered at interactionScale_ in `renderMs`: the scale whose frames fit the
+  /// budget (render time ∝ pixels, so the scale moves by sqrt(budget / time), damped).
+  void adaptInteractionScale(double renderMs);
   long version_ = 0;
   struct Shown {
     Image image;

@@ -119,6 +119,9 @@ void Viewer::drawPanel() {
   ImGui::EndDisabled();
   float scale = static_cast<float>(interactionScale_);
   if (ImGui::SliderFloat("moving scale", &scale, 0.1f, 1.0f, "%.2f")) interactionScale_ = scale;
+  float budget = static_cast<float>(frameBudgetMs_);
+  if (ImGui::SliderFloat("frame budget (ms)", &budget, 0.0f, 500.0f, "%.0f"))
+    frameBudgetMs_ = budget;  // 0: the moving scale stays as set
   if (ImGui::Checkbox("element edges", &edgesOn_)) edgesChanged();
   if (edgesOn_) {
     float colour[3] = {static_cast<float>(edgeStyle_.colour.x()),

@@ -13,6 +13,7 @@
 //
 // Exit codes: 0 success, 1 runtime failure (no display or Vulkan device, unreadable input, a
 // script action that fails), 2 usage error.
+#include <cmath>
 #include <cstdio>
 #include <string>
 #include <vector>
@@ -50,6 +51,11 @@ int runViewer(const ViewRequest& r) {
   }
   if (!(r.interactionScale > 0.0 && r.interactionScale <= 1.0)) {
     std::fprintf(stderr, "xiray-view: --interaction-scale: expected a value in (0, 1]\n");
+    return kExitUsage;
+  }
+  if (!(r.frameBudgetMs >= 0.0 && std::isfinite(r.frameBudgetMs))) {
+    std::fprintf(stderr, "xiray-view: --frame-budget: expected milliseconds >= 0, found %g\n",
+                 r.frameBudgetMs);
     return kExitUsage;
   }
   RenderMode mode = r.cache.empty() ? RenderMode::Direct : RenderMode::Proxy;
@@ -179,7 +185,12 @@ int main(int argc, char** argv) {
   app.add_flag("--edges", r.edges, "draw the element boundaries over the volume (toggle in the "
                                    "panel)");
   app.add_option("--interaction-scale", r.interactionScale,
-                 "render scale while the view moves, in (0, 1]")
+                 "render scale while the view moves, in (0, 1]: the first, which --frame-budget "
+                 "then adapts")
+      ->capture_default_str();
+  app.add_option("--frame-budget", r.frameBudgetMs,
+                 "while the view moves, the frame time in ms that the render scale adapts to "
+                 "(0 = keep --interaction-scale)")
       ->capture_default_str();
   auto* camera = app.add_option("--camera", r.cameraFile, "initial camera JSON file");
   app.add_option("--orbit", r.orbit,
