@@ -14,6 +14,7 @@ add_library(xiray_runtime STATIC
   gpu_proxy.cpp
   reference_renderer.cpp
   render_session.cpp
+  surface_renderer.cpp
 )
 target_link_libraries(xiray_runtime PUBLIC xiray_core xiray_formats Vulkan::Vulkan
   nlohmann_json::nlohmann_json ZLIB::ZLIB)

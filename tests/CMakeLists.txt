@@ -35,6 +35,7 @@ xiray_test_executable(xiray_tests_render
     core/test_render_core.cpp
     core/test_preintegration.cpp
     runtime/test_reference.cpp
+    runtime/test_surface.cpp
   LIBS xiray_runtime xiray_formats xiray_core)
 
 xiray_test_executable(xiray_tests_vtu

@@ -27,6 +27,7 @@
 #include "formats/model_io.h"
 #include "runtime/reference_renderer.h"
 #include "runtime/render_session.h"
+#include "runtime/surface_renderer.h"
 #include "tools/cli_common.h"
 
 namespace {
@@ -64,6 +65,10 @@ struct RenderRequest {
   std::string proxyLookup = "blend";
   std::string precision;      ///< "", "float" or "double"
   std::string device;         ///< Vulkan device name (substring)
+  std::string surface;        ///< --surface FIELD: colour-map FIELD on the surface
+  std::string isolines;       ///< v1,v2,...
+  std::string surfaceFaces = "exterior";
+  double surfaceOpacity = 1.0;
   bool edges = false;         ///< draw the element boundaries over the volume
   std::string edgeColour = "1,1,1";
   double edgeOpacity = 0.8;
@@ -83,6 +88,9 @@ struct RenderJob {
   Eigen::Vector3d background{0, 0, 0};
   bool progress = true;
   std::optional<EdgeStyle> edges;  ///< --edges
+  std::optional<ScalarFieldRef> surfaceField;  ///< --surface
+  TransferFunction surfaceTf;                  ///< job.tf on the surface field's values
+  SurfaceOptions surface;
 };
 
 /// Host memory a w × h frame takes at its peak: the float RGBA image, plus the larger of the
@@ -206,6 +214,31 @@ std::optional<Failure> prepare(const RenderRequest& r, Model& model, RenderJob& 
                                        preset.error() + ") nor a readable file: " + file.error()};
     job.tf = std::move(*file);
   }
+  if (!r.surface.empty()) {
+    auto surfaceField = resolveScalarField(model, r.surface);
+    if (!surfaceField) return Failure{kExitUsage, "--surface: " + surfaceField.error()};
+    job.surfaceField = *surfaceField;
+    auto faces = parseSurfaceFaces(r.surfaceFaces);
+    if (!faces) return Failure{kExitUsage, "--surface-faces: " + faces.error()};
+    job.surface.face = *faces;
+    std::vector<double> iso;
+    const size_t isoCount = 1 + std::count(r.isolines.begin(), r.isolines.end(), ',');
+    if (!r.isolines.empty() && !parseNumbers(r.isolines, ',', isoCount, iso))
+      return Failure{kExitUsage, "--isolines: expected field values v1,v2,..., found '" +
+                                     r.isolines + "'"};
+    job.surface.isolines = iso;
+    if (!(r.surfaceOpacity >= 0.0 && r.surfaceOpacity <= 1.0))
+      return Failure{kExitUsage, "--surface-opacity: expected a value in [0, 1], found " +
+                                     formatNumber(r.surfaceOpacity)};
+    job.surface.opacity = r.surfaceOpacity;
+    job.surface.threads = r.threads;
+    job.surfaceTf = job.tf;
+    if (job.surfaceTf.rescale) {
+      auto range = scalarFieldRange(model, *surfaceField);
+      if (!range) return Failure{kExitFailure, "--surface: " + range.error()};
+      job.surfaceTf = job.surfaceTf.rescaledTo(range->first, range->second);
+    }
+  }
   if (!r.cameraFile.empty()) {
     auto camera = readCamera(r.cameraFile);
     if (!camera) return Failure{kExitFailure, camera.error()};
@@ -262,6 +295,9 @@ int runRender(const RenderRequest& r) {
     std::fprintf(stderr, "xiray-render: %s\n", outcome.error().c_str());
     return kExitFailure;
   }
+  if (job.surfaceField)
+    drawSurface(outcome->image, *job.model, *job.surfaceField, job.surfaceTf, job.camera,
+                job.surface);
   if (job.edges)
     drawEdges(outcome->image, *job.model, modelEdges(*job.model), job.camera, *job.edges);
   // The PFM holds r, g, b only; it is written first, so that the PNG's alpha can be set in
@@ -463,6 +499,17 @@ int main(int argc, char** argv) {
                                             "--background either way)");
   app.add_option("--threads", r.threads, "worker threads (0 = all cores)")
       ->check(cli::NonNegative)
+      ->capture_default_str();
+  app.add_option("--surface", r.surface, "colour-map this field (as --field) with --tf on the "
+                                         "model's surface, drawn over the volume at "
+                                         "--surface-opacity (1: instead of it)");
+  app.add_option("--isolines", r.isolines, "--surface: isolines at these field values v1,v2,...");
+  app.add_option("--surface-faces", r.surfaceFaces, "--surface: the faces: exterior, or one "
+                                                    "face set of it, xiN=0 or xiN=1 (the "
+                                                    "heart's xi3=0 is its endocardium)")
+      ->capture_default_str();
+  app.add_option("--surface-opacity", r.surfaceOpacity, "--surface: its opacity over the "
+                                                        "volume, in [0, 1]")
       ->capture_default_str();
   app.add_flag("--edges", r.edges, "draw the element boundaries (every element's curved "
                                    "edges, shared ones once) over the volume, into --out and "

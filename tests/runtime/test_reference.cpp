@@ -10,35 +10,11 @@
 #include "core/bvh.h"
 #include "core/locate.h"
 #include "runtime/reference_renderer.h"
+#include "tests/runtime/unit_cube_model.h"
 
 using namespace xiray;
 
 namespace {
-
-/// The unit cube as one trilinear element (identity map).
-Model unitCubeModel() {
-  BernsteinVolume geometry({1, 1, 1}, 3);
-  for (int k = 0; k < 2; ++k)
-    for (int j = 0; j < 2; ++j)
-      for (int i = 0; i < 2; ++i) {
-        geometry.at(i, j, k, 0) = i;
-        geometry.at(i, j, k, 1) = j;
-        geometry.at(i, j, k, 2) = k;
-      }
-  Model m;
-  m.name = "cube";
-  m.elements.emplace_back(CoordinateSystem{}, geometry);
-  // v = a + b·ξ1 + c·ξ2 (linear, exact in the degree-1 Bernstein form).
-  Field f;
-  f.name = "linear";
-  BernsteinVolume values({1, 1, 1}, 1);
-  for (int k = 0; k < 2; ++k)
-    for (int j = 0; j < 2; ++j)
-      for (int i = 0; i < 2; ++i) values.at(i, j, k, 0) = 0.1 + 0.6 * i + 0.2 * j;
-  f.bernstein.push_back(values);
-  m.fields.push_back(f);
-  return m;
-}
 
 /// Colour r = v, g = 0, b = 1 − v, constant opacity `alpha`, on [0, 1].
 TransferFunction linearColourConstantOpacity(double alpha, double referenceStep) {
@@ -131,7 +107,7 @@ TEST_CASE("reference renderer equals a brute-force renderer on the built-in hear
 
 TEST_CASE("reference renderer matches the closed-form integral on a trilinear unit cube",
           "[runtime]") {
-  const Model model = unitCubeModel();
+  const Model model = test::unitCubeModel();
   auto field = resolveScalarField(model, "linear");
   REQUIRE(field.ok());
   const double alpha = 0.02, referenceStep = 0.013;
@@ -290,7 +266,7 @@ TEST_CASE("reference renderer: narrow bands pre-integrated agree across steps, s
 }
 
 TEST_CASE("reference renderer: background, statistics and rejected inputs", "[runtime]") {
-  const Model model = unitCubeModel();
+  const Model model = test::unitCubeModel();
   auto field = resolveScalarField(model, "linear");
   REQUIRE(field.ok());
   const TransferFunction tf = linearColourConstantOpacity(0.5, 0.0);
@@ -337,7 +313,7 @@ TEST_CASE("reference renderer: background, statistics and rejected inputs", "[ru
 
 TEST_CASE("reference renderer: an image larger than the memory fails before it is allocated",
           "[runtime]") {
-  const Model model = unitCubeModel();
+  const Model model = test::unitCubeModel();
   auto field = resolveScalarField(model, "linear");
   REQUIRE(field.ok());
   const TransferFunction tf = linearColourConstantOpacity(0.5, 0.0);

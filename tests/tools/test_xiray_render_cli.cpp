@@ -77,6 +77,39 @@ TEST_CASE("xiray-render: --edges draws the element boundaries over the volume", 
   std::filesystem::remove(edged);
 }
 
+TEST_CASE("xiray-render: --surface colour-maps a field on a face set, with isolines", "[cli]") {
+  // The reference of the heart at 48²: the endocardium (ξ3 = 1 here) coloured opaquely over
+  // the volume wherever a ray meets it, and isolines at values inside the field's range on it
+  // change a few pixels more; bad surface options are usage errors.
+  const auto dir = std::filesystem::temp_directory_path();
+  const auto plain = dir / "xiray_cli_surface_plain.pfm", mapped = dir / "xiray_cli_surface.pfm",
+             lined = dir / "xiray_cli_surface_iso.pfm";
+  const std::string base = renderTool().string() + " builtin:heart --size 48x48 --field " +
+                           "radial_strain --tf cool-warm > /dev/null --float ";
+  const std::string surface = " --surface circumferential_strain --surface-faces xi3=1";
+  REQUIRE(run(base + plain.string()) == 0);
+  REQUIRE(run(base + mapped.string() + surface) == 0);
+  REQUIRE(run(base + lined.string() + surface + " --isolines=-0.2,-0.15") == 0);
+  xiray::Result<xiray::Image> a = xiray::readImage(plain), b = xiray::readImage(mapped),
+                              c = xiray::readImage(lined);
+  REQUIRE(a.ok());
+  REQUIRE(b.ok());
+  REQUIRE(c.ok());
+  const xiray::ImageDifference surfaceChange = xiray::compareImages(*a, *b, 0.02);
+  const xiray::ImageDifference isolineChange = xiray::compareImages(*b, *c, 0.02);
+  CAPTURE(surfaceChange.fractionAboveThreshold, isolineChange.fractionAboveThreshold);
+  CHECK(surfaceChange.fractionAboveThreshold > 0.04);  // measured 0.08 (the heart covers ~0.2)
+  CHECK(isolineChange.fractionAboveThreshold > 0.0);
+  CHECK(isolineChange.fractionAboveThreshold < 0.1);
+  const std::string usage = renderTool().string() + " builtin:heart --size 8x8 --out " +
+                            (dir / "xiray_cli_x.png").string() + " 2> /dev/null";
+  CHECK(run(usage + " --surface no_such_field") == 2);
+  CHECK(run(usage + " --surface radial_strain --surface-faces xi4=0") == 2);
+  CHECK(run(usage + " --surface radial_strain --isolines 0.1,x") == 2);
+  CHECK(run(usage + " --surface radial_strain --surface-opacity 2") == 2);
+  for (const auto& f : {plain, mapped, lined}) std::filesystem::remove(f);
+}
+
 TEST_CASE("xiray-render: usage errors exit 2, failures exit 1, double precision in direct",
           "[gpu]") {
   const std::string base = renderTool().string() + " builtin:heart --size 8x8 --out " +

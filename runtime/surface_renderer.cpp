@@ -1,0 +1,87 @@
+#include "runtime/surface_renderer.h"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+
+#include "core/faces.h"
+#include "core/parallel.h"
+#include "core/segments.h"
+
+namespace xiray {
+
+Result<int> parseSurfaceFaces(const std::string& text) {
+  if (text == "exterior") return -1;
+  if (text.size() == 5 && text.compare(0, 2, "xi") == 0 && text[3] == '=' &&
+      text[2] >= '1' && text[2] <= '3' && (text[4] == '0' || text[4] == '1'))
+    return 2 * (text[2] - '1') + (text[4] - '0');
+  return Error{"expected exterior, xi1=0, xi1=1, xi2=0, xi2=1, xi3=0 or xi3=1, found '" + text +
+               "'"};
+}
+
+std::vector<double> surfaceValues(const Model& model, const ScalarFieldRef& field,
+                                  const Camera& camera, int width, int height,
+                                  const SurfaceOptions& options) {
+  std::vector<double> values(static_cast<size_t>(width) * height,
+                             std::numeric_limits<double>::quiet_NaN());
+  const RaySegmenter segmenter(model);
+  // Per element, bit f: face f lies on the exterior surface and in the face set.
+  std::vector<unsigned> faces(model.elements.size(), 0u);
+  for (const FaceRef& f : segmenter.adjacency().boundaryFaces)
+    if (options.face < 0 || f.face == options.face)
+      faces[static_cast<size_t>(f.element)] |= 1u << f.face;
+  parallelFor(static_cast<size_t>(height), options.threads, [&](size_t row) {
+    SegmentWorkspace workspace;
+    std::vector<RaySegment> segments;
+    const int y = static_cast<int>(row);
+    for (int x = 0; x < width; ++x) {
+      const Ray ray = camera.ray(x, y, width, height);
+      segmenter.trace(ray.origin, ray.direction, workspace, segments);
+      for (const RaySegment& s : segments) {
+        if (s.faceIn < 0 || !((faces[static_cast<size_t>(s.element)] >> s.faceIn) & 1u)) continue;
+        double v;
+        if (evaluateScalar(model, field, s.element, s.xiIn, v))
+          values[static_cast<size_t>(y) * width + x] = v;
+        break;
+      }
+    }
+  });
+  return values;
+}
+
+long drawSurface(Image& image, const Model& model, const ScalarFieldRef& field,
+                 const TransferFunction& tf, const Camera& camera,
+                 const SurfaceOptions& options) {
+  const int width = image.width(), height = image.height();
+  const std::vector<double> values = surfaceValues(model, field, camera, width, height, options);
+  const auto at = [&](int x, int y) { return values[static_cast<size_t>(y) * width + x]; };
+  const auto onIsoline = [&](int x, int y) {
+    const double v = at(x, y);
+    for (double iso : options.isolines)
+      for (auto [nx, ny] : {std::pair{x + 1, y}, std::pair{x, y + 1}}) {
+        if (nx >= width || ny >= height) continue;
+        const double w = at(nx, ny);
+        if (std::isnan(w)) continue;
+        if ((v - iso) * (w - iso) < 0.0 || (v == iso && w != iso)) return true;
+      }
+    return false;
+  };
+  const float a = static_cast<float>(std::clamp(options.opacity, 0.0, 1.0));
+  long drawn = 0;
+  for (int y = 0; y < height; ++y)
+    for (int x = 0; x < width; ++x) {
+      const double v = at(x, y);
+      if (std::isnan(v)) continue;
+      ++drawn;
+      Eigen::Vector3d c = tf.lookup(v).head<3>();
+      if (onIsoline(x, y)) c = options.isolineColour;
+      Rgba& p = image.at(x, y);
+      p.r += a * (static_cast<float>(c.x()) - p.r);
+      p.g += a * (static_cast<float>(c.y()) - p.g);
+      p.b += a * (static_cast<float>(c.z()) - p.b);
+      p.a += a * (1.0f - p.a);
+    }
+  return drawn;
+}
+
+}  // namespace xiray
