@@ -22,9 +22,11 @@ echo "== $model =="
 "$bin/xiray-inspect" "$model"
 
 cache="$out/heart.proxy.h5"
-# Stale: unreadable, for other geometry, or written by an older cache version (still readable,
-# but without what newer precomputes store, e.g. version 2's coordinate baselines).
-if [ ! -f "$cache" ] || ! "$bin/xiray-inspect" "$cache" --model "$model" >/dev/null 2>&1 ||
+# Stale: unreadable, for other geometry, written by an older cache version (still readable,
+# but without what newer precomputes store, e.g. version 2's coordinate baselines), or older
+# than the precompute tool (whose defaults may have changed: 4 s for the heart).
+if [ ! -f "$cache" ] || [ "$cache" -ot "$bin/xiray-precompute" ] ||
+   ! "$bin/xiray-inspect" "$cache" --model "$model" >/dev/null 2>&1 ||
    "$bin/xiray-inspect" "$cache" | grep -q "^format .*older than this build"; then
   echo "== precompute: proxy cache $cache =="
   "$bin/xiray-precompute" "$model" --out "$cache"
