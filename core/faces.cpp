@@ -420,4 +420,13 @@ FaceAdjacency computeFaceAdjacency(const Model& model, double relativeTolerance,
   return adj;
 }
 
+Result<int> parseSurfaceFaces(const std::string& text) {
+  if (text == "exterior") return -1;
+  if (text.size() == 5 && text.compare(0, 2, "xi") == 0 && text[3] == '=' &&
+      text[2] >= '1' && text[2] <= '3' && (text[4] == '0' || text[4] == '1'))
+    return 2 * (text[2] - '1') + (text[4] - '0');
+  return Error{"expected exterior, xi1=0, xi1=1, xi2=0, xi2=1, xi3=0 or xi3=1, found '" + text +
+               "'"};
+}
+
 }  // namespace xiray

@@ -6,11 +6,13 @@
 
 #include <array>
 #include <cstdint>
+#include <string>
 #include <vector>
 
 #include <Eigen/Core>
 
 #include "core/element.h"
+#include "core/result.h"
 
 namespace xiray {
 
@@ -129,6 +131,10 @@ struct FaceAdjacency {
   /// Degenerate faces (no neighbour, not boundary).
   std::vector<FaceRef> degenerateFaces;
 };
+
+/// A face set of the exterior surface (runtime/surface_renderer.h SurfaceOptions::face):
+/// "exterior" → −1 (every exterior face), "xiN=0" / "xiN=1" (N in 1..3) → face 2·(N−1) + side.
+Result<int> parseSurfaceFaces(const std::string& text);
 
 /// Finds coincident faces by comparing world positions at a 3×3 grid of (u, v) points under all
 /// 8 parameter maps (swap/flip). Two faces match when every point agrees within

@@ -10,18 +10,10 @@
 
 namespace xiray {
 
-Result<int> parseSurfaceFaces(const std::string& text) {
-  if (text == "exterior") return -1;
-  if (text.size() == 5 && text.compare(0, 2, "xi") == 0 && text[3] == '=' &&
-      text[2] >= '1' && text[2] <= '3' && (text[4] == '0' || text[4] == '1'))
-    return 2 * (text[2] - '1') + (text[4] - '0');
-  return Error{"expected exterior, xi1=0, xi1=1, xi2=0, xi2=1, xi3=0 or xi3=1, found '" + text +
-               "'"};
-}
-
 std::vector<double> surfaceValues(const Model& model, const ScalarFieldRef& field,
                                   const Camera& camera, int width, int height,
-                                  const SurfaceOptions& options) {
+                                  const SurfaceOptions& options,
+                                  const std::atomic<bool>* cancel) {
   std::vector<double> values(static_cast<size_t>(width) * height,
                              std::numeric_limits<double>::quiet_NaN());
   const RaySegmenter segmenter(model);
@@ -31,6 +23,7 @@ std::vector<double> surfaceValues(const Model& model, const ScalarFieldRef& fiel
     if (options.face < 0 || f.face == options.face)
       faces[static_cast<size_t>(f.element)] |= 1u << f.face;
   parallelFor(static_cast<size_t>(height), options.threads, [&](size_t row) {
+    if (cancel && *cancel) return;
     SegmentWorkspace workspace;
     std::vector<RaySegment> segments;
     const int y = static_cast<int>(row);
@@ -52,8 +45,15 @@ std::vector<double> surfaceValues(const Model& model, const ScalarFieldRef& fiel
 long drawSurface(Image& image, const Model& model, const ScalarFieldRef& field,
                  const TransferFunction& tf, const Camera& camera,
                  const SurfaceOptions& options) {
+  return paintSurface(
+      image, surfaceValues(model, field, camera, image.width(), image.height(), options), tf,
+      options);
+}
+
+long paintSurface(Image& image, const std::vector<double>& values, const TransferFunction& tf,
+                  const SurfaceOptions& options) {
   const int width = image.width(), height = image.height();
-  const std::vector<double> values = surfaceValues(model, field, camera, width, height, options);
+  if (values.size() != static_cast<size_t>(width) * height) return 0;
   const auto at = [&](int x, int y) { return values[static_cast<size_t>(y) * width + x]; };
   const auto onIsoline = [&](int x, int y) {
     const double v = at(x, y);

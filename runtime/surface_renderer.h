@@ -10,6 +10,7 @@
 /// neighbour (both on the surface). Drawn over an image at a chosen opacity, so the surface
 /// is an alternative to the volume (opacity 1) or a layer over it.
 
+#include <atomic>
 #include <optional>
 #include <string>
 #include <vector>
@@ -17,6 +18,7 @@
 #include <Eigen/Core>
 
 #include "core/camera.h"
+#include "core/faces.h"  // parseSurfaceFaces
 #include "core/field.h"
 #include "core/image.h"
 #include "core/model.h"
@@ -35,14 +37,17 @@ struct SurfaceOptions {
   int threads = 0;       ///< 0 = all cores
 };
 
-/// Parses a face set: "exterior", or "xiN=0" / "xiN=1" (N in 1..3).
-Result<int> parseSurfaceFaces(const std::string& text);
-
 /// Per pixel of a width × height image (row-major, top row first): the field on the surface,
 /// NaN where the pixel's ray meets no face of the set (or the field is undefined there).
+/// Rows are skipped once `cancel` (if given) is set: the values are then incomplete.
 std::vector<double> surfaceValues(const Model& model, const ScalarFieldRef& field,
                                   const Camera& camera, int width, int height,
-                                  const SurfaceOptions& options);
+                                  const SurfaceOptions& options,
+                                  const std::atomic<bool>* cancel = nullptr);
+
+/// Paints surfaceValues (of image's size) over `image` as drawSurface does.
+long paintSurface(Image& image, const std::vector<double>& values, const TransferFunction& tf,
+                  const SurfaceOptions& options);
 
 /// Draws the surface map over `image` (its size): the colour of `tf` at each surface value
 /// (tf already on field values: rescale a shape first), isolines over it, blended at

@@ -27,6 +27,6 @@ add_library(xiray_view_core STATIC xiray_view/viewer_orbit.cpp xiray_view/viewer
 target_link_libraries(xiray_view_core PUBLIC xiray_core)
 add_executable(xiray-view xiray_view/xiray_view.cpp xiray_view/viewer_app.cpp
   xiray_view/viewer_panel.cpp xiray_view/viewer_actions.cpp xiray_view/viewer_window.cpp
-  xiray_view/viewer_tf_editor.cpp xiray_view/viewer_reference.cpp)
+  xiray_view/viewer_tf_editor.cpp xiray_view/viewer_reference.cpp xiray_view/viewer_surface.cpp)
 target_link_libraries(xiray-view PRIVATE xiray_view_core xiray_imgui_backends xiray_runtime
   xiray_formats CLI11::CLI11)

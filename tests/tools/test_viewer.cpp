@@ -127,6 +127,8 @@ TEST_CASE("viewer script: actions parse; bad lines are rejected with file and li
       {"0 lookup linear\n", "s.txt:1: lookup: expected blend or nearest"},
       {"0 spin 0 1\n", "s.txt:1: spin: expected 1..100000 frames"},
       {"0 edges maybe\n", "s.txt:1: edges: expected on or off"},
+      {"0 surface-faces xi9=0\n", "s.txt:1: surface-faces: expected exterior"},
+      {"0 isolines 0.1,x\n", "s.txt:1: isolines: expected values"},
       {"0\n", "s.txt:1: expected an action"},
   };
   for (const auto& [text, message] : bad) {
@@ -237,6 +239,36 @@ TEST_CASE("xiray-view under Xvfb: the element edges are xiray-render --edges's",
   const ImageDifference edged = compareImages(*a, *c, 0.1);
   CAPTURE(edged.fractionAboveThreshold);
   CHECK(edged.fractionAboveThreshold > 0.02);
+}
+
+TEST_CASE("xiray-view under Xvfb: the surface map is xiray-render --surface's", "[gpu]") {
+  // The script turns the map on (circumferential strain on ξ3 = 1 with two isolines); the
+  // screenshot waits for its values, computed in the background, and equals xiray-render
+  // --surface at the saved camera.
+  const std::string view = tool("xiray-view").string();
+  const std::string render = tool("xiray-render").string();
+  const auto shot = scratch("surface_view.png"), camera = scratch("surface_camera.json"),
+             ref = scratch("surface_render.png"), script = scratch("surface_script.txt");
+  for (const auto& f : {shot, camera, ref}) std::filesystem::remove(f);
+  std::ofstream(script) << "0 orbit 10 15\n0 surface circumferential_strain\n"
+                        << "0 surface-faces xi3=1\n0 isolines -0.2,-0.15\n0 screenshot "
+                        << shot.string() << "\n0 save-camera " << camera.string()
+                        << "\n0.2 quit\n";
+  const std::string command = std::string(kXvfb) + view + " builtin:heart --mode direct " +
+                              "--tf cool-warm --size 64x48 --script " + script.string();
+  CAPTURE(command);
+  REQUIRE(run(command) == 0);
+  REQUIRE(run(render + " builtin:heart --mode direct --tf cool-warm --size 64x48 --json " +
+              "> /dev/null --camera " + camera.string() + " --surface circumferential_strain " +
+              "--surface-faces xi3=1 --isolines=-0.2,-0.15 --out " + ref.string()) == 0);
+  auto a = readImage(shot), b = readImage(ref);
+  REQUIRE(a.ok());
+  REQUIRE(b.ok());
+  const ImageDifference same = compareImages(*a, *b, 1.0 / 255.0 + 1e-6);
+  CAPTURE(same.rmse, same.maxAbsError);
+  CHECK(same.maxAbsError <= 1.0 / 255.0 + 1e-6);
+  const ImageDifference content = compareImages(*a, Image(a->width(), a->height()), 1.0 / 255.0);
+  CHECK(content.fractionAboveThreshold > 0.05);
 }
 
 TEST_CASE("Vulkan context for the viewer: missing extensions are named, headless is unchanged",

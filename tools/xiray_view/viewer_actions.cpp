@@ -70,7 +70,21 @@ Status Viewer::execute(const ScriptAction& a) {
       return Ok{};
     case ScriptVerb::Edges:
       edgesOn_ = a.text == "on";
-      edgesChanged();
+      overlayChanged();
+      return Ok{};
+    case ScriptVerb::Surface:
+      if (!setSurfaceField(a.text)) return Error{status_};
+      return Ok{};
+    case ScriptVerb::SurfaceFaces:
+      surfaceOptions_.face = parseSurfaceFaces(a.text).value();  // checked by parseScript
+      surfaceChanged();
+      return Ok{};
+    case ScriptVerb::Isolines:
+      // The isolines are painted over the values: no new values needed.
+      surfaceOptions_.isolines =
+          a.text == "none" ? std::vector<double>{} : parseIsolines(a.text).value();
+      isolineText_ = a.text == "none" ? "" : a.text;
+      overlayChanged();
       return Ok{};
     case ScriptVerb::SelectPoint: editor_.select(static_cast<int>(n[0])); return Ok{};
     case ScriptVerb::Screenshot: return writeScreenshot(a.text);

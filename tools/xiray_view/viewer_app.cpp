@@ -124,18 +124,74 @@ void Viewer::adaptInteractionScale(double renderMs) {
 }
 
 const Image& Viewer::displayed() {
-  if (!edgesOn_ || shown_.image.empty()) return shown_.image;
-  if (edgedStamp_ != shown_.stamp || edgedVersion_ != edgeVersion_) {
-    if (!haveEdges_) {
-      edges_ = modelEdges(model_);
-      haveEdges_ = true;
+  const bool surface = surfaceOn_ && surfaceCurrent();
+  if ((!edgesOn_ && !surface) || shown_.image.empty()) return shown_.image;
+  if (overlaidStamp_ != shown_.stamp || overlaidVersion_ != overlayVersion_) {
+    overlaid_ = shown_.image;
+    if (surface) {
+      // The map's colours are the transfer function's, on the surface field's values.
+      TransferFunction tf = settings_.transferFunction;
+      if (tf.rescale)
+        if (auto range = scalarFieldRange(model_, surfaceField_))
+          tf = tf.rescaledTo(range->first, range->second);
+      paintSurface(overlaid_, surfaceValues_, tf, surfaceOptions_);
     }
-    edged_ = shown_.image;
-    drawEdges(edged_, model_, edges_, shown_.camera, edgeStyle_);
-    edgedStamp_ = shown_.stamp;
-    edgedVersion_ = edgeVersion_;
+    if (edgesOn_) {
+      if (!haveEdges_) {
+        edges_ = modelEdges(model_);
+        haveEdges_ = true;
+      }
+      drawEdges(overlaid_, model_, edges_, shown_.camera, edgeStyle_);
+    }
+    overlaidStamp_ = shown_.stamp;
+    overlaidVersion_ = overlayVersion_;
   }
-  return edged_;
+  return overlaid_;
+}
+
+bool Viewer::setSurfaceField(const std::string& spec) {
+  if (spec == "off") {
+    surfaceOn_ = false;
+    surfaceChanged();
+    return true;
+  }
+  auto field = resolveScalarField(model_, spec);
+  if (!field) {
+    status_ = "surface: " + field.error();
+    return false;
+  }
+  surfaceField_ = *field;
+  surfaceSpec_ = spec;
+  surfaceOn_ = true;
+  surfaceChanged();
+  return true;
+}
+
+void Viewer::updateSurface() {
+  if (!surfaceOn_ || !shown_.full || shown_.image.empty() || surfaceCurrent()) return;
+  const bool pendingCurrent = pendingVersion_ == surfaceVersion_ &&
+                              pendingSurface_.camera == shown_.camera &&
+                              pendingSurface_.width == shown_.image.width() &&
+                              pendingSurface_.height == shown_.image.height();
+  if (pendingCurrent && surfaceJob_.jobId() == surfaceJobs_) {
+    if (auto values = surfaceJob_.take()) {
+      surfaceValues_ = std::move(*values);
+      surfaceCamera_ = pendingSurface_.camera;
+      surfaceWidth_ = pendingSurface_.width;
+      surfaceHeight_ = pendingSurface_.height;
+      surfaceValuesVersion_ = pendingVersion_;
+      overlayChanged();
+    }
+    return;
+  }
+  pendingSurface_.camera = shown_.camera;
+  pendingSurface_.width = shown_.image.width();
+  pendingSurface_.height = shown_.image.height();
+  pendingSurface_.field = surfaceField_;
+  surfaceOptions_.threads = request_.threads;
+  pendingSurface_.options = surfaceOptions_;
+  pendingVersion_ = surfaceVersion_;
+  surfaceJob_.start(pendingSurface_, ++surfaceJobs_);
 }
 
 Status Viewer::writeScreenshot(const std::string& path) {
@@ -239,6 +295,7 @@ int Viewer::run() {
                              secondsBetween(lastInteraction_, ViewerClock::now()) < 0.25;
     const long before = shown_.version;
     renderIfNeeded(interacting);
+    updateSurface();
     Image capture;
     const bool capturing = !windowShotPath_.empty() && windowShotDelay_-- <= 0;
     if (Status s = window_.present(shown_.image.empty() ? nullptr : &displayed(),

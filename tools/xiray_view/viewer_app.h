@@ -16,6 +16,8 @@
 #include "tools/xiray_view/viewer_orbit.h"
 #include "tools/xiray_view/viewer_reference.h"
 #include "core/edges.h"
+#include "runtime/surface_renderer.h"
+#include "tools/xiray_view/viewer_surface.h"
 #include "tools/xiray_view/viewer_script.h"
 #include "tools/xiray_view/viewer_tf_editor.h"
 #include "tools/xiray_view/viewer_window.h"
@@ -81,7 +83,8 @@ class Viewer {
         mode_(mode),
         previewMode_(request.cache.empty() ? RenderMode::Direct : RenderMode::Proxy),
         interactionScale_(request.interactionScale),
-        frameBudgetMs_(request.frameBudgetMs) {
+        frameBudgetMs_(request.frameBudgetMs),
+        surfaceJob_(model) {
     settings_.transferFunction = std::move(tf);
     settings_.step = request.step;
     settings_.integration = request.integration;
@@ -102,16 +105,32 @@ class Viewer {
   void renderIfNeeded(bool interacting);
   bool ready() const {
     return shown_.version == version_ && shown_.full &&
-           (mode_ != RenderMode::Reference || shown_.reference || !error_.empty());
+           (mode_ != RenderMode::Reference || shown_.reference || !error_.empty()) &&
+           (!surfaceOn_ || surfaceCurrent());
   }
   /// Runs the due script actions; false = stop with exit code exitCode_.
   bool runScript(double t);
   Status execute(const ScriptAction& a);
   Status writeScreenshot(const std::string& path);
-  /// The frame as shown: the rendered image, with the element boundaries over it when they
-  /// are on (drawn again only when the frame or their settings change).
+  /// The frame as shown: the rendered image, with the surface map and the element boundaries
+  /// over it when they are on (drawn again only when the frame or their settings change).
   const Image& displayed();
-  void edgesChanged() { ++edgeVersion_; }
+  void overlayChanged() { ++overlayVersion_; }
+  /// The surface map's settings changed: its values are computed again (updateSurface).
+  void surfaceChanged() {
+    ++surfaceVersion_;
+    overlayChanged();
+  }
+  /// Sets the surface map's field ("off" turns the map off); false with status_ set when the
+  /// spec does not resolve.
+  bool setSurfaceField(const std::string& spec);
+  /// Starts or collects the surface values of the still frame shown.
+  void updateSurface();
+  /// Whether surfaceValues_ belong to the frame shown and the current settings.
+  bool surfaceCurrent() const {
+    return surfaceValuesVersion_ == surfaceVersion_ && surfaceCamera_ == shown_.camera &&
+           surfaceWidth_ == shown_.image.width() && surfaceHeight_ == shown_.image.height();
+  }
   void changed() { ++version_; }
   void fail(const std::string& message) {
     std::fprintf(stderr, "xiray-view: %s\n", message.c_str());
@@ -152,14 +171,29 @@ class Viewer {
     long stamp = 0;  ///< counts the images shown
   } shown_;
   // Element boundaries (core/edges.h): on or off, their style, the model's edges (found on
-  // first use) and the shown image with them drawn, for (shown_.stamp, edgeVersion_).
+  // first use) and the shown image with them drawn, for (shown_.stamp, overlayVersion_).
   bool edgesOn_ = false;
   EdgeStyle edgeStyle_;
   std::vector<ElementEdge> edges_;
   bool haveEdges_ = false;
-  long edgeVersion_ = 0;
-  Image edged_;
-  long edgedStamp_ = -1, edgedVersion_ = -1;
+  long overlayVersion_ = 0;
+  Image overlaid_;
+  long overlaidStamp_ = -1, overlaidVersion_ = -1;
+  // The surface map (runtime/surface_renderer.h): on or off, its field and options, and the
+  // values of the still frame shown, computed in the background (viewer_surface.h) for
+  // (camera, size, surfaceVersion_): a new transfer function only paints them again.
+  bool surfaceOn_ = false;
+  std::string surfaceSpec_;
+  ScalarFieldRef surfaceField_;
+  std::string isolineText_;
+  SurfaceOptions surfaceOptions_;
+  long surfaceVersion_ = 0, surfaceValuesVersion_ = -1, surfaceJobs_ = 0;
+  Camera surfaceCamera_;
+  int surfaceWidth_ = 0, surfaceHeight_ = 0;
+  std::vector<double> surfaceValues_;
+  BackgroundSurface surfaceJob_;
+  SurfaceJob pendingSurface_;  ///< the job running in surfaceJob_
+  long pendingVersion_ = -1;
   std::string error_;
   std::string status_;
   bool showPanel_ = true;

@@ -122,19 +122,58 @@ void Viewer::drawPanel() {
   float budget = static_cast<float>(frameBudgetMs_);
   if (ImGui::SliderFloat("frame budget (ms)", &budget, 0.0f, 500.0f, "%.0f"))
     frameBudgetMs_ = budget;  // 0: the moving scale stays as set
-  if (ImGui::Checkbox("element edges", &edgesOn_)) edgesChanged();
+  if (ImGui::Checkbox("element edges", &edgesOn_)) overlayChanged();
   if (edgesOn_) {
     float colour[3] = {static_cast<float>(edgeStyle_.colour.x()),
                        static_cast<float>(edgeStyle_.colour.y()),
                        static_cast<float>(edgeStyle_.colour.z())};
     if (ImGui::ColorEdit3("edge colour", colour)) {
       edgeStyle_.colour = Eigen::Vector3d(colour[0], colour[1], colour[2]);
-      edgesChanged();
+      overlayChanged();
     }
     float opacity = static_cast<float>(edgeStyle_.opacity);
     if (ImGui::SliderFloat("edge opacity", &opacity, 0.0f, 1.0f, "%.2f")) {
       edgeStyle_.opacity = opacity;
-      edgesChanged();
+      overlayChanged();
+    }
+  }
+
+  if (ImGui::CollapsingHeader("Surface map")) {
+    // A field colour-mapped on a face set with isolines (runtime/surface_renderer.h), for
+    // still frames: computed on CPU threads in the background.
+    bool on = surfaceOn_;
+    if (ImGui::Checkbox("surface map", &on)) {
+      if (!on)
+        setSurfaceField("off");
+      else
+        setSurfaceField(surfaceSpec_.empty() ? session_->field().label : surfaceSpec_);
+    }
+    if (surfaceOn_) {
+      std::string spec = surfaceSpec_;
+      if (ImGui::InputText("surface field", &spec, ImGuiInputTextFlags_EnterReturnsTrue))
+        setSurfaceField(spec);
+      static const char* kFaceSets[] = {"exterior", "xi1=0", "xi1=1", "xi2=0",
+                                        "xi2=1",    "xi3=0", "xi3=1"};
+      int faces = surfaceOptions_.face + 1;
+      if (ImGui::Combo("faces", &faces, kFaceSets, 7)) {
+        surfaceOptions_.face = faces - 1;
+        surfaceChanged();
+      }
+      if (ImGui::InputText("isolines", &isolineText_, ImGuiInputTextFlags_EnterReturnsTrue)) {
+        auto values = parseIsolines(isolineText_);
+        if (isolineText_.empty() || values) {
+          surfaceOptions_.isolines = values ? *values : std::vector<double>{};
+          overlayChanged();
+        } else {
+          status_ = "isolines: expected values v1,v2,...";
+        }
+      }
+      float opacity = static_cast<float>(surfaceOptions_.opacity);
+      if (ImGui::SliderFloat("surface opacity", &opacity, 0.0f, 1.0f, "%.2f")) {
+        surfaceOptions_.opacity = opacity;
+        overlayChanged();
+      }
+      if (surfaceJob_.running()) ImGui::TextUnformatted("computing the surface...");
     }
   }
 

@@ -4,6 +4,8 @@
 #include <fstream>
 #include <sstream>
 
+#include "core/faces.h"
+
 namespace xiray {
 
 namespace {
@@ -35,6 +37,9 @@ constexpr VerbSpec kVerbs[] = {
     {"load-camera", ScriptVerb::LoadCamera, 0, true, "load-camera FILE"},
     {"save-tf", ScriptVerb::SaveTransferFunction, 0, true, "save-tf FILE"},
     {"edges", ScriptVerb::Edges, 0, true, "edges on|off"},
+    {"surface", ScriptVerb::Surface, 0, true, "surface SPEC|off"},
+    {"surface-faces", ScriptVerb::SurfaceFaces, 0, true, "surface-faces SET"},
+    {"isolines", ScriptVerb::Isolines, 0, true, "isolines LIST|none"},
     {"spin", ScriptVerb::Spin, 2, false, "spin FRAMES DEGREES [interactive|full]"},
     {"quit", ScriptVerb::Quit, 0, false, "quit"},
 };
@@ -50,6 +55,19 @@ bool parseNumber(const std::string& word, double& value) {
 }
 
 }  // namespace
+
+std::optional<std::vector<double>> parseIsolines(const std::string& text) {
+  std::vector<double> values;
+  std::string item;
+  std::istringstream in(text);
+  while (std::getline(in, item, ',')) {
+    double v;
+    if (!parseNumber(item, v)) return std::nullopt;
+    values.push_back(v);
+  }
+  if (values.empty() || text.back() == ',') return std::nullopt;
+  return values;
+}
 
 Result<std::vector<ScriptAction>> parseScript(const std::string& text, const std::string& source) {
   std::vector<ScriptAction> actions;
@@ -120,6 +138,14 @@ Result<std::vector<ScriptAction>> parseScript(const std::string& text, const std
       case ScriptVerb::Edges:
         if (a.text != "on" && a.text != "off")
           return Error{where + "edges: expected on or off, found '" + a.text + "'"};
+        break;
+      case ScriptVerb::SurfaceFaces:
+        if (auto f = parseSurfaceFaces(a.text); !f) return Error{where + "surface-faces: " + f.error()};
+        break;
+      case ScriptVerb::Isolines:
+        if (a.text != "none" && !parseIsolines(a.text))
+          return Error{where + "isolines: expected values v1,v2,... or none, found '" + a.text +
+                       "'"};
         break;
       case ScriptVerb::Spin:
         if (a.numbers[0] < 1.0 || a.numbers[0] != std::floor(a.numbers[0]) ||

@@ -24,6 +24,10 @@
 ///   load-camera FILE       show the camera of a JSON file
 ///   save-tf FILE           the transfer function (xiray.transfer-function JSON)
 ///   edges on|off           draw the element boundaries over the volume (core/edges.h)
+///   surface SPEC|off       the surface colour map of field SPEC over the volume (as
+///                          xiray-render --surface; computed for still frames)
+///   surface-faces SET      its faces: exterior, xiN=0 or xiN=1
+///   isolines LIST|none     its isolines at v1,v2,... (none: no isolines)
 ///   spin FRAMES DEGREES [interactive|full]
 ///                          FRAMES frames, each turning DEGREES in azimuth, rendered at the
 ///                          interaction resolution (default) or full size, then one line of
@@ -31,6 +35,7 @@
 ///   quit                   exit with status 0 (at once: it does not wait for a refined frame)
 
 #include <filesystem>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -57,6 +62,9 @@ enum class ScriptVerb {
   LoadCamera,
   SaveTransferFunction,
   Edges,
+  Surface,
+  SurfaceFaces,
+  Isolines,
   Spin,
   Quit
 };
@@ -71,6 +79,8 @@ struct ScriptAction {
 
 /// Parses a script; `source` names it in messages ("script.txt:3: …").
 Result<std::vector<ScriptAction>> parseScript(const std::string& text, const std::string& source);
+/// Isoline values "v1,v2,..." (at least one, finite); nullopt where the text is not such a list.
+std::optional<std::vector<double>> parseIsolines(const std::string& text);
 /// Reads and parses a script file.
 Result<std::vector<ScriptAction>> readScript(const std::filesystem::path& path);
 
