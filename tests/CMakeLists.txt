@@ -107,7 +107,7 @@ xiray_test_executable(xiray_tests_viewer
   SOURCES
     tools/test_viewer.cpp
   LIBS xiray_view_core xiray_runtime xiray_formats xiray_core)
-add_dependencies(xiray_tests_viewer xiray-view xiray-render)
+add_dependencies(xiray_tests_viewer xiray-view xiray-render xiray-precompute)
 
 # The distributed precompute (-DXIRAY_MPI=ON only): runs mpirun -np 1 and 2 of xiray-precompute.
 if(XIRAY_MPI)

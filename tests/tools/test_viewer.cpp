@@ -210,6 +210,47 @@ TEST_CASE(
   }
 }
 
+TEST_CASE("xiray-view under Xvfb: after an interactive spin, the proxy frame is xiray-render's",
+          "[gpu]") {
+  // The done-when of the viewer issue at a small size: a spin at the moving (adapted) scale,
+  // then the refined full-size frame in proxy mode, equal to xiray-render --mode proxy with
+  // the same cache at the saved camera within 1/255 RMSE (and every pixel within 1/255).
+  const std::string view = tool("xiray-view").string();
+  const std::string render = tool("xiray-render").string();
+  const std::string precompute = tool("xiray-precompute").string();
+  const auto cache = scratch("spin_heart.h5"), shot = scratch("spin_view.png"),
+             camera = scratch("spin_camera.json"), ref = scratch("spin_render.png"),
+             script = scratch("spin_script.txt");
+  for (const auto& f : {cache, shot, camera, ref}) std::filesystem::remove(f);
+  REQUIRE(run(precompute + " builtin:heart --out " + cache.string() + " > /dev/null") == 0);
+  std::ofstream(script) << "0 spin 12 7.5\n0 screenshot " << shot.string() << "\n0 save-camera "
+                        << camera.string() << "\n0.2 quit\n";
+  const std::string command = std::string(kXvfb) + view + " builtin:heart --cache " +
+                              cache.string() + " --field radial_strain --tf three-band " +
+                              "--size 96x72 --script " + script.string() + " > /dev/null";
+  CAPTURE(command);
+  REQUIRE(run(command) == 0);
+  // The spin turned the camera by 90° in azimuth.
+  auto saved = readCamera(camera);
+  REQUIRE(saved.ok());
+  const Box3 bounds = heartBounds();
+  const Camera expected = orbitCamera(bounds, {120.0, 20.0, 0.0, {0.0, 0.0, 1.0}});
+  CHECK(cameraDistance(*saved, expected) < 1e-9 * bounds.diagonal());
+  REQUIRE(run(render + " builtin:heart --mode proxy --cache " + cache.string() +
+              " --field radial_strain --tf three-band --size 96x72 --json > /dev/null " +
+              "--camera " + camera.string() + " --out " + ref.string()) == 0);
+  auto a = readImage(shot), b = readImage(ref);
+  REQUIRE(a.ok());
+  REQUIRE(b.ok());
+  const ImageDifference same = compareImages(*a, *b, 1.0 / 255.0 + 1e-6);
+  CAPTURE(same.rmse, same.maxAbsError);
+  CHECK(same.rmse <= 1.0 / 255.0);
+  CHECK(same.maxAbsError <= 1.0 / 255.0 + 1e-6);
+  const ImageDifference content = compareImages(*a, Image(a->width(), a->height()), 1.0 / 255.0);
+  CHECK(content.fractionAboveThreshold > 0.05);
+  std::filesystem::remove(cache);
+}
+
 TEST_CASE("xiray-view under Xvfb: the element edges are xiray-render --edges's", "[gpu]") {
   // `edges on` in a script, then a screenshot: the same pixels as xiray-render --edges at the
   // saved camera (the edges are drawn on the CPU over the same frame), and not the plain frame.
