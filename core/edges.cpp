@@ -126,11 +126,7 @@ long drawEdges(Image& image, const Model& model, const std::vector<ElementEdge>&
   for (int y = 0; y < image.height(); ++y)
     for (int x = 0; x < image.width(); ++x) {
       if (!mask[static_cast<size_t>(y) * image.width() + x]) continue;
-      Rgba& p = image.at(x, y);
-      p.r += a * (colour.x() - p.r);
-      p.g += a * (colour.y() - p.g);
-      p.b += a * (colour.z() - p.b);
-      p.a += a * (1.0f - p.a);
+      blendOver(image.at(x, y), colour.x(), colour.y(), colour.z(), a);
       ++drawn;
     }
   return drawn;

@@ -16,6 +16,16 @@ struct Rgba {
   bool operator==(const Rgba&) const = default;
 };
 
+/// Paints an opaque colour (r, g, b) over `p` at `opacity` in [0, 1]: the colour moves towards
+/// it by that fraction and the alpha becomes a + (1 − a)·opacity (the overlays' blend:
+/// core/edges.h, runtime/surface_renderer.h).
+inline void blendOver(Rgba& p, float r, float g, float b, float opacity) {
+  p.r += opacity * (r - p.r);
+  p.g += opacity * (g - p.g);
+  p.b += opacity * (b - p.b);
+  p.a += opacity * (1.0f - p.a);
+}
+
 class Image {
  public:
   Image() = default;

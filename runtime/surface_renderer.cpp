@@ -6,7 +6,6 @@
 
 #include "core/faces.h"
 #include "core/parallel.h"
-#include "core/segments.h"
 
 namespace xiray {
 
@@ -14,9 +13,16 @@ std::vector<double> surfaceValues(const Model& model, const ScalarFieldRef& fiel
                                   const Camera& camera, int width, int height,
                                   const SurfaceOptions& options,
                                   const std::atomic<bool>* cancel) {
+  return surfaceValues(RaySegmenter(model), field, camera, width, height, options, cancel);
+}
+
+std::vector<double> surfaceValues(const RaySegmenter& segmenter, const ScalarFieldRef& field,
+                                  const Camera& camera, int width, int height,
+                                  const SurfaceOptions& options,
+                                  const std::atomic<bool>* cancel) {
+  const Model& model = segmenter.model();
   std::vector<double> values(static_cast<size_t>(width) * height,
                              std::numeric_limits<double>::quiet_NaN());
-  const RaySegmenter segmenter(model);
   // Per element, bit f: face f lies on the exterior surface and in the face set.
   std::vector<unsigned> faces(model.elements.size(), 0u);
   for (const FaceRef& f : segmenter.adjacency().boundaryFaces)
@@ -75,11 +81,8 @@ long paintSurface(Image& image, const std::vector<double>& values, const Transfe
       ++drawn;
       Eigen::Vector3d c = tf.lookup(v).head<3>();
       if (onIsoline(x, y)) c = options.isolineColour;
-      Rgba& p = image.at(x, y);
-      p.r += a * (static_cast<float>(c.x()) - p.r);
-      p.g += a * (static_cast<float>(c.y()) - p.g);
-      p.b += a * (static_cast<float>(c.z()) - p.b);
-      p.a += a * (1.0f - p.a);
+      blendOver(image.at(x, y), static_cast<float>(c.x()), static_cast<float>(c.y()),
+                static_cast<float>(c.z()), a);
     }
   return drawn;
 }

@@ -23,6 +23,7 @@
 #include "core/image.h"
 #include "core/model.h"
 #include "core/result.h"
+#include "core/segments.h"
 #include "core/transfer_function.h"
 
 namespace xiray {
@@ -41,6 +42,12 @@ struct SurfaceOptions {
 /// NaN where the pixel's ray meets no face of the set (or the field is undefined there).
 /// Rows are skipped once `cancel` (if given) is set: the values are then incomplete.
 std::vector<double> surfaceValues(const Model& model, const ScalarFieldRef& field,
+                                  const Camera& camera, int width, int height,
+                                  const SurfaceOptions& options,
+                                  const std::atomic<bool>* cancel = nullptr);
+/// The same on a segmenter of the model kept by the caller (its BVH and face seeds are built
+/// once for many frames: the viewer's).
+std::vector<double> surfaceValues(const RaySegmenter& segmenter, const ScalarFieldRef& field,
                                   const Camera& camera, int width, int height,
                                   const SurfaceOptions& options,
                                   const std::atomic<bool>* cancel = nullptr);

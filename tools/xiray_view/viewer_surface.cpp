@@ -20,8 +20,9 @@ void BackgroundSurface::start(const SurfaceJob& job, long id) {
   jobId_ = id;
   running_ = true;
   worker_ = std::thread([this, job] {
-    std::vector<double> values =
-        surfaceValues(model_, job.field, job.camera, job.width, job.height, job.options, &cancel_);
+    if (!segmenter_) segmenter_ = std::make_unique<RaySegmenter>(model_);
+    std::vector<double> values = surfaceValues(*segmenter_, job.field, job.camera, job.width,
+                                               job.height, job.options, &cancel_);
     if (!cancel_) {
       std::lock_guard lock(mutex_);
       result_ = std::move(values);

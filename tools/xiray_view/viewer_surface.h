@@ -4,6 +4,7 @@
 /// painted over the frame (with the isolines) until the frame or the map's settings change.
 
 #include <atomic>
+#include <memory>
 #include <mutex>
 #include <optional>
 #include <thread>
@@ -43,6 +44,7 @@ class BackgroundSurface {
 
  private:
   const Model& model_;
+  std::unique_ptr<RaySegmenter> segmenter_;  ///< built by the first job, kept for the next
   std::thread worker_;
   std::atomic<bool> cancel_{false};
   std::atomic<bool> running_{false};
